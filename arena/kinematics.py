@@ -1,0 +1,81 @@
+"""Kinematics and dynamics of one robot on its robot-only MuJoCo model (base at the origin = the robot frame).
+
+One :class:`RobotModel` owns one ``MjModel``/``MjData`` pair and reuses it for every call: forward kinematics of
+the end-effector and the constraint links, position Jacobians, the joint-space mass matrix and the velocity bias.
+The arena's controller, the constraint accounting and the ATACOM controller all use this class, so there is one
+kinematics implementation in the project.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from arena.mjcf import robot_only_xml
+from arena.specs import RobotSpec, robot_spec
+
+
+def load_robot_model(kind: str, gravity: bool = True) -> mujoco.MjModel:
+    """The robot-only MuJoCo model of a robot kind (robot 1's names, base at the origin)."""
+    return mujoco.MjModel.from_xml_string(robot_only_xml(kind, gravity=gravity))
+
+
+class RobotModel:
+    """Forward kinematics, Jacobians and dynamics of one robot kind in its own base frame."""
+
+    def __init__(self, kind: str, gravity: bool = True) -> None:
+        self.spec: RobotSpec = robot_spec(kind)
+        self.model = load_robot_model(kind, gravity=gravity)
+        self.data = mujoco.MjData(self.model)
+        prefix = self.spec.prefix(1)
+        self.n = self.spec.n_joints
+        self.ee_id = self.model.body(prefix + self.spec.ee_body).id
+        self.link_ids = [self.model.body(prefix + b).id for b in self.spec.link_bodies]
+        self._jacp = np.zeros((3, self.model.nv))
+        self._jacr = np.zeros((3, self.model.nv))
+        self._mass = np.zeros((self.model.nv, self.model.nv))
+        self._q_cached: np.ndarray | None = None
+
+    def set_state(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
+        """Write q (and dq) and run forward kinematics (skipped if q is unchanged); later queries read this state."""
+        if dq is not None:
+            self.data.qvel[:] = dq
+        if self._q_cached is not None and np.array_equal(q, self._q_cached):
+            return
+        self.data.qpos[:] = q
+        self._q_cached = np.array(q, dtype=float)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def ee_position(self, q: np.ndarray | None = None) -> np.ndarray:
+        """End-effector point (iiwa: universal joint at the striker tip; planar: EE body) in the robot frame."""
+        if q is not None:
+            self.set_state(q)
+        return self.data.xpos[self.ee_id].copy()
+
+    def link_heights(self) -> np.ndarray:
+        """z of the constraint links' frames (iiwa: elbow = link 4, wrist = link 7) for the current state."""
+        return self.data.xpos[self.link_ids, 2].copy()
+
+    def body_position(self, body_id: int) -> np.ndarray:
+        return self.data.xpos[body_id].copy()
+
+    def jacobian(self, body_id: int | None = None) -> np.ndarray:
+        """3 x n position Jacobian of a body origin (default: the end-effector) at the current state."""
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_jacBody(self.model, self.data, self._jacp, self._jacr, self.ee_id if body_id is None else body_id)
+        return self._jacp.copy()
+
+    def mass_matrix(self) -> np.ndarray:
+        """Joint-space inertia matrix M(q) at the current state."""
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_crb(self.model, self.data)
+        mujoco.mj_fullM(self.model, self.data, self._mass)
+        return self._mass.copy()
+
+    def bias(self) -> np.ndarray:
+        """Velocity- and gravity-dependent joint torques c(q, dq) + g(q) (gravity only if the model has it)."""
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_comVel(self.model, self.data)
+        out = np.zeros(self.model.nv)
+        mujoco.mj_rne(self.model, self.data, 0, out)
+        return out
