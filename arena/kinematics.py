@@ -79,3 +79,22 @@ class RobotModel:
         out = np.zeros(self.model.nv)
         mujoco.mj_rne(self.model, self.data, 0, out)
         return out
+
+
+def inverse_kinematics(model: RobotModel, target: np.ndarray, q_init: np.ndarray, iterations: int = 50,
+                       damping: float = 1e-4, tolerance: float = 1e-6) -> tuple[np.ndarray, bool]:
+    """Position-only damped least-squares IK of the end-effector, warm-started at ``q_init``.
+
+    Returns (q, converged). Redundant arms stay close to the warm start, so a sequence of nearby targets gives a
+    smooth joint path. Joint limits are respected by clipping each iterate.
+    """
+    low, high = model.spec.joint_pos_limit
+    q = np.array(q_init, dtype=float)
+    for _ in range(iterations):
+        err = target - model.ee_position(q)
+        if np.linalg.norm(err) < tolerance:
+            return q, True
+        J = model.jacobian()
+        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(3), err)
+        q = np.clip(q + dq, low, high)
+    return q, bool(np.linalg.norm(target - model.ee_position(q)) < 1e-4)

@@ -24,7 +24,7 @@ from arena.realism import RealismProfile, load_realism
 from arena.specs import BASE_X, BASE_Z, CONTROL_DT, SUBSTEPS, VELOCITY_FILTER_GAIN, RobotSpec, robot_spec
 
 
-class InvalidAction(ValueError):
+class InvalidAction(ValueError):  # noqa: N818 (a public name other modules use)
     """An agent's command was rejected (wrong shape, NaN, ...); ``robot_id`` says whose."""
 
     def __init__(self, robot_id: int, message: str) -> None:
@@ -231,7 +231,7 @@ class AirHockeyWorld:
             raise ValueError(f"step needs {self.n_robots} actions, got {len(actions)}")
         n = self.spec.n_joints
         plans = []
-        for r, action in zip(self.robots, actions):
+        for r, action in zip(self.robots, actions, strict=True):
             try:
                 a = validate_action(action, r.controller.order, n)
             except ValueError as exc:
@@ -365,10 +365,7 @@ class AirHockeyWorld:
         d, m = self.data, self.model
         mallet = m.geom(f"{self.spec.prefix(robot_id)}mallet").id
         puck = m.geom("puck").id
-        for c in d.contact[: d.ncon]:
-            if {c.geom1, c.geom2} == {mallet, puck}:
-                return True
-        return False
+        return any({c.geom1, c.geom2} == {mallet, puck} for c in d.contact[: d.ncon])
 
     # ------------------------------------------------------------------------------------------------ observe
     def true_observation(self, robot_id: int) -> np.ndarray:
