@@ -112,6 +112,9 @@ class ConstraintList:
     def __iter__(self) -> Iterator[str]:
         return iter(self._constraints)
 
+    def __contains__(self, name: object) -> bool:
+        return name in self._constraints
+
     def fun(self, q: np.ndarray, dq: np.ndarray) -> dict[str, np.ndarray]:
         return {k: c.fun(q, dq) for k, c in self._constraints.items()}
 

@@ -64,7 +64,7 @@ def test_wrist_below_link_height_only(constraints):
 def test_planar_has_no_link_constraint():
     c = ConstraintList(PLANAR3)
     assert set(c.worst_by_kind(PLANAR3.q0, np.zeros(3))) == {"joint_pos", "joint_vel", "ee"}
-    assert "link_constr" not in c.keys()
+    assert "link_constr" not in c
 
 
 def test_reference_interface_values_and_jacobians(constraints):
@@ -72,12 +72,13 @@ def test_reference_interface_values_and_jacobians(constraints):
     values = constraints.fun(q, dq)
     assert {k: v.shape for k, v in values.items()} == {"joint_pos_constr": (14,), "joint_vel_constr": (14,),
                                                          "ee_constr": (5,), "link_constr": (2,)}
-    jac = constraints.get("ee_constr").jacobian(q, dq)
+    ee = constraints.get("ee_constr")
+    jac = ee.jacobian(q, dq)
     eps = 1e-6
     for j in range(7):
         step = np.zeros(7)
         step[j] = eps
-        fd = (constraints.get("ee_constr").fun(q + step, dq) - constraints.get("ee_constr").fun(q - step, dq)) / (2 * eps)
+        fd = (ee.fun(q + step, dq) - ee.fun(q - step, dq)) / (2 * eps)
         np.testing.assert_allclose(jac[:, j], fd, atol=1e-6)
 
 
