@@ -1,0 +1,234 @@
+"""Run one challenge-style agent in its own process, so that whatever it does it cannot take the tournament down.
+
+The child (multiprocessing 'spawn', one pipe) imports the agent factory ``"module:function"``, builds its own
+``env_info`` (MuJoCo objects do not pickle) and answers ``reset`` and ``draw_action`` requests, timing each
+``draw_action`` itself so the parent's pipe overhead is not charged to the agent. Every failure reaches the parent as
+an :class:`AgentFault` whose ``kind`` is one of :data:`FAULT_KINDS`:
+
+- ``build``: the factory could not be imported or raised, or the build exceeded ``build_timeout_s``;
+- ``exception``: ``reset``/``draw_action`` raised (the child's traceback is in the message);
+- ``timeout``: no answer within ``timeout_s`` (a hard limit, e.g. 2 s; the 20 ms soft rule is the match's); the
+  child is killed;
+- ``died``: the child process exited;
+- ``invalid_action``: the action is not a finite float array of ``expected_shape``.
+
+After any fault the child is gone (killed if needed), and :meth:`AgentProcess.close` always reaps it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import multiprocessing as mp
+import os
+import signal
+import threading
+import time
+import traceback
+from multiprocessing.connection import Connection
+from typing import Any, NoReturn
+
+import numpy as np
+
+FAULT_KINDS = ("build", "exception", "timeout", "died", "invalid_action")
+
+
+class AgentFault(RuntimeError):  # noqa: N818 - the name the tournament spec uses
+    """An agent failed in a way that forfeits its game; ``kind`` is one of :data:`FAULT_KINDS`."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        if kind not in FAULT_KINDS:
+            raise ValueError(f"unknown fault kind {kind!r}")
+        super().__init__(f"{kind}: {message}")
+        self.kind = kind
+        self.message = message
+
+
+def load_factory(factory: str) -> Any:
+    """Import ``"module:function"`` and return the function."""
+    module_name, sep, attr = factory.partition(":")
+    if not sep or not module_name or not attr:
+        raise ValueError(f"agent factory must be 'module:function', got {factory!r}")
+    obj: Any = importlib.import_module(module_name)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _watch_parent(parent_pid: int) -> None:
+    # If the parent is SIGKILLed nobody will close our pipe while the agent is busy: exit on our own.
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent_pid:
+            os._exit(3)
+
+
+def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_pid: int) -> None:
+    """The agent process: build the agent, then serve requests until 'close' or the pipe closes."""
+    # Ctrl-C goes to the whole process group; the parent decides when we stop, not the terminal.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    try:
+        env_info = None
+        info: dict[str, Any] = {}
+        if request.get("robot") is not None:
+            from arena.world import AirHockeyWorld
+
+            world = AirHockeyWorld(request["robot"], n_robots=2)
+            env_info = world.env_info(int(request.get("robot_id", 1)))
+            info["n_joints"] = int(env_info["robot"]["n_joints"])
+        agent = load_factory(factory)(env_info, **dict(request.get("kwargs") or {}))
+    except BaseException:  # anything the agent's code raises is its build failure
+        conn.send(("build", traceback.format_exc()))
+        return
+    conn.send(("ok", info))
+    while True:
+        try:
+            op, payload = conn.recv()
+        except (EOFError, OSError):
+            return
+        if op == "close":
+            return
+        try:
+            if op == "reset":
+                agent.reset()
+                conn.send(("ok", None))
+            elif op == "act":
+                t0 = time.perf_counter()
+                action = agent.draw_action(payload)
+                dt = time.perf_counter() - t0
+                try:
+                    arr = np.array(action, dtype=float)
+                except (TypeError, ValueError) as exc:
+                    conn.send(("invalid", f"action is not a float array: {exc}"))
+                    continue
+                conn.send(("ok", (arr, dt)))
+            else:
+                conn.send(("exception", f"unknown request {op!r}"))
+        except BaseException:
+            conn.send(("exception", traceback.format_exc()))
+
+
+class AgentProcess:
+    """A challenge agent (``reset()``, ``draw_action(obs)``) living in a child process.
+
+    ``env_info_request``: ``{"robot": "iiwa14" | "planar3" | None, "robot_id": 1 | 2, "kwargs": {...},
+    "expected_shape": (2, n)}``; with ``robot`` None the factory gets ``env_info=None`` (for tests and agents that
+    need none). ``expected_shape`` defaults to (2, n_joints) of the robot, or to no check without a robot.
+    """
+
+    def __init__(self, factory: str, env_info_request: dict[str, Any], timeout_s: float = 2.0,
+                 build_timeout_s: float = 120.0) -> None:
+        self.factory = factory
+        self.request = dict(env_info_request)
+        self.timeout_s = float(timeout_s)
+        self.build_timeout_s = float(build_timeout_s)
+        shape = self.request.pop("expected_shape", None)
+        self.expected_shape: tuple[int, ...] | None = None if shape is None else tuple(int(s) for s in shape)
+        self._proc: Any = None
+        self._conn: Connection | None = None
+        self.info: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------------------------------ lifecycle
+    def start(self) -> AgentProcess:
+        """Spawn the child and wait until the agent is built (raises ``AgentFault('build')`` otherwise)."""
+        ctx = mp.get_context("spawn")
+        parent_conn, child_conn = ctx.Pipe(duplex=True)
+        self._proc = ctx.Process(target=_child_main, args=(child_conn, self.factory, self.request, os.getpid()),
+                                 daemon=True, name=f"agent:{self.factory}")
+        try:
+            self._proc.start()
+        finally:
+            child_conn.close()
+        self._conn = parent_conn
+        status, payload = self._receive(self.build_timeout_s, during="build", fault_kind="build")
+        if status != "ok":
+            self._fail("build", str(payload))
+        self.info = payload
+        if self.expected_shape is None and "n_joints" in payload:
+            self.expected_shape = (2, payload["n_joints"])
+        return self
+
+    def close(self) -> None:
+        """Stop the child (politely, then by force) and reap it; safe to call more than once."""
+        proc, conn = self._proc, self._conn
+        self._proc = self._conn = None
+        if conn is not None:
+            with contextlib.suppress(OSError, ValueError):
+                if proc is not None and proc.is_alive():
+                    conn.send(("close", None))
+            conn.close()
+        if proc is not None:
+            proc.join(0.5)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(5.0)
+            proc.close()
+
+    def __enter__(self) -> AgentProcess:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
+
+    @property
+    def pid(self) -> int | None:
+        return None if self._proc is None else self._proc.pid
+
+    # ------------------------------------------------------------------------------------------ requests
+    def reset(self) -> None:
+        """Call the agent's ``reset()`` (an episode or a serve starts)."""
+        self._call("reset", None)
+
+    def draw_action(self, obs: np.ndarray) -> tuple[np.ndarray, float]:
+        """The agent's action for ``obs`` and its compute time in seconds, measured in the child."""
+        action, seconds = self._call("act", np.asarray(obs, dtype=float))
+        if self.expected_shape is not None and action.shape != self.expected_shape:
+            self._fail("invalid_action", f"action shape {action.shape}, expected {self.expected_shape}")
+        if not np.all(np.isfinite(action)):
+            self._fail("invalid_action", "action contains NaN or inf")
+        return action, float(seconds)
+
+    def _call(self, op: str, payload: Any) -> Any:
+        if self._conn is None:
+            raise AgentFault("died", f"agent {self.factory} is not running")
+        try:
+            self._conn.send((op, payload))
+        except (OSError, ValueError):
+            self._fail("died", self._death_note())
+        status, result = self._receive(self.timeout_s, during=op, fault_kind="timeout")
+        if status == "ok":
+            return result
+        self._fail("invalid_action" if status == "invalid" else "exception", str(result))
+
+    def _receive(self, timeout_s: float, during: str, fault_kind: str) -> tuple[str, Any]:
+        assert self._conn is not None
+        try:
+            if not self._conn.poll(timeout_s):
+                if self._proc is not None and not self._proc.is_alive():
+                    self._fail("died", self._death_note())
+                self._fail(fault_kind, f"no answer to {during} within {timeout_s:g} s (killed)")
+            return self._conn.recv()
+        except (EOFError, OSError):
+            self._fail("died", self._death_note())
+        except BaseException:
+            # KeyboardInterrupt and friends: do not leave the child behind.
+            self.close()
+            raise
+
+    def _death_note(self) -> str:
+        proc = self._proc
+        if proc is None:
+            return "agent process is gone"
+        proc.join(1.0)
+        code = proc.exitcode
+        return f"agent process exited (exit code {code})" if code is not None else "agent process stopped answering"
+
+    def _fail(self, kind: str, message: str) -> NoReturn:
+        """Kill and reap the child, then raise the fault."""
+        self.close()
+        raise AgentFault(kind, message)

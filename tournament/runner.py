@@ -1,0 +1,188 @@
+"""Play a double round-robin tournament: schedule, (parallel) games, one database write per finished game, resume.
+
+The game itself is injected: ``game_fn(spec: GameSpec) -> GameResult`` must be a top-level (picklable) function. It
+normally owns the agents (e.g. through :class:`tournament.isolation.AgentProcess`) and turns their faults into
+forfeits, so a faulty agent never reaches the runner. If ``game_fn`` itself raises, or returns something that is not
+this game's :class:`GameResult`, the runner stores an *error* row for that game and goes on; errors are not results,
+so a later ``resume`` plays those games again. With several workers, a game whose worker process dies breaks the
+whole pool; the runner then restarts the pool and replays each game that was in flight alone in a one-worker pool,
+so only the game that kills its worker ends as an error.
+
+Resume: the stored config (participants, seed, steps, options, game function) must equal the new one, so the schedule
+and the per-game seeds are the same; finished games are skipped and the rest are played.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import multiprocessing as mp
+import time
+import traceback
+from collections.abc import Callable, Iterable
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from tournament.results import GameResult
+from tournament.schedule import GameSpec, double_round_robin
+from tournament.storage import ResultsDB
+
+GameFn = Callable[[GameSpec], GameResult]
+SCHEDULE_NAME = "double_round_robin/v1"
+
+
+class TournamentError(RuntimeError):
+    """The tournament cannot be started or resumed as asked (one line)."""
+
+
+def _qualified_name(fn: Callable[..., Any]) -> str:
+    return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+
+
+def tournament_config(participants: list[str], game_fn: GameFn, steps: int, seed: int,
+                      options: dict[str, Any] | None) -> dict[str, Any]:
+    """What defines a tournament's games; stored with it and compared on resume."""
+    return {"schedule": SCHEDULE_NAME, "participants": list(participants), "steps": int(steps), "seed": int(seed),
+            "options": dict(options or {}), "game_fn": _qualified_name(game_fn)}
+
+
+def _config_difference(stored: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    return sorted(k for k in set(stored) | set(new) if stored.get(k) != new.get(k))
+
+
+def _play_checked(game_fn: GameFn, spec: GameSpec) -> GameResult:
+    """Run one game and check that the result is this game's (runs in the worker)."""
+    t0 = time.perf_counter()
+    result = game_fn(spec)
+    if not isinstance(result, GameResult):
+        raise TypeError(f"game function returned {type(result).__name__}, not GameResult")
+    if (result.index, result.home, result.away) != (spec.index, spec.home, spec.away):
+        raise ValueError(f"game function returned game {result.index} {result.home}-{result.away} for game "
+                         f"{spec.index} {spec.home}-{spec.away}")
+    wall = result.wall_s or (time.perf_counter() - t0)
+    return dataclasses.replace(result, seed=spec.seed, wall_s=wall)
+
+
+def _error_text(exc: BaseException) -> str:
+    return "".join(traceback.format_exception_only(type(exc), exc)).strip()
+
+
+class _Recorder:
+    """Writes outcomes to the database and advances the progress bar."""
+
+    def __init__(self, db: ResultsDB, tournament_id: int, progress: Progress, task: Any) -> None:
+        self.db, self.tid, self.progress, self.task = db, tournament_id, progress, task
+        self.errors = 0
+
+    def done(self, result: GameResult) -> None:
+        self.db.record(self.tid, result)
+        self.progress.advance(self.task)
+
+    def failed(self, spec: GameSpec, message: str) -> None:
+        self.errors += 1
+        self.db.record_error(self.tid, spec.index, spec.home, spec.away, spec.seed, message)
+        self.progress.advance(self.task)
+        self.progress.update(self.task, description=f"games ({self.errors} errors)")
+
+
+def _play_inline(game_fn: GameFn, specs: Iterable[GameSpec], rec: _Recorder) -> None:
+    for spec in specs:
+        try:
+            result = _play_checked(game_fn, spec)
+        except Exception as exc:  # one broken game must not stop the tournament
+            rec.failed(spec, _error_text(exc))
+        else:
+            rec.done(result)
+
+
+def _play_pool(game_fn: GameFn, specs: list[GameSpec], workers: int, rec: _Recorder) -> None:
+    ctx = mp.get_context("spawn")
+    queue = list(reversed(specs))
+    suspects: list[GameSpec] = []
+    while queue:
+        # In flight at most ``workers`` games, so a pool breakage catches as few innocent games as possible.
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            running: dict[cf.Future[GameResult], GameSpec] = {}
+            try:
+                broken = False
+                while (queue or running) and not broken:
+                    while queue and len(running) < workers:
+                        spec = queue.pop()
+                        running[pool.submit(_play_checked, game_fn, spec)] = spec
+                    finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                    for fut in finished:
+                        spec = running.pop(fut)
+                        try:
+                            rec.done(fut.result())
+                        except BrokenProcessPool:
+                            suspects.append(spec)
+                            broken = True
+                        except Exception as exc:
+                            rec.failed(spec, _error_text(exc))
+                if broken:
+                    suspects.extend(running.values())
+                    running.clear()
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+        for spec in sorted(suspects, key=lambda s: s.index):
+            _play_alone(game_fn, spec, ctx, rec)
+        suspects.clear()
+
+
+def _play_alone(game_fn: GameFn, spec: GameSpec, ctx: Any, rec: _Recorder) -> None:
+    """Replay one game that was in flight when its pool broke, in a pool of its own."""
+    with cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+        try:
+            rec.done(pool.submit(_play_checked, game_fn, spec).result())
+        except BrokenProcessPool:
+            rec.failed(spec, "the game's worker process died")
+        except Exception as exc:
+            rec.failed(spec, _error_text(exc))
+
+
+def run_tournament(participants: list[str], game_fn: GameFn, db_path: str | Path, steps: int, seed: int,
+                   workers: int = 1, resume: bool = False, tournament_id: int | None = None, progress: bool = True,
+                   options: dict[str, Any] | None = None) -> tuple[int, list[GameResult]]:
+    """Create (or, with ``resume``, continue) a tournament in ``db_path`` and play its missing games.
+
+    ``tournament_id`` picks the tournament to resume (default: the latest in the database). Returns the tournament
+    id and all its stored results by game index; games whose game function failed are not among them (see
+    :meth:`tournament.storage.ResultsDB.errors`). Raises :class:`TournamentError` for an impossible resume and
+    :class:`tournament.storage.ResultsDBError` for an unusable database.
+    """
+    if workers < 1:
+        raise TournamentError(f"workers must be at least 1, got {workers}")
+    try:
+        schedule = double_round_robin(list(participants), seed, steps, options)
+    except ValueError as exc:
+        raise TournamentError(str(exc)) from None
+    config = tournament_config(list(participants), game_fn, steps, seed, options)
+    with ResultsDB(db_path) as db:
+        if resume:
+            tid = tournament_id if tournament_id is not None else db.latest_tournament()
+            if tid is None:
+                raise TournamentError(f"nothing to resume: {db_path} holds no tournament")
+            stored = db.tournament(tid).config
+            diff = _config_difference(stored, config)
+            if diff:
+                raise TournamentError(f"cannot resume tournament {tid}: its {', '.join(diff)} differ from this run's")
+        else:
+            if tournament_id is not None:
+                raise TournamentError("tournament_id selects a tournament to resume; pass resume=True")
+            tid = db.create_tournament(config, list(participants))
+        done = db.finished_indices(tid)
+        todo = [s for s in schedule if s.index not in done]
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                   TextColumn("ETA"), TimeRemainingColumn())
+        with Progress(*columns, disable=not progress) as bar:
+            task = bar.add_task("games", total=len(schedule), completed=len(done))
+            rec = _Recorder(db, tid, bar, task)
+            if workers == 1 or len(todo) <= 1:
+                _play_inline(game_fn, todo, rec)
+            else:
+                _play_pool(game_fn, todo, min(workers, len(todo)), rec)
+        return tid, db.results(tid)
