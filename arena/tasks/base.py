@@ -1,0 +1,272 @@
+"""The shared Gymnasium environment of the single-robot tasks (hit, defend, prepare, counter-attack).
+
+:class:`TaskEnv` owns an :class:`arena.world.AirHockeyWorld`, draws the initial puck state from its
+:class:`arena.tasks.ranges.TaskRanges`, maps actions through the chosen interface, builds the chosen observation,
+tracks the episode's events (first hit, goals, far-end rim) and computes the reward features. A task subclass only
+says which features it uses, when its episode ends and what counts as success (challenge spec §5).
+
+Interfaces:
+- ``action_interface="atacom"``: an action in [-1, 1]^m goes through ``agent.atacom.AtacomController`` (imported
+  lazily), which returns the order-3 (2, n) command.
+- ``action_interface="joint"``: the raw order-3 command [q; dq] flattened to 2n values; the Box is bounded by the
+  joint position and velocity limits (not clipped: the world's safety limiter treats it like the reference).
+
+Curricula change the initial distribution between episodes with :meth:`TaskEnv.set_task_ranges` and the
+importance coefficients with :meth:`TaskEnv.set_reward_weights`; both validate and take effect at once (ranges at
+the next reset).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from arena.penalties import KIND_POINTS
+from arena.specs import CONTROL_DT, MALLET, PUCK, TABLE
+from arena.tasks.observations import LearningLayout, challenge_space
+from arena.tasks.ranges import InitialState, TaskRanges, default_ranges
+from arena.tasks.rewards import StepContext, compute_features, normalise_weights, weighted_reward
+from arena.world import AirHockeyWorld
+
+HORIZON = 500
+ACTION_INTERFACES = ("atacom", "joint")
+OBSERVATIONS = ("learning", "challenge")
+#: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
+MAX_PUCK_SPEED = 100.0
+#: fallback hit test for a contact that starts and ends inside one 20 ms step: puck this close to the mallet
+#: (centre distance minus both radii) and its velocity changed by more than HIT_DV
+HIT_GAP = 0.01
+HIT_DV = 0.1
+
+
+class TaskEnv(gym.Env):
+    """A single-robot air hockey task as a Gymnasium environment (see the module docstring)."""
+
+    metadata: ClassVar[dict] = {"render_modes": []}
+    task: ClassVar[str] = ""
+    features: ClassVar[tuple[str, ...]] = ()
+    default_weights: ClassVar[dict[str, float]] = {}
+
+    def __init__(self, robot: str = "iiwa14", action_interface: str = "atacom", observation: str = "learning",
+                 realism: str = "ideal", reward_weights: Mapping[str, float] | None = None,
+                 task_ranges: TaskRanges | Mapping[str, Any] | None = None, horizon: int = HORIZON,
+                 observe_weights: bool = False, atacom_config: str | None = None,
+                 controller_mode: str = "fast") -> None:
+        super().__init__()
+        if action_interface not in ACTION_INTERFACES:
+            raise ValueError(f"action_interface must be one of {ACTION_INTERFACES}, got {action_interface!r}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        if not isinstance(horizon, int) or horizon < 1:
+            raise ValueError(f"horizon must be a positive int, got {horizon!r}")
+        self.robot = robot
+        self.action_interface = action_interface
+        self.observation_kind = observation
+        self.horizon = horizon
+        n_robots = 2 if self._has_opponent(robot) else 1
+        self.world = AirHockeyWorld(robot, n_robots=n_robots, interpolation_orders=3, realism=realism,
+                                    controller_mode=controller_mode)
+        self.robot_spec = self.world.spec
+        self.opponent = None
+        if n_robots == 2:
+            from arena.tasks.opponent import ScriptedHitOpponent
+
+            self.opponent = ScriptedHitOpponent(robot)
+        n = self.robot_spec.n_joints
+        self.atacom = None
+        if action_interface == "atacom":
+            from agent.atacom import AtacomController, load_atacom_config
+
+            self.atacom = AtacomController(robot, load_atacom_config(atacom_config))
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.atacom.action_dim,), dtype=np.float32)
+        else:
+            low = np.concatenate([self.robot_spec.joint_pos_limit[0], self.robot_spec.joint_vel_limit[0]])
+            high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
+            self.action_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.observe_weights = bool(observe_weights)
+        self._layout = LearningLayout(self.robot_spec, len(self.features) if self.observe_weights else 0)
+        if observation == "learning":
+            self.observation_space = self._layout.space
+        else:
+            self.observation_space = challenge_space(self.robot_spec, n_robots == 2)
+        self.ranges = default_ranges(self.task, robot)
+        if task_ranges is not None:
+            self.set_task_ranges(**(task_ranges.as_dict() if isinstance(task_ranges, TaskRanges) else task_ranges))
+        self.coefficients = normalise_weights(self.default_weights, self.features)
+        if reward_weights is not None:
+            self.set_reward_weights(reward_weights)
+        self._n = n
+        self._reset_episode_state()
+
+    # ------------------------------------------------------------------------------------------------ configuration
+    @classmethod
+    def _has_opponent(cls, robot: str) -> bool:
+        return False
+
+    def set_task_ranges(self, **ranges: Any) -> TaskRanges:
+        """Replace some initial-state ranges (``x``, ``y``, ``speed``, ``angle``, ``spin``, ``y_abs``, ``x_alt``,
+        ``y_alt``, ``p_first``; see :class:`TaskRanges`) from the next reset on. Validates: an inverted or empty
+        range, a range off the table or an unknown name raises ValueError and leaves the ranges unchanged."""
+        self.ranges = self.ranges.with_changes(**ranges)
+        return self.ranges
+
+    def set_reward_weights(self, weights: Mapping[str, float]) -> dict[str, float]:
+        """Set the importance coefficients: features not named get 0, then they are normalised to sum c^2 = 1.
+        Returns the coefficients in use."""
+        self.coefficients = normalise_weights(weights, self.features)
+        return dict(self.coefficients)
+
+    def env_info(self) -> dict:
+        """The challenge ``env_info`` of robot 1 (for challenge-style agents)."""
+        return self.world.env_info(1)
+
+    # ------------------------------------------------------------------------------------------------ episode
+    def _reset_episode_state(self) -> None:
+        self._steps = 0
+        self._hit_step: int | None = None
+        self._puck_at_hit: np.ndarray | None = None
+        self._scored = False
+        self._conceded = False
+        self._far_end_miss: np.ndarray | None = None
+        self._violated_kinds: set[str] = set()
+        self._contact = False
+        self.last_raw_observation: np.ndarray | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        """Start an episode. ``options={"initial_state": InitialState | {"position", "velocity"}}`` overrides the
+        draw (the evaluation harness replays pre-drawn states this way)."""
+        super().reset(seed=seed)
+        given = (options or {}).get("initial_state")
+        world_seed = int(self.np_random.integers(2**31 - 1))
+        state = self.ranges.draw(self.np_random) if given is None else self._as_state(given)
+        self.initial_state = state
+        self.world.reset(puck_position=state.position, puck_velocity=state.velocity, seed=world_seed)
+        if self.opponent is not None:
+            self.opponent.reset()
+        self._reset_episode_state()
+        obs_raw = self.world.observe(1)
+        self.last_raw_observation = obs_raw
+        if self.atacom is not None:
+            self.atacom.reset(obs_raw[6:6 + self._n], obs_raw[6 + self._n:6 + 2 * self._n])
+        self._ee = self.world.ee_position(1, "world")
+        self._ee_start = self._ee.copy()
+        self._ee_velocity = np.zeros(3)
+        self._puck, self._puck_velocity = self._puck_xy()
+        return self._observation(obs_raw), {"initial_state": state.as_dict()}
+
+    @staticmethod
+    def _as_state(given: InitialState | Mapping[str, Any]) -> InitialState:
+        if isinstance(given, InitialState):
+            return given
+        pos = tuple(float(v) for v in given["position"])
+        vel = tuple(float(v) for v in given.get("velocity", (0.0, 0.0, 0.0)))
+        if len(pos) != 2 or len(vel) != 3:
+            raise ValueError("initial_state needs position (x, y) and velocity (vx, vy, omega)")
+        return InitialState(pos, vel)  # type: ignore[arg-type]
+
+    def _puck_xy(self) -> tuple[np.ndarray, np.ndarray]:
+        pos, vel = self.world.puck_state()
+        return pos[:2].copy(), vel[:2].copy()
+
+    def _command(self, action: np.ndarray) -> np.ndarray:
+        a = np.asarray(action, dtype=float)
+        if self.atacom is not None:
+            obs = self.last_raw_observation
+            return self.atacom.step(a, obs[6:6 + self._n], obs[6 + self._n:6 + 2 * self._n])
+        if a.size != 2 * self._n:
+            raise ValueError(f"joint action needs {2 * self._n} values ([q; dq]), got shape {a.shape}")
+        return a.reshape(2, self._n)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        actions = [self._command(action)]
+        if self.opponent is not None:
+            actions.append(self.opponent.command())
+        puck_prev, v_prev = self._puck, self._puck_velocity
+        ee_prev = self._ee
+        self.world.step(actions)
+        self._steps += 1
+        obs_raw = self.world.observe(1)
+        self.last_raw_observation = obs_raw
+        self._ee = self.world.ee_position(1, "world")
+        self._ee_velocity = (self._ee - ee_prev) / CONTROL_DT
+        self._puck, self._puck_velocity = self._puck_xy()
+        puck, v = self._puck, self._puck_velocity
+        _, v_full = self.world.puck_state()
+
+        self._contact = self._detect_hit(puck, v, v_prev)
+        first_hit = self._contact and self._hit_step is None
+        hit_before = self._hit_step is not None
+        if first_hit:
+            self._hit_step = self._steps
+            self._puck_at_hit = puck.copy()
+        scored = not self._scored and puck[0] > TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
+        conceded = not self._conceded and puck[0] < -TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
+        self._scored |= scored
+        self._conceded |= conceded
+        far_end_miss = None
+        if (self._hit_step is not None and self._far_end_miss is None and not self._scored
+                and puck[0] >= TABLE.half_length - PUCK.radius - 0.005 and abs(puck[1]) >= TABLE.goal_half_width):
+            far_end_miss = puck.copy()
+            self._far_end_miss = far_end_miss
+
+        worst = self.world.constraint_worst(1)
+        violated = [k for k, value in worst.items() if value > 0.0]
+        self._violated_kinds.update(violated)
+
+        left = (abs(puck[0]) > TABLE.half_length or abs(puck[1]) > TABLE.half_width
+                or float(np.linalg.norm(v_full[:2])) > MAX_PUCK_SPEED)
+        terminated = bool(left or self._task_end(puck, v))
+        truncated = bool(not terminated and self._steps >= self.horizon)
+        last = terminated or truncated
+        success = self._success(puck, v) if last else False
+
+        ctx = StepContext(ee=self._ee[:2], ee_prev=ee_prev[:2], ee_start=self._ee_start[:2],
+                          ee_velocity=self._ee_velocity, puck=puck, puck_prev=puck_prev, puck_velocity=v,
+                          puck_at_hit=self._puck_at_hit, first_hit=first_hit, hit_before=hit_before, last_step=last,
+                          success=success, scored=scored, conceded=conceded, far_end_miss=far_end_miss,
+                          violated=violated)
+        values = compute_features(ctx, self.features)
+        reward = weighted_reward(values, self.coefficients)
+        info: dict[str, Any] = {
+            "reward_features": values,
+            "penalty": {"kinds": violated, "points": float(sum(KIND_POINTS[k] for k in violated)),
+                        "episode_points": float(sum(KIND_POINTS[k] for k in self._violated_kinds))},
+            "constraint_worst": worst,
+            "hit": first_hit,
+            "contact": self._contact,
+        }
+        if last:
+            info["success"] = bool(success)
+            info["is_success"] = bool(success)
+        return self._observation(obs_raw), reward, terminated, truncated, info
+
+    def _detect_hit(self, puck: np.ndarray, v: np.ndarray, v_prev: np.ndarray) -> bool:
+        """Simulator contact at the end of the step, or a contact that came and went inside it (see HIT_GAP)."""
+        if self.world.puck_mallet_contact(1):
+            return True
+        mallet = self.world.mallet_position(1)[:2]
+        gap = float(np.linalg.norm(mallet - puck)) - PUCK.radius - MALLET.radius
+        return gap < HIT_GAP and float(np.linalg.norm(v - v_prev)) > HIT_DV
+
+    def _observation(self, obs_raw: np.ndarray) -> np.ndarray:
+        if self.observation_kind == "challenge":
+            sp = self.observation_space
+            return np.clip(obs_raw, sp.low, sp.high)
+        ee_robot = self.world.ee_position(1, "robot")
+        weights = np.array([self.coefficients[k] for k in self.features]) if self.observe_weights else None
+        return self._layout.build(obs_raw, ee_robot, self._ee_velocity, self._contact, weights)
+
+    # ------------------------------------------------------------------------------------------------ task rules
+    @property
+    def hit_step(self) -> int | None:
+        """The step of the episode's first hit (None before it)."""
+        return self._hit_step
+
+    def _task_end(self, puck: np.ndarray, v: np.ndarray) -> bool:
+        raise NotImplementedError
+
+    def _success(self, puck: np.ndarray, v: np.ndarray) -> bool:
+        raise NotImplementedError
