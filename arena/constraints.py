@@ -125,11 +125,13 @@ class ConstraintList:
     def worst_by_kind(self, q: np.ndarray, dq: np.ndarray) -> dict[str, float]:
         """The largest component of each kind (> 0 = violated), with one forward-kinematics pass."""
         self.kin.set_state(q)
+        xpos = self.kin.data.xpos
+        x, y, z = xpos[self.kin.ee_id]
         out = {
-            "joint_pos": float(np.max(np.abs(q) - self.q_bound)),
-            "joint_vel": float(np.max(np.abs(dq) - self.v_bound)),
-            "ee": float(np.max(self.ee_from_position(self.kin.data.xpos[self.kin.ee_id], self.z_band))),
+            "joint_pos": float((np.abs(q) - self.q_bound).max()),
+            "joint_vel": float((np.abs(dq) - self.v_bound).max()),
+            "ee": float(max(EE_X_LOWER - x, abs(y) - EE_Y_BOUND, self.z_band[0] - z, z - self.z_band[1])),
         }
         if self.kin.link_ids:
-            out["link"] = float(np.max(LINK_MIN_HEIGHT - self.kin.data.xpos[self.kin.link_ids, 2]))
+            out["link"] = float(LINK_MIN_HEIGHT - min(xpos[b, 2] for b in self.kin.link_ids))
         return out

@@ -96,6 +96,10 @@ def expected_shape(order: int | None, n: int) -> tuple[int, ...]:
 def validate_action(action: np.ndarray, order: int | None, n: int) -> np.ndarray:
     """Return the action as a float array, or raise ValueError naming the expected shape or the bad values."""
     shape = expected_shape(order, n)
+    if isinstance(action, np.ndarray) and action.dtype == np.float64 and action.shape == shape:
+        if not np.isfinite(action).all():
+            raise ValueError("action contains NaN or infinite values")
+        return action
     try:
         arr = np.asarray(action, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -114,19 +118,22 @@ def interpolate(action: np.ndarray, order: int | None, start: SegmentState) -> t
     if order is None:
         return action[:, 0].copy(), action[:, 1].copy(), action[:, 2].copy()
     if order == 1:
-        boundary = np.stack([p0, action])
+        rows = (p0, action)
     elif order == 2:
         # The reference drops the start velocity when the target is (almost) where the segment starts.
         v = np.zeros_like(v0) if np.linalg.norm(action - p0) < 1e-3 else v0
-        boundary = np.stack([p0, v, action])
+        rows = (p0, v, action)
     elif order in (3, -1):
-        boundary = np.stack([p0, v0, action[0], action[1]])
+        rows = (p0, v0, action[0], action[1])
     elif order == 4:
-        boundary = np.stack([p0, v0, a0, action[0], action[1]])
+        rows = (p0, v0, a0, action[0], action[1])
     elif order == 5:
-        boundary = np.stack([p0, v0, a0, action[0], action[1], action[2]])
+        rows = (p0, v0, a0, action[0], action[1], action[2])
     else:
         raise ValueError(f"unknown interpolation order {order!r}")
+    boundary = np.empty((len(rows), p0.shape[0]))
+    for i, row in enumerate(rows):
+        boundary[i] = row
     samples = _SEGMENT_MAPS[order] @ boundary
     return samples[:SUBSTEPS], samples[SUBSTEPS:2 * SUBSTEPS], samples[2 * SUBSTEPS:]
 
@@ -142,13 +149,15 @@ def apply_safety_limiter(pos: np.ndarray, vel: np.ndarray, prev_cmd: np.ndarray,
     low, high = spec.joint_pos_limit
     vlim = spec.joint_vel_limit[1]
     k = SAFETY_LIMITER_GAIN
+    # At least v_lim / k inside the limits, the velocity window is the full [-v_lim, v_lim]; there a sample is
+    # untouched if its velocity and its rate from the previous sample are within v_lim.
+    centre = 0.5 * (low + high)
+    inner_half_width = 0.5 * (high - low) - vlim / k
     q_prev = np.empty_like(pos)
     q_prev[0] = prev_cmd
     q_prev[1:] = pos[:-1]
-    v_min = np.maximum(np.minimum(k * (low - q_prev), vlim), -vlim)
-    v_max = np.maximum(np.minimum(k * (high - q_prev), vlim), -vlim)
-    rate = (pos - q_prev) * (1.0 / SIM_DT)
-    if ((vel >= v_min) & (vel <= v_max) & (rate >= v_min) & (rate <= v_max)).all():
+    if (np.abs(q_prev - centre) <= inner_half_width).all() and (
+            np.maximum(np.abs(vel), np.abs(pos - q_prev) * (1.0 / SIM_DT)) <= vlim).all():
         return pos, vel
     q_c = np.empty_like(pos)
     dq_c = np.empty_like(vel)
@@ -195,7 +204,7 @@ class JointController:
         q_c, dq_c = apply_safety_limiter(pos, vel, self.prev_cmd, self.spec)
         self.prev_cmd = q_c[-1].copy()
         self.last_q_c = self.prev_cmd
-        dyn = self.dynamics
-        dyn.set_state(q, dq)
-        feed_forward = acc @ dyn.mass_matrix() + dyn.bias()  # M is symmetric: (M acc_i)^T = acc_i^T M
-        return self.spec.kp * q_c + self.spec.kd * dq_c + feed_forward
+        self.dynamics.set_state(q, dq)
+        mass, bias = self.dynamics.dynamics_terms()
+        # rows: Kp q_c + Kd dq_c + M acc + c (M is symmetric, so acc_i^T M = (M acc_i)^T)
+        return self.spec.kp * q_c + self.spec.kd * dq_c + acc @ mass + bias

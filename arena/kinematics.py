@@ -34,13 +34,15 @@ class RobotModel:
         self._jacp = np.zeros((3, self.model.nv))
         self._jacr = np.zeros((3, self.model.nv))
         self._mass = np.zeros((self.model.nv, self.model.nv))
+        self._bias = np.zeros(self.model.nv)
         self._q_cached: np.ndarray | None = None
 
     def set_state(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
         """Write q (and dq) and run forward kinematics (skipped if q is unchanged); later queries read this state."""
         if dq is not None:
             self.data.qvel[:] = dq
-        if self._q_cached is not None and np.array_equal(q, self._q_cached):
+        cached = self._q_cached
+        if cached is not None and (cached == q).all():
             return
         self.data.qpos[:] = q
         self._q_cached = np.array(q, dtype=float)
@@ -71,6 +73,16 @@ class RobotModel:
         mujoco.mj_crb(self.model, self.data)
         mujoco.mj_fullM(self.model, self.data, self._mass)
         return self._mass.copy()
+
+    def dynamics_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """M(q) and the bias c(q, dq) (+ g(q) if the model has gravity) in one pass; internal buffers, read-only."""
+        m, d = self.model, self.data
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_crb(m, d)
+        mujoco.mj_fullM(m, d, self._mass)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_rne(m, d, 0, self._bias)
+        return self._mass, self._bias
 
     def bias(self) -> np.ndarray:
         """Velocity- and gravity-dependent joint torques c(q, dq) + g(q) (gravity only if the model has it)."""

@@ -10,8 +10,8 @@ at (+1.51, 0, -0.1) turned by pi. Every agent observes in its own base frame.
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -32,24 +32,21 @@ class InvalidAction(ValueError):  # noqa: N818 (a public name other modules use)
         self.robot_id = robot_id
 
 
-def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wrap to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-@dataclass(frozen=True)
 class Frame:
     """A robot's base frame in the world: p_robot = R^T (p_world - origin) with R a rotation about z."""
 
-    robot_id: int
-
-    @property
-    def sign(self) -> float:
-        return 1.0 if self.robot_id == 1 else -1.0
-
-    @property
-    def origin(self) -> np.ndarray:
-        return np.array([-self.sign * BASE_X, 0.0, BASE_Z])
+    def __init__(self, robot_id: int) -> None:
+        if robot_id not in (1, 2):
+            raise ValueError(f"robot_id must be 1 or 2, got {robot_id}")
+        self.robot_id = robot_id
+        #: +1 for robot 1 (identity rotation), -1 for robot 2 (turned by pi about z)
+        self.sign = 1.0 if robot_id == 1 else -1.0
+        self.origin = np.array([-self.sign * BASE_X, 0.0, BASE_Z])
 
     def matrix(self) -> np.ndarray:
         """The 4 x 4 base frame (``env_info['robot']['base_frame']``)."""
@@ -59,21 +56,23 @@ class Frame:
         return T
 
     def point_to_robot(self, p_world: np.ndarray) -> np.ndarray:
-        out = np.asarray(p_world, dtype=float) - self.origin[: len(p_world)]
+        out = np.array(p_world, dtype=float)
+        out -= self.origin[: len(out)]
         out[:2] *= self.sign
         return out
 
     def point_to_world(self, p_robot: np.ndarray) -> np.ndarray:
-        out = np.asarray(p_robot, dtype=float).copy()
+        out = np.array(p_robot, dtype=float)
         out[:2] *= self.sign
-        return out + self.origin[: len(out)]
+        out += self.origin[: len(out)]
+        return out
 
     def yaw_to_robot(self, yaw: float) -> float:
-        return float(wrap_angle(yaw if self.robot_id == 1 else yaw + np.pi))
+        return wrap_angle(yaw if self.robot_id == 1 else yaw + math.pi)
 
     def velocity_to_robot(self, v_world: np.ndarray) -> np.ndarray:
         """(vx, vy, omega) world -> robot frame (a rotation about z keeps omega)."""
-        out = np.asarray(v_world, dtype=float).copy()
+        out = np.array(v_world, dtype=float)
         out[:2] *= self.sign
         return out
 
@@ -152,6 +151,7 @@ class AirHockeyWorld:
                                       if m.body_gravcomp[b] > 0 and m.body_mass[b] > 0.5])
         self._nominal_link_mass = m.body_mass[self._link_bodies].copy()
         self._nominal_link_inertia = m.body_inertia[self._link_bodies].copy()
+        self._obs_len = 6 + 2 * n + (3 if n_robots == 2 and self.spec.kind == "iiwa14" else 0)
         self.steps = 0
         self.reset()
 
@@ -212,9 +212,9 @@ class AirHockeyWorld:
     # ------------------------------------------------------------------------------------------------ step
     def _level_targets(self, r: _Robot) -> np.ndarray:
         """Universal-joint angles that make the mallet axis vertical, given the rod (striker link) orientation."""
-        R = self.data.xmat[r.ee_body].reshape(3, 3)
-        down = -R[2]  # world -z expressed in the striker-link frame
-        return np.array([np.arctan2(down[0], down[2]), -np.arcsin(np.clip(down[1], -1.0, 1.0))])
+        # world -z expressed in the striker-link frame is minus the third row of the link's rotation matrix
+        _, _, _, _, _, _, r20, r21, r22 = self.data.xmat[r.ee_body]
+        return np.array([math.atan2(-r20, -r22), -math.asin(max(-1.0, min(1.0, -r21)))])
 
     def _update_level_targets(self) -> None:
         for r in self.robots:
@@ -279,7 +279,10 @@ class AirHockeyWorld:
         # Weights of the 20 recorded velocities by age (0 = newest = v(t0 + 19 ms)); the oldest, v(t0), was already
         # filtered in at the end of the previous control step, and v(t0 + 20 ms) is read from qvel directly.
         ages = np.arange(SUBSTEPS)
-        self._age_weights = np.where(ages < SUBSTEPS - 1, a * b ** (ages + 1.0), 0.0)
+        age_weights = np.where(ages < SUBSTEPS - 1, a * b ** (ages + 1.0), 0.0)
+        # One row per cursor position of the circular history buffer: the weight of each slot.
+        slots = np.arange(SUBSTEPS)
+        self._slot_weights = np.stack([age_weights[(c - slots) % SUBSTEPS] for c in range(SUBSTEPS)])
         self._decay20 = b**SUBSTEPS
 
     def _run_substeps(self, base: np.ndarray) -> None:
@@ -299,9 +302,7 @@ class AirHockeyWorld:
             mujoco.mj_initCtrlHistory(m, d, k, times, tl[k][:, None])
         mujoco.mj_step(m, d, SUBSTEPS)
         # dq_f <- b^20 dq_f + sum_i a b^(20-i) v(t0 + i ms), i = 1..20, exactly the 1 kHz filter.
-        cursor = int(d.history[self._vel_cursor_idx])
-        slots = np.arange(SUBSTEPS)
-        weights = self._age_weights[(cursor - slots) % SUBSTEPS]
+        weights = self._slot_weights[int(d.history[self._vel_cursor_idx])]
         recorded = d.history[self._vel_hist_idx] @ weights
         dq = self._filter_a * d.qvel[self._arm_dofs] + recorded
         n = self.spec.n_joints
@@ -371,15 +372,25 @@ class AirHockeyWorld:
     def true_observation(self, robot_id: int) -> np.ndarray:
         """The observation without realism perturbations (spec §3 layout, own frame)."""
         r = self.robots[robot_id - 1]
-        pos, vel = self.puck_state()
-        puck = r.frame.point_to_robot(pos[:2])
-        parts = [puck, [r.frame.yaw_to_robot(pos[2])], r.frame.velocity_to_robot(vel),
-                 self.data.qpos[r.qpos_idx], r.dq_filtered]
-        if self.n_robots == 2 and self.spec.kind == "iiwa14":
+        n = self.spec.n_joints
+        d = self.data
+        obs = np.empty(self._obs_len)
+        sign = r.frame.sign
+        x, y, yaw = d.qpos[self.puck_qpos]
+        vx, vy, omega = d.qvel[self.puck_dof]
+        obs[0] = sign * x + BASE_X  # robot 1: x + 1.51; robot 2: 1.51 - x
+        obs[1] = sign * y
+        obs[2] = wrap_angle(yaw if sign > 0 else yaw + math.pi)
+        obs[3], obs[4], obs[5] = sign * vx, sign * vy, omega
+        obs[6:6 + n] = d.qpos[r.qpos_idx]
+        obs[6 + n:6 + 2 * n] = r.dq_filtered
+        if self._obs_len > 6 + 2 * n:
+            # The opponent's EE in its own frame (x, y, z) is (3.02 - x, -y, z) in ours: the frames are turned by pi.
             other = self.robots[2 - robot_id]
-            p_world = other.frame.point_to_world(other.kinematics.ee_position(self.data.qpos[other.qpos_idx]))
-            parts.append(r.frame.point_to_robot(p_world))
-        return np.concatenate(parts)
+            other.kinematics.set_state(d.qpos[other.qpos_idx])
+            ox, oy, oz = other.kinematics.data.xpos[other.kinematics.ee_id]
+            obs[6 + 2 * n:] = (2 * BASE_X - ox, -oy, oz)
+        return obs
 
     def observe(self, robot_id: int) -> np.ndarray:
         """The observation an agent sees: own frame, with the realism profile's noise and delay.
