@@ -1,0 +1,84 @@
+"""AgentProcess with real child processes: a good agent works, and each faulty agent becomes its AgentFault."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from tournament.isolation import AgentFault, AgentProcess
+
+OBS = np.zeros(12)
+NO_ROBOT = {"robot": None, "expected_shape": (2, 3)}
+
+
+def _gone(pid: int) -> bool:
+    """True once ``pid`` is no process at all (reaped, not a zombie)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def test_good_agent_with_env_info() -> None:
+    with AgentProcess("faulty_agents:good", {"robot": "planar3", "robot_id": 2, "kwargs": {"value": 0.25}},
+                      timeout_s=5.0) as agent:
+        pid = agent.pid
+        assert agent.expected_shape == (2, 3)
+        agent.reset()
+        action, seconds = agent.draw_action(OBS)
+        assert action.shape == (2, 3) and np.all(action == 0.25)
+        assert 0.0 <= seconds < 0.5
+    assert agent.pid is None and _gone(pid)
+
+
+@pytest.mark.parametrize(("factory", "kind", "text"), [
+    ("faulty_agents:raises", "exception", "ZeroDivisionError"),
+    ("faulty_agents:sleeps", "timeout", "within 0.5 s"),
+    ("faulty_agents:returns_nan", "invalid_action", "NaN"),
+    ("faulty_agents:wrong_shape", "invalid_action", "shape (7,)"),
+    ("faulty_agents:exits", "died", "exit code 17"),
+])
+def test_faulty_agent(factory: str, kind: str, text: str) -> None:
+    agent = AgentProcess(factory, NO_ROBOT, timeout_s=0.5).start()
+    pid = agent.pid
+    agent.reset()
+    t0 = time.monotonic()
+    with pytest.raises(AgentFault) as info:
+        agent.draw_action(OBS)
+    assert time.monotonic() - t0 < 3.0
+    assert info.value.kind == kind
+    assert text in info.value.message
+    # The fault already reaped the child; later calls say it is gone, and close is harmless.
+    assert _gone(pid)
+    with pytest.raises(AgentFault, match="died"):
+        agent.draw_action(OBS)
+    agent.close()
+
+
+@pytest.mark.parametrize(("factory", "text"), [("faulty_agents:fails_to_build", "cannot build this agent"),
+                                               ("faulty_agents:no_such_factory", "AttributeError"),
+                                               ("no_such_module_xyz:agent", "ModuleNotFoundError")])
+def test_build_failure(factory: str, text: str) -> None:
+    agent = AgentProcess(factory, NO_ROBOT)
+    with pytest.raises(AgentFault) as info:
+        agent.start()
+    assert info.value.kind == "build"
+    assert text in info.value.message
+    assert agent.pid is None
+
+
+def test_keyboard_interrupt_cleans_up(monkeypatch: pytest.MonkeyPatch) -> None:
+    agent = AgentProcess("faulty_agents:good", NO_ROBOT).start()
+    pid = agent.pid
+
+    def interrupted(timeout: float) -> bool:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(agent._conn, "poll", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        agent.draw_action(OBS)
+    assert agent.pid is None and _gone(pid)
