@@ -1,0 +1,303 @@
+"""ATACOM (acting on the tangent space of the constraint manifold) as the shared low-level controller.
+
+The policy's action a in [-1, 1]^m' is a coordinate in an orthonormal basis of the tangent space of the constraint
+manifold {k_tilde(s) + mu = 0, l(s) = 0}; the controller maps it to a joint acceleration (or velocity) that keeps every
+constraint row satisfied, integrates that exactly over the 20 ms control step and returns the (2, n) [q; dq] command
+for the arena's cubic interpolation (order 3). See docs/atacom.md and /work/shared/spec/atacom.md for the formulas.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from arena.kinematics import RobotModel
+from arena.specs import CONTROL_DT, robot_spec
+
+from agent.atacom.config import AtacomConfig, load_atacom_config
+from agent.atacom.rows import ConstraintRows, RowSet
+
+#: exponent cap for the exp / soft_corner slack (exp(50) is far beyond 1/tol for any sane tol)
+_MAX_EXPONENT = 50.0
+
+
+@dataclass
+class StepInfo:
+    """The quantities of one ATACOM solve; the tests and benchmarks inspect them."""
+
+    #: stacked constraint values: viability rows, velocity rows (inequalities), then equalities
+    c_tilde: np.ndarray
+    mu: np.ndarray
+    residual: np.ndarray
+    psi: np.ndarray
+    J_u: np.ndarray
+    #: orthonormal tangent basis ((m + K) x m'), aligned to T0 unless basis smoothing is off
+    B: np.ndarray
+    u_aux: np.ndarray
+    u_tan: np.ndarray
+    #: tangent scale in [0, 1] that keeps u_aux + s u_tan inside the action box
+    scale: float
+    #: normalised joint command in [-1, 1]^n
+    u: np.ndarray
+    #: joint acceleration (acceleration level) or joint velocity (velocity level) after the safety bounds
+    command: np.ndarray
+    rank: int
+
+
+def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
+    """alpha(mu) of the slack dynamics mu_dot = alpha(mu) u_mu: ~0 at mu = 0, increasing, within [tol, 1/tol]."""
+    tol, beta = cfg.slack_tol, cfg.slack_beta
+    if cfg.slack_type == "linear":
+        alpha = beta * mu
+    else:
+        e = np.exp(np.minimum(beta * mu, _MAX_EXPONENT))
+        if cfg.slack_type == "exp":
+            alpha = cfg.slack_vs * (e - 1.0)
+        else:  # soft_corner: 1 / max(exp(-beta mu), tol) - 1
+            alpha = np.minimum(e, 1.0 / tol) - 1.0
+    return np.clip(alpha, tol, 1.0 / tol)
+
+
+def tangent_scale(u_aux: np.ndarray, u_tan: np.ndarray) -> float:
+    """Largest s in [0, 1] with u_aux + s u_tan inside [-1, 1]^m (0 when u_aux alone is outside)."""
+    moving = np.abs(u_tan) > 1e-12
+    if not moving.any():
+        return 1.0
+    ua, ut = u_aux[moving], u_tan[moving]
+    s = np.maximum((1.0 - ua) / ut, (-1.0 - ua) / ut)
+    return float(np.clip(s.min(), 0.0, 1.0))
+
+
+class AtacomController:
+    """Safe low-level controller for one robot ('iiwa14' or 'planar3').
+
+    ``action_dim`` = number of joints minus the number of equality rows (iiwa: 7 with the height band, 6 with the
+    height equality; planar: 3 / 2). Each action entry is in [-1, 1]; far from all constraints the action is close
+    to a normalised joint acceleration, a_i ~ ddq_i / a_bar_i (velocity level: dq_i / v_bar_i).
+    """
+
+    def __init__(self, robot: str = "iiwa14", cfg: AtacomConfig | None = None) -> None:
+        self.cfg = cfg if cfg is not None else load_atacom_config()
+        self.spec = robot_spec(robot)
+        self.robot = robot
+        self.dt = CONTROL_DT
+        self.kin = RobotModel(robot, gravity=False)
+        self.rows = ConstraintRows(self.kin, self.cfg)
+        self.n = self.spec.n_joints
+        self.acceleration_level = self.cfg.level == "acceleration"
+        self.acc_bar = self.cfg.acc_scale * self.spec.joint_acc_limit[1]
+        self.vel_bar = self.rows.v_bar
+        #: G's diagonal: what one unit of u means for the joints
+        self.gain = self.acc_bar if self.acceleration_level else self.vel_bar
+        self.n_slack = self.rows.n_inequality + self.rows.n_velocity
+        self.n_equality = len(self.rows.equality_names)
+        self.action_dim = self.n - self.n_equality
+        self.q_low = self.rows.q_center - self.rows.q_half
+        self.q_high = self.rows.q_center + self.rows.q_half
+        width = self.n + self.n_slack
+        self._T0 = np.zeros((width, self.action_dim))
+        self._T0[: self.action_dim, : self.action_dim] = np.eye(self.action_dim)
+        self._J_u = np.zeros((self.n_slack + self.n_equality, width))
+        self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
+        self.warnings: dict[str, int] = {"nonfinite_action": 0, "clipped_action": 0, "nonfinite_observation": 0,
+                                         "resync": 0, "tangent_scaled": 0, "rank_deficient": 0,
+                                         "nonfinite_command": 0}
+        self._q = self.spec.q0.copy()
+        self._dq = np.zeros(self.n)
+        self._a_f = np.zeros(self.action_dim)
+        self._started = False
+        self.last_info: StepInfo | None = None
+
+    # ------------------------------------------------------------------------------------------ episode
+    def reset(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
+        """Start an episode from the observed state: the integrated command restarts there, the filter at 0."""
+        q = np.asarray(q, dtype=float)
+        dq = np.zeros(self.n) if dq is None else np.asarray(dq, dtype=float)
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            raise ValueError("reset needs a finite joint state")
+        self._q, self._dq = q.copy(), dq.copy()
+        self._a_f = np.zeros(self.action_dim)
+        self._started = True
+
+    @property
+    def command_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The controller's own (q, dq) from which the next step integrates (pass it to project_* for skills)."""
+        return self._q.copy(), self._dq.copy()
+
+    def step(self, action: np.ndarray, q_obs: np.ndarray, dq_obs: np.ndarray) -> np.ndarray:
+        """One 20 ms control step: the (2, n) [q; dq] command at the end of the step for interpolation order 3."""
+        a = self._sanitize_action(action)
+        q_obs = np.asarray(q_obs, dtype=float)
+        dq_obs = np.asarray(dq_obs, dtype=float)
+        observed_ok = np.isfinite(q_obs).all() and np.isfinite(dq_obs).all()
+        if not observed_ok:
+            self.warnings["nonfinite_observation"] += 1
+        if not self._started:
+            if not observed_ok:
+                raise ValueError("the first step needs a finite observation (or call reset first)")
+            self.reset(q_obs, dq_obs)
+        elif observed_ok and np.max(np.abs(self._q - q_obs)) > self.cfg.resync_threshold:
+            # the arm does not follow the integrated command (contact, saturation): restart from what it does
+            self._q, self._dq = q_obs.copy(), dq_obs.copy()
+            self.warnings["resync"] += 1
+        rho = self.cfg.action_smoothing
+        self._a_f = (1.0 - rho) * self._a_f + rho * a
+        info = self.solve(self._q, self._dq, self._a_f)
+        q_next, dq_next = self._integrate(self._q, self._dq, info.command)
+        if not (np.isfinite(q_next).all() and np.isfinite(dq_next).all()):
+            # never hand NaN to the physics: hold the last command at rest
+            self.warnings["nonfinite_command"] += 1
+            q_next, dq_next = self._q.copy(), np.zeros(self.n)
+        self._q, self._dq = q_next, dq_next
+        self.last_info = info
+        return np.stack([q_next, dq_next])
+
+    def _sanitize_action(self, action: np.ndarray) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=float).reshape(self.action_dim)
+        except (TypeError, ValueError):
+            raise ValueError(f"the action must have {self.action_dim} numbers, got {np.shape(action)}") from None
+        if not np.isfinite(a).all():
+            self.warnings["nonfinite_action"] += 1
+            return np.zeros(self.action_dim)
+        if np.abs(a).max(initial=0.0) > 1.0:
+            self.warnings["clipped_action"] += 1
+            a = np.clip(a, -1.0, 1.0)
+        return a
+
+    def _integrate(self, q: np.ndarray, dq: np.ndarray, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dt = self.dt
+        if self.acceleration_level:
+            # exact for a constant acceleration over the step (ATACOM's zero-order hold)
+            return q + dq * dt + 0.5 * command * dt * dt, dq + command * dt
+        return q + command * dt, command.copy()
+
+    # ------------------------------------------------------------------------------------------ the method
+    def solve(self, q: np.ndarray, dq: np.ndarray, action: np.ndarray) -> StepInfo:
+        """ATACOM at the state (q, dq) for an action in [-1, 1]^m' (no integration, no controller state change)."""
+        rs = self.rows.evaluate(q, dq)
+        c_tilde, psi, JG, n_ineq = self._stack_rows(rs, dq)
+        cfg = self.cfg
+        mu = np.maximum(-c_tilde[:n_ineq], cfg.slack_tol)
+        residual = c_tilde.copy()
+        residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
+        if cfg.drift_clipping:
+            psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
+        J_u = self._J_u
+        J_u[:, : self.n] = JG
+        J_u[self._slack_diag] = slack_gain(mu, cfg)
+        rhs = -psi - cfg.error_gain * residual
+        u_drift = np.zeros(self.n)
+        if cfg.drift_compensation == "enforced":
+            # cancel the drift through the joints alone, then let the slack-augmented solve contract the residual
+            u_drift = np.linalg.lstsq(JG, -psi, rcond=None)[0]
+            rhs = -cfg.error_gain * residual - (psi + JG @ u_drift)
+        w, N, rank = self._least_norm_and_null_space(J_u, rhs)
+        B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
+        u_aux = w[: self.n] + u_drift
+        u_tan = B[: self.n] @ action
+        scale = tangent_scale(u_aux, u_tan)
+        u = np.clip(u_aux + scale * u_tan, -1.0, 1.0)
+        command = self._safety_bounds(q, dq, self.gain * u)
+        return StepInfo(c_tilde, mu, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank)
+
+    def _stack_rows(self, rs: RowSet, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Constraint values c_tilde, drift psi and J_G = dc/du of all rows (inequalities first)."""
+        pos, eq = rs.inequality, rs.equality
+        parts_c, parts_psi, parts_JG = [], [], []
+        for rows in (pos, eq):
+            Jdq = rows.J @ dq
+            if self.acceleration_level:
+                # viability rows k_tilde = zeta k + J dq; d/dt = (zeta J dq + J_dot dq) + J ddq
+                parts_c.append(rows.zeta * rows.k + Jdq)
+                parts_psi.append(rows.zeta * Jdq + rows.b)
+            else:
+                parts_c.append(rows.k)
+                parts_psi.append(np.zeros_like(rows.k))
+            parts_JG.append(rows.J * self.gain)
+            if rows is pos and self.acceleration_level:
+                # joint velocity rows: relative degree 1, used directly
+                parts_c.append(rs.vel_k)
+                parts_psi.append(np.zeros(self.n))
+                parts_JG.append(np.diag(rs.vel_grad * self.gain))
+        n_ineq = self.n_slack
+        return np.concatenate(parts_c), np.concatenate(parts_psi), np.vstack(parts_JG), n_ineq
+
+    def _least_norm_and_null_space(self, J_u: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """Least-norm solution of J_u w = rhs and an orthonormal null-space basis, from one full QR of J_u^T."""
+        rows = J_u.shape[0]
+        Q, R = np.linalg.qr(J_u.T, mode="complete")
+        diag = np.abs(np.diag(R))
+        rank = int(np.sum(diag > np.abs(J_u).max() * np.finfo(float).eps * max(J_u.shape)))
+        if rank == rows:
+            # J_u^T = Q1 R1  =>  w = Q1 R1^-T rhs is the least-norm solution
+            w = Q[:, :rows] @ np.linalg.solve(R[:rows].T, rhs)
+            return w, Q[:, rows:], rank
+        # rank loss (only possible through equality rows): SVD least squares, and the whole null space
+        self.warnings["rank_deficient"] += 1
+        _, sv, Vt = np.linalg.svd(J_u)
+        rank = int(np.sum(sv > sv[0] * 1e-10))
+        w = np.linalg.lstsq(J_u, rhs, rcond=1e-10)[0]
+        return w, Vt[rank:].T, rank
+
+    def _align(self, N: np.ndarray) -> np.ndarray:
+        """Procrustes step: the orthonormal basis of span(N) closest to T0 = [I; 0] (continuous in N)."""
+        U, _, Vt = np.linalg.svd(N.T @ self._T0, full_matrices=False)
+        return N @ (U @ Vt)
+
+    def _safety_bounds(self, q: np.ndarray, dq: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """Last net: per-joint bounds from soft joint limits (ROS scheme); ATACOM keeps them inactive normally."""
+        kp = self.cfg.safety_kp
+        v_lo = np.clip(-kp * (q - self.q_low), -self.vel_bar, self.vel_bar)
+        v_hi = np.clip(-kp * (q - self.q_high), -self.vel_bar, self.vel_bar)
+        if not self.acceleration_level:
+            return np.clip(command, v_lo, v_hi)
+        kv = self.cfg.safety_kv
+        a_lo = np.clip(-kv * (dq - v_lo), -self.acc_bar, self.acc_bar)
+        a_hi = np.clip(-kv * (dq - v_hi), -self.acc_bar, self.acc_bar)
+        return np.clip(command, a_lo, a_hi)
+
+    # ------------------------------------------------------------------------------------------ skills
+    def project_joint_acceleration(self, q: np.ndarray, dq: np.ndarray, ddq_desired: np.ndarray) -> np.ndarray:
+        """The action whose safe command at (q, dq) is nearest (least squares) to a desired joint acceleration."""
+        ddq_desired = np.asarray(ddq_desired, dtype=float)
+        if self.acceleration_level:
+            u_desired = ddq_desired / self.acc_bar
+        else:
+            u_desired = (np.asarray(dq, dtype=float) + ddq_desired * self.dt) / self.vel_bar
+        return self._project_u(q, dq, u_desired)
+
+    def project_ee_velocity(self, q: np.ndarray, dq: np.ndarray, v_xy_desired: np.ndarray) -> np.ndarray:
+        """The action that best reaches a desired planar EE velocity (robot frame, m/s) at the table height.
+
+        Resolved-rate: dq_d = J^+ [v_x, v_y, k_h (h - z)] + (I - J^+ J) k_p (q0 - q) (posture term against elbow and
+        wrist drift), reached with the time constant ``ee_velocity_time_constant``, then projected like
+        :meth:`project_joint_acceleration`.
+        """
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        v_xy = np.asarray(v_xy_desired, dtype=float).reshape(2)
+        if not (np.isfinite(v_xy).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
+            self.warnings["nonfinite_action"] += 1
+            return np.zeros(self.action_dim)
+        pos, jac, _ = self.rows.cartesian(q, dq)
+        J = jac[0]
+        v = np.array([v_xy[0], v_xy[1], self.cfg.height_gain * (self.rows.height - pos[0, 2])])
+        J_pinv = np.linalg.pinv(J, rcond=1e-4)
+        posture = (np.eye(self.n) - J_pinv @ J) @ (self.cfg.posture_gain * (self.spec.q0 - q))
+        dq_desired = J_pinv @ v + posture
+        if self.acceleration_level:
+            return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar))
+        return self._project_u(q, dq, dq_desired / self.vel_bar)
+
+    def _project_u(self, q: np.ndarray, dq: np.ndarray, u_desired: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        if not (np.isfinite(u_desired).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
+            self.warnings["nonfinite_action"] += 1
+            return np.zeros(self.action_dim)
+        info = self.solve(q, dq, np.zeros(self.action_dim))
+        B_u = info.B[: self.n]
+        action = np.linalg.lstsq(B_u, u_desired - info.u_aux, rcond=None)[0]
+        return np.clip(action, -1.0, 1.0)

@@ -1,0 +1,150 @@
+"""The constraint rows ATACOM keeps the robot inside, with their Jacobians and curvature terms.
+
+Two kinds of rows, all normalised so that slack and tolerance act on comparable units:
+
+* position rows k(q) <= 0 (joint positions, EE x / y / height, elbow and wrist height) with J = dk/dq and the
+  curvature term b = J_dot(q, dq) dq (so that d2k/dt2 = J ddq + b); at acceleration level they become viability rows;
+* velocity rows h(dq) <= 0 (joint velocities, acceleration level only), with dh/ddq.
+
+Cartesian rows are in metres of the robot frame; joint rows are quadratic, ((q - c) / delta)^2 - 1, dimensionless.
+The kinematics come from one :class:`arena.kinematics.RobotModel` whose ``MjData`` is reused for every call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from arena.constraints import EE_X_LOWER, EE_Y_BOUND, LIMIT_FRACTION, LINK_MIN_HEIGHT
+from arena.kinematics import RobotModel
+
+from agent.atacom.config import AtacomConfig
+
+
+@dataclass
+class PositionRows:
+    """Values k, Jacobians J (rows x n), curvature b = J_dot dq and viability gains zeta of the position rows."""
+
+    k: np.ndarray
+    J: np.ndarray
+    b: np.ndarray
+    zeta: np.ndarray
+    names: list[str]
+
+
+@dataclass
+class RowSet:
+    """Everything one ATACOM step needs from the constraints at a state."""
+
+    inequality: PositionRows
+    #: equality rows (EE height when height_mode = 'equality'); empty otherwise
+    equality: PositionRows
+    #: joint velocity rows h(dq) = (dq / v_bar)^2 - 1 and their diagonal dh/ddq
+    vel_k: np.ndarray
+    vel_grad: np.ndarray
+
+
+class ConstraintRows:
+    """Evaluates the configured rows of one robot kind at (q, dq)."""
+
+    def __init__(self, kinematics: RobotModel, cfg: AtacomConfig) -> None:
+        self.kin = kinematics
+        self.cfg = cfg
+        spec = kinematics.spec
+        self.n = spec.n_joints
+        lo, hi = spec.joint_pos_limit
+        self.q_center = 0.5 * (lo + hi)
+        self.q_half = LIMIT_FRACTION * 0.5 * (hi - lo) - cfg.joint_pos_margin
+        self.v_bar = cfg.vel_fraction * LIMIT_FRACTION * spec.joint_vel_limit[1]
+        self.height = spec.ee_desired_height
+        self.x_lower = EE_X_LOWER + cfg.ee_margin
+        self.y_bound = EE_Y_BOUND - cfg.ee_margin
+        self.link_min = LINK_MIN_HEIGHT + cfg.link_margin
+        self.n_links = len(kinematics.link_ids)
+        model = kinematics.model
+        self._jac = np.zeros((3, model.nv))
+        self._jac_dot = np.zeros((3, model.nv))
+        # bodies whose position, Jacobian and J_dot dq are needed: the EE first, then the links
+        self.body_ids = [kinematics.ee_id, *kinematics.link_ids]
+        names = [f"joint_pos_{i + 1}" for i in range(self.n)] + ["ee_x_lower"]
+        if cfg.ee_x_upper is not None:
+            names.append("ee_x_upper")
+        names += ["ee_y_lower", "ee_y_upper"]
+        if cfg.height_mode == "band":
+            names += ["ee_z_lower", "ee_z_upper"]
+        names += [f"link_z_{b}" for b in spec.link_bodies]
+        self.inequality_names = names
+        self.equality_names = ["ee_z"] if cfg.height_mode == "equality" else []
+        zeta = [cfg.zeta_joint] * self.n + [cfg.zeta_ee] * (3 + (cfg.ee_x_upper is not None))
+        if cfg.height_mode == "band":
+            zeta += [cfg.zeta_height] * 2
+        zeta += [cfg.zeta_link] * self.n_links
+        self.zeta = np.array(zeta)
+        self.zeta_eq = np.array([cfg.zeta_height] * len(self.equality_names))
+
+    @property
+    def n_inequality(self) -> int:
+        return len(self.inequality_names)
+
+    @property
+    def n_velocity(self) -> int:
+        return self.n if self.cfg.level == "acceleration" else 0
+
+    def cartesian(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions (B, 3), position Jacobians (B, 3, n) and bias accelerations J_dot dq (B, 3) of the bodies."""
+        m, d = self.kin.model, self.kin.data
+        d.qpos[:] = q
+        d.qvel[:] = dq
+        # the arena's cache would skip kinematics for an unchanged q; we write qpos ourselves, so forget it
+        self.kin._q_cached = None
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        nb = len(self.body_ids)
+        pos = d.xpos[self.body_ids].copy()
+        jac = np.empty((nb, 3, self.n))
+        acc = np.empty((nb, 3))
+        for i, body in enumerate(self.body_ids):
+            mujoco.mj_jacBody(m, d, self._jac, None, body)
+            mujoco.mj_jacDot(m, d, self._jac_dot, None, pos[i], body)
+            jac[i] = self._jac[:, : self.n]
+            acc[i] = self._jac_dot[:, : self.n] @ dq
+        return pos, jac, acc
+
+    def evaluate(self, q: np.ndarray, dq: np.ndarray) -> RowSet:
+        """All rows at (q, dq)."""
+        n = self.n
+        pos, jac, acc = self.cartesian(q, dq)
+        x = (q - self.q_center) / self.q_half
+        k = [x * x - 1.0]
+        J = [np.diag(2.0 * x / self.q_half)]
+        b = [2.0 * (dq / self.q_half) ** 2]
+        p, Jp, ap = pos[0], jac[0], acc[0]
+        # each Cartesian row is sign * (coordinate) + offset
+        rows = [(-1.0, 0, self.x_lower)]
+        if self.cfg.ee_x_upper is not None:
+            rows.append((1.0, 0, -self.cfg.ee_x_upper))
+        rows += [(-1.0, 1, -self.y_bound), (1.0, 1, -self.y_bound)]
+        if self.cfg.height_mode == "band":
+            rows += [(-1.0, 2, self.height - self.cfg.height_band), (1.0, 2, -self.height - self.cfg.height_band)]
+        sign = np.array([r[0] for r in rows])
+        axis = [r[1] for r in rows]
+        offset = np.array([r[2] for r in rows])
+        k.append(sign * p[axis] + offset)
+        J.append(sign[:, None] * Jp[axis])
+        b.append(sign * ap[axis])
+        if self.n_links:
+            k.append(self.link_min - pos[1:, 2])
+            J.append(-jac[1:, 2])
+            b.append(-acc[1:, 2])
+        inequality = PositionRows(np.concatenate(k), np.vstack(J), np.concatenate(b), self.zeta,
+                                  self.inequality_names)
+        if self.equality_names:
+            equality = PositionRows(np.array([p[2] - self.height]), Jp[2:3].copy(), ap[2:3].copy(), self.zeta_eq,
+                                    self.equality_names)
+        else:
+            equality = PositionRows(np.zeros(0), np.zeros((0, n)), np.zeros(0), self.zeta_eq, [])
+        vel = dq / self.v_bar
+        return RowSet(inequality, equality, vel * vel - 1.0, 2.0 * vel / self.v_bar)
