@@ -115,6 +115,11 @@ class PenaltyAccount:
         return points
 
     @property
+    def open_kinds(self) -> list[str]:
+        """Kinds violated so far in the open episode (block)."""
+        return sorted(self._violated)
+
+    @property
     def open_steps(self) -> int:
         """Steps recorded since the last closed episode."""
         return self._steps_in_episode

@@ -1,0 +1,279 @@
+"""A match between two agents on the two-robot scene, refereed by the challenge's tournament rules (spec §7, §4).
+
+:class:`Referee` holds the rules and nothing else: given the world-frame puck state after each control step it
+says what happened (goal, fault, stuck puck, puck off the table) and keeps the score, the faults and the fault
+timer. :func:`play_match` runs the game: it steps the world, asks each player for its command (in its own frame),
+enforces the 20 ms rule, keeps each agent's penalty points per 500-step block, applies the referee's resets and
+writes an event log. Players are anything with ``reset()`` and ``act(obs) -> (action, seconds)``; an in-process
+challenge-style agent is wrapped by :class:`LocalPlayer`, a process-isolated one comes from
+``tournament.isolation``.
+
+Forfeit rule (documented in docs/tournament.md): an agent that raises, hangs past the hard timeout, dies, or
+returns a non-finite or wrongly shaped command loses the game at once. The game ends there; the forfeiting agent
+is scored 0 and the opponent max(3, its goals so far), and ``forfeit`` names the agent.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from arena.penalties import MATCH_BLOCK_STEPS, MATCH_PENALTY_LIMIT, PenaltyAccount
+from arena.realism import RealismProfile
+from arena.render import Recorder
+from arena.specs import CONTROL_DT, MALLET, PUCK, TABLE
+from arena.world import AirHockeyWorld, InvalidAction
+
+DEFAULT_MATCH_STEPS = 45_000
+FAULT_TIME_S = 15.0
+FAULT_MIN_ABS_X = 0.15
+FAULTS_PER_POINT = 3
+STUCK_ABS_X = 0.15
+STUCK_ABS_VX = 0.025
+MAX_PUCK_SPEED = 100.0
+STEP_TIME_LIMIT_S = 0.02
+#: serve area (world x on the serving side, |y|): spec §7
+SERVE_X = (0.2, 0.7)
+SERVE_Y = TABLE.half_width - PUCK.radius - 2 * MALLET.radius  # 0.39105
+FORFEIT_MIN_GOALS = 3
+
+
+class Player(Protocol):
+    """What a match needs from an agent."""
+
+    def reset(self) -> None: ...
+
+    def act(self, observation: np.ndarray) -> tuple[np.ndarray, float]: ...
+
+
+class AgentError(RuntimeError):
+    """An agent failed during a match (raised, hung, died or returned a bad command)."""
+
+    def __init__(self, agent: int, kind: str, message: str) -> None:
+        super().__init__(f"agent {agent} {kind}: {message}")
+        self.agent = agent
+        self.kind = kind
+
+
+class LocalPlayer:
+    """A challenge-style agent (``reset()``, ``draw_action(obs)``) run in this process, timed per step."""
+
+    def __init__(self, agent: object) -> None:
+        self.agent = agent
+
+    def reset(self) -> None:
+        self.agent.reset()
+
+    def act(self, observation: np.ndarray) -> tuple[np.ndarray, float]:
+        start = time.perf_counter()
+        action = self.agent.draw_action(observation)
+        return np.asarray(action, dtype=float), time.perf_counter() - start
+
+
+@dataclass
+class RefereeEvent:
+    kind: str  # 'goal', 'fault', 'fault_point', 'stuck', 'out', 'serve'
+    side: int  # the agent concerned (1 or 2): scorer, faulting side, serving side
+    detail: str = ""
+
+
+class Referee:
+    """The tournament rules on the world-frame puck state, one control step at a time."""
+
+    def __init__(self) -> None:
+        self.score = [0, 0]
+        self.faults = [0, 0]
+        self.fault_timer = 0.0
+        self._side = 0.0
+
+    def serve(self, side: int, rng: np.random.Generator) -> tuple[float, float]:
+        """A serve position (world x, y) on agent ``side``'s half; restarts the fault timer."""
+        x = rng.uniform(*SERVE_X) * (-1.0 if side == 1 else 1.0)
+        y = rng.uniform(-SERVE_Y, SERVE_Y)
+        self.fault_timer = 0.0
+        self._side = np.sign(x)
+        return x, y
+
+    def observe(self, position: np.ndarray, velocity: np.ndarray) -> RefereeEvent | None:
+        """Judge one control step; returns the event that ends the rally (the caller re-serves), or None."""
+        x, y = position[0], position[1]
+        vx = velocity[0]
+        if x > TABLE.half_length and abs(y) <= TABLE.goal_half_width:
+            self.score[0] += 1
+            return RefereeEvent("goal", 1)
+        if x < -TABLE.half_length and abs(y) <= TABLE.goal_half_width:
+            self.score[1] += 1
+            return RefereeEvent("goal", 2)
+        if (abs(x) > TABLE.half_length + 0.05 or abs(y) > TABLE.half_width + 0.05
+                or np.linalg.norm(velocity[:2]) > MAX_PUCK_SPEED):
+            return RefereeEvent("out", 0, f"x={x:.3f} y={y:.3f}")
+        side = np.sign(x)
+        if side != self._side:
+            self._side = side
+            self.fault_timer = 0.0
+        self.fault_timer += CONTROL_DT
+        if self.fault_timer > FAULT_TIME_S + 1e-9 and abs(x) >= FAULT_MIN_ABS_X:
+            owner = 1 if x < 0 else 2
+            self.faults[owner - 1] += 1
+            if self.faults[owner - 1] % FAULTS_PER_POINT == 0:
+                self.score[2 - owner] += 1
+                return RefereeEvent("fault_point", owner, f"fault {self.faults[owner - 1]}")
+            return RefereeEvent("fault", owner, f"fault {self.faults[owner - 1]}")
+        if abs(x) < STUCK_ABS_X and abs(vx) < STUCK_ABS_VX:
+            return RefereeEvent("stuck", 0)
+        return None
+
+    def next_serve_side(self, event: RefereeEvent, current: int) -> int:
+        """Who serves after an event: the conceding side after a goal, the other side after a fault."""
+        if event.kind == "goal":
+            return 2 if event.side == 1 else 1
+        if event.kind in ("fault", "fault_point"):
+            return 2 if event.side == 1 else 1
+        return current
+
+    @property
+    def goals(self) -> list[int]:
+        """Goals scored on the table, without the points from the opponent's faults."""
+        return [self.score[0] - self.faults[1] // FAULTS_PER_POINT, self.score[1] - self.faults[0] // FAULTS_PER_POINT]
+
+
+def decide_result(score: list[int], penalties: list[float]) -> str:
+    """'home' (agent 1), 'away' (agent 2) or 'draw': a win needs the higher score and penalty <= 135."""
+    if score[0] > score[1] and penalties[0] <= MATCH_PENALTY_LIMIT:
+        return "home"
+    if score[1] > score[0] and penalties[1] <= MATCH_PENALTY_LIMIT:
+        return "away"
+    return "draw"
+
+
+@dataclass
+class MatchResult:
+    score: list[int]
+    goals: list[int]
+    faults: list[int]
+    penalty_points: list[float]
+    result: str
+    steps: int
+    forfeit: int | None = None
+    forfeit_reason: str = ""
+    overruns: list[int] = field(default_factory=lambda: [0, 0])
+    violations: list[dict] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)
+    wall_s: float = 0.0
+    recording: np.ndarray | None = None
+
+    def summary(self) -> dict:
+        """JSON-ready form without the recording."""
+        return {k: v for k, v in self.__dict__.items() if k != "recording"}
+
+
+def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS, seed: int = 0,
+               realism: str | RealismProfile = "ideal", record: bool = False,
+               interpolation_orders: tuple[int | None, int | None] = (3, 3),
+               on_step: Callable[[int], None] | None = None) -> MatchResult:
+    """Play one game of ``steps`` control steps between two players (agent 1 at -x, agent 2 at +x)."""
+    if steps <= 0:
+        raise ValueError(f"steps must be positive, got {steps}")
+    rng = np.random.default_rng(seed)
+    world = AirHockeyWorld("iiwa14", 2, interpolation_orders=interpolation_orders, realism=realism,
+                           seed=int(rng.integers(2**31)))
+    referee = Referee()
+    accounts = [PenaltyAccount(), PenaltyAccount()]
+    events: list[dict] = []
+    overruns = [0, 0]
+    recorder = Recorder() if record else None
+    started = time.perf_counter()
+    serve_side = 1 if rng.random() < 0.5 else 2
+    last_actions: list[np.ndarray | None] = [None, None]
+    step_seconds = [0.0, 0.0]
+
+    def restart(side: int, step: int) -> None:
+        x, y = referee.serve(side, rng)
+        world.reset(puck_position=(x, y))
+        for i, player in enumerate(players):
+            try:
+                player.reset()
+            except Exception as exc:  # noqa: BLE001 - any agent failure is a forfeit
+                raise AgentError(i + 1, "exception", f"reset: {exc}") from exc
+        last_actions[0] = last_actions[1] = None
+        events.append({"step": step, "kind": "serve", "side": side, "puck": [round(x, 4), round(y, 4)]})
+
+    forfeit: int | None = None
+    reason = ""
+    step = 0
+    try:
+        restart(serve_side, 0)
+        for step in range(steps):
+            actions = []
+            for i, player in enumerate(players):
+                obs = world.observe(i + 1)
+                try:
+                    action, seconds = player.act(obs)
+                except AgentError:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
+                    kind = getattr(exc, "kind", "exception")
+                    raise AgentError(i + 1, kind, str(exc)) from exc
+                if seconds > STEP_TIME_LIMIT_S and last_actions[i] is not None:
+                    # The 20 ms rule: the previous command again, with its velocity row zeroed (still charged).
+                    overruns[i] += 1
+                    action = last_actions[i].copy()
+                    if action.ndim == 2 and action.shape[0] >= 2:
+                        action[1:] = 0.0
+                    events.append({"step": step, "kind": "overrun", "agent": i + 1, "ms": round(seconds * 1e3, 2)})
+                actions.append(action)
+                step_seconds[i] = seconds
+            try:
+                world.step(actions)
+            except InvalidAction as exc:
+                raise AgentError(exc.robot_id, "invalid_action", str(exc)) from exc
+            last_actions = [np.array(a, dtype=float) for a in actions]
+            for i in range(2):
+                accounts[i].record_step(world.constraint_worst(i + 1), step_seconds[i])
+                if accounts[i].open_steps >= MATCH_BLOCK_STEPS:
+                    _close_block(accounts[i], i + 1, step, events)
+            if recorder is not None:
+                recorder.capture(world.data)
+            if on_step is not None:
+                on_step(step)
+            pos, vel = world.puck_state()
+            event = referee.observe(pos, vel)
+            if event is not None:
+                events.append({"step": step, "kind": event.kind, "side": event.side, "detail": event.detail,
+                               "score": list(referee.score)})
+                serve_side = referee.next_serve_side(event, serve_side)
+                restart(serve_side, step + 1)
+        step = steps
+    except AgentError as exc:
+        forfeit, reason = exc.agent, f"{exc.kind}: {exc}"
+        events.append({"step": step, "kind": "forfeit", "agent": forfeit, "reason": reason})
+    for i in range(2):
+        if accounts[i].open_steps:
+            _close_block(accounts[i], i + 1, step, events)
+    penalties = [a.total_points for a in accounts]
+    score, goals = list(referee.score), referee.goals
+    if forfeit is None:
+        result = decide_result(score, penalties)
+    else:
+        winner = 2 if forfeit == 1 else 1
+        score[forfeit - 1] = 0
+        score[winner - 1] = max(FORFEIT_MIN_GOALS, score[winner - 1])
+        result = "home" if winner == 1 else "away"
+    return MatchResult(
+        score=score, goals=goals, faults=list(referee.faults), penalty_points=penalties, result=result,
+        steps=step, forfeit=forfeit, forfeit_reason=reason, overruns=overruns,
+        violations=[a.report()["kinds"] for a in accounts], events=events,
+        wall_s=time.perf_counter() - started,
+        recording=recorder.as_array() if recorder is not None else None,
+    )
+
+
+def _close_block(account: PenaltyAccount, agent: int, step: int, events: list[dict]) -> None:
+    kinds = account.open_kinds
+    points = account.end_episode()
+    if points > 0:
+        events.append({"step": step, "kind": "penalty", "agent": agent, "points": points, "kinds": kinds})
