@@ -40,6 +40,9 @@ MAX_PUCK_SPEED = 100.0
 #: (centre distance minus both radii) and its velocity changed by more than HIT_DV
 HIT_GAP = 0.01
 HIT_DV = 0.1
+#: puck-centre x at which it touches the opponent's end rim, and how far back a bounce inside one step may leave it
+FAR_RIM_X = TABLE.half_length - PUCK.radius - 0.005
+FAR_RIM_BOUNCE_ZONE = 0.12
 
 
 class TaskEnv(gym.Env):
@@ -207,10 +210,14 @@ class TaskEnv(gym.Env):
         self._scored |= scored
         self._conceded |= conceded
         far_end_miss = None
-        if (self._hit_step is not None and self._far_end_miss is None and not self._scored
-                and puck[0] >= TABLE.half_length - PUCK.radius - 0.005 and abs(puck[1]) >= TABLE.goal_half_width):
-            far_end_miss = puck.copy()
-            self._far_end_miss = far_end_miss
+        if self._hit_step is not None and self._far_end_miss is None and not self._scored:
+            # the puck touches the opponent's end rim: seen at the rim, or bounced back inside this step
+            at_rim = puck[0] >= FAR_RIM_X
+            bounced = v_prev[0] > 0.0 >= v[0] and puck[0] > FAR_RIM_X - FAR_RIM_BOUNCE_ZONE
+            if (at_rim or bounced) and abs(puck[1]) >= TABLE.goal_half_width - PUCK.radius:
+                # the point on the rim line where it hit (Eq. 5.6 measures from there to the goal centre)
+                far_end_miss = np.array([TABLE.half_length, puck[1]])
+                self._far_end_miss = far_end_miss
 
         worst = self.world.constraint_worst(1)
         violated = [k for k, value in worst.items() if value > 0.0]

@@ -2,8 +2,8 @@
 
 Robot 2's end-effector follows x = 0.65 + 0.05 sin 2t, y = 0.16 cos t at height 0.1645 in its own frame, with t
 advancing 0.06 rad per step. Joint targets come from damped-least-squares inverse kinematics on the position,
-warm-started from the previous solution (a few iterations per step); the velocity is the finite difference. The
-command is sent as an order-3 (2, n) [q; dq] segment.
+warm-started from the previous solution (a few iterations per step); the velocity is the finite difference
+(rate-limited to 90 % of the velocity limits). The command is sent as an order-3 (2, n) [q; dq] segment.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ class ScriptedHitOpponent:
         lim = self.spec.joint_pos_limit
         # keep the IK inside the constraint band (0.95 of the limits) so the target itself is admissible
         self._q_low, self._q_high = 0.9 * lim[0], 0.9 * lim[1]
+        self._dq_max = 0.9 * self.spec.joint_vel_limit[1]
         self.reset()
 
     def reset(self) -> None:
@@ -56,6 +57,10 @@ class ScriptedHitOpponent:
         """Advance t by one step and return the (2, n) order-3 command."""
         self.t += self.T_STEP
         q_new = self.solve(self.target(self.t), self.q)
-        dq = (q_new - self.q) / CONTROL_DT
+        # rate-limit the joint target to 90 % of the velocity limits: the first targets after a reset are up to
+        # 0.16 m away from q0's EE, and a raw finite difference there would command several times the limits
+        step = np.clip(q_new - self.q, -self._dq_max * CONTROL_DT, self._dq_max * CONTROL_DT)
+        q_new = self.q + step
+        dq = step / CONTROL_DT
         self.q = q_new
         return np.stack([q_new, dq])

@@ -14,7 +14,7 @@ Features (values as documented in docs/tasks.md):
 - ``counter_hit``: 100 + 50 ||v_puck||^3 on the step of the first hit (Eq. 5.5).
 - ``counter_goal``: +2000 on the step the puck enters the opponent's goal after our hit.
 - ``counter_miss``: -100 ||P_puck - P_goal|| when the puck, after our hit, first reaches the opponent's end rim
-  outside the goal mouth (Eq. 5.6; P_goal = (0.974, 0)).
+  outside the goal mouth (Eq. 5.6); P_puck = (0.974, y) is the rim point it hit, P_goal = (0.974, 0).
 - ``counter_conceded``: -100 on the step the puck enters our goal.
 - ``ee_progress``: before the first hit, the EE displacement along the unit vector from the episode's initial EE
   position to the puck, over v_max * dt (§5.4.4).
