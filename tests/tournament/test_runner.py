@@ -1,0 +1,219 @@
+"""The tournament runner: inline and parallel play, errors, worker death, faulty agents, and SIGKILL + resume.
+
+The game functions here are test doubles for the match (``arena.match`` is not used): ``fake_game`` derives a
+deterministic score from the game's seed; ``agent_game`` really runs both agents through
+:class:`tournament.isolation.AgentProcess` for a few steps and turns their faults into forfeits, as the real game
+function does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tournament.isolation import AgentFault, AgentProcess
+from tournament.results import GameResult, decide_result, forfeit_result
+from tournament.runner import TournamentError, run_tournament
+from tournament.schedule import GameSpec
+from tournament.storage import ResultsDB, ResultsDBError
+
+HERE = Path(__file__).resolve().parent
+NAMES = ["ann", "bob", "cy", "dee", "eve"]
+
+
+def fake_game(spec: GameSpec) -> GameResult:
+    """A deterministic stand-in for a match: the score and penalties follow from the seed alone."""
+    log = spec.options.get("log")
+    if log:
+        with open(log, "a") as f:
+            f.write(f"{spec.index}\n")
+    time.sleep(spec.options.get("sleep_s", 0.0))
+    marker = spec.options.get("fail_marker")
+    if marker and spec.index == spec.options.get("fail_index") and os.path.exists(marker):
+        raise RuntimeError(f"game {spec.index} broke")
+    if spec.index == spec.options.get("exit_index"):
+        os._exit(9)
+    rng = np.random.default_rng(spec.seed)
+    hg, ag = (int(x) for x in rng.integers(0, 4, size=2))
+    hp, ap = (float(x) for x in np.round(rng.uniform(0.0, 150.0, size=2), 1))
+    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=hg, away_goals=ag,
+                      home_penalty=hp, away_penalty=ap, result=decide_result(hg, ag, hp, ap),
+                      events=[{"type": "goal", "side": "home"}] * hg + [{"type": "goal", "side": "away"}] * ag)
+
+
+def agent_game(spec: GameSpec) -> GameResult:
+    """Both agents in their own processes for ``spec.steps`` actions; any fault forfeits (both: a 0-0 draw)."""
+    factories = spec.options["agents"]
+    agents: dict[str, AgentProcess] = {}
+    faults: dict[str, AgentFault] = {}
+    try:
+        for rid, name in enumerate((spec.home, spec.away), start=1):
+            agent = AgentProcess(factories[name], {"robot": None, "robot_id": rid, "expected_shape": (2, 3)},
+                                 timeout_s=spec.options.get("timeout_s", 1.0))
+            agents[name] = agent
+            try:
+                agent.start().reset()
+            except AgentFault as fault:
+                faults[name] = fault
+        for _ in range(spec.steps):
+            if faults:
+                break
+            for name, agent in agents.items():
+                try:
+                    agent.draw_action(np.zeros(12))
+                except AgentFault as fault:
+                    faults[name] = fault
+    finally:
+        for agent in agents.values():
+            agent.close()
+    if faults:
+        reason = "; ".join(f"{name}: {fault}" for name, fault in faults.items())
+        return forfeit_result(spec.index, spec.home, spec.away, list(faults), reason.splitlines()[0])
+    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=1, away_goals=1,
+                      home_penalty=0.0, away_penalty=0.0, result="draw")
+
+
+def comparable(results: list[GameResult]) -> list[GameResult]:
+    """Results without their wall-clock time, which no two runs share."""
+    return [dataclasses.replace(r, wall_s=0.0) for r in results]
+
+
+def test_inline_and_parallel_give_the_same_results(tmp_path: Path) -> None:
+    tid, inline = run_tournament(NAMES, fake_game, tmp_path / "a.db", steps=100, seed=5, progress=False)
+    _, parallel = run_tournament(NAMES, fake_game, tmp_path / "b.db", steps=100, seed=5, workers=2, progress=False)
+    assert len(inline) == 20 and [r.index for r in inline] == list(range(20))
+    assert comparable(inline) == comparable(parallel)
+    assert len({(r.home, r.away) for r in inline}) == 20
+    with ResultsDB(tmp_path / "a.db") as db:
+        assert db.results(tid) == inline
+        assert db.tournament(tid).config["participants"] == NAMES
+    _, other_seed = run_tournament(NAMES, fake_game, tmp_path / "a.db", steps=100, seed=6, progress=False)
+    assert comparable(other_seed) != comparable(inline)
+
+
+def test_game_error_is_recorded_and_resume_retries_it(tmp_path: Path) -> None:
+    marker = tmp_path / "broken"
+    marker.touch()
+    options = {"fail_marker": str(marker), "fail_index": 3}
+    db_path = tmp_path / "r.db"
+    tid, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, progress=False, options=options)
+    assert [r.index for r in results] == [0, 1, 2, 4, 5]
+    with ResultsDB(db_path) as db:
+        assert db.errors(tid) == {3: "RuntimeError: game 3 broke"}
+    marker.unlink()
+    tid2, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, resume=True, progress=False,
+                                   options=options)
+    assert tid2 == tid and [r.index for r in results] == list(range(6))
+
+
+def test_dead_worker_costs_only_its_game(tmp_path: Path) -> None:
+    db_path = tmp_path / "w.db"
+    tid, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, workers=2, progress=False,
+                                  options={"exit_index": 2})
+    assert [r.index for r in results] == [0, 1, 3, 4, 5]
+    with ResultsDB(db_path) as db:
+        assert db.errors(tid) == {2: "the game's worker process died"}
+
+
+def test_resume_checks(tmp_path: Path) -> None:
+    db_path = tmp_path / "c.db"
+    with pytest.raises(TournamentError, match="nothing to resume"):
+        run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, progress=False)
+    with pytest.raises(TournamentError, match="participants differ"):
+        run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    with pytest.raises(TournamentError, match="seed, steps differ"):
+        run_tournament(NAMES[:2], fake_game, db_path, steps=11, seed=2, resume=True, progress=False)
+    with pytest.raises(TournamentError, match="game_fn differ"):
+        run_tournament(NAMES[:2], agent_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    # Resuming a complete tournament plays nothing and returns its results.
+    _, results = run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    assert len(results) == 2
+    bad = tmp_path / "bad.db"
+    bad.write_text("not a database")
+    with pytest.raises(ResultsDBError, match="not an SQLite database"):
+        run_tournament(NAMES[:2], fake_game, bad, steps=10, seed=1, progress=False)
+    assert bad.read_text() == "not a database"
+
+
+def test_faulty_agents_forfeit_and_the_rest_completes(tmp_path: Path) -> None:
+    agents = {"good1": "faulty_agents:good", "good2": "faulty_agents:good", "raises": "faulty_agents:raises",
+              "sleeps": "faulty_agents:sleeps", "nan": "faulty_agents:returns_nan", "exits": "faulty_agents:exits"}
+    names = list(agents)
+    db_path = tmp_path / "f.db"
+    tid, results = run_tournament(names, agent_game, db_path, steps=3, seed=0, workers=2, progress=False,
+                                  options={"agents": agents, "timeout_s": 0.5})
+    assert len(results) == 30
+    with ResultsDB(db_path) as db:
+        assert db.errors(tid) == {}
+    from tournament.standings import compute_standings
+
+    rows = {r.agent: r for r in compute_standings(results, blocks_per_game=1)}
+    for bad in ("raises", "sleeps", "nan", "exits"):
+        assert rows[bad].forfeits == rows[bad].played == 10
+    assert rows["good1"].forfeits == rows["good2"].forfeits == 0
+    by_pair = {(r.home, r.away): r for r in results}
+    assert by_pair["good1", "good2"].forfeit is None and by_pair["good1", "good2"].result == "draw"
+    assert by_pair["good1", "raises"].forfeit == "raises" and by_pair["good1", "raises"].away_goals == 0
+    assert "exception" in by_pair["good1", "raises"].forfeit_reason
+    assert "timeout" in by_pair["sleeps", "good2"].forfeit_reason
+    assert "invalid_action" in by_pair["good2", "nan"].forfeit_reason
+    assert "died" in by_pair["exits", "good1"].forfeit_reason
+    assert by_pair["raises", "nan"].forfeit == "both" and by_pair["raises", "nan"].result == "draw"
+    assert rows["good1"].won == rows["good2"].won == 8
+
+
+_CHILD = """
+import sys
+sys.path.insert(0, {here!r})
+from test_runner import NAMES, fake_game
+from tournament.runner import run_tournament
+run_tournament(NAMES, fake_game, {db!r}, steps=100, seed=11, workers=2, progress=False,
+               options={{"sleep_s": 0.15, "log": {log!r}}})
+"""
+
+
+def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
+    db_path, log = tmp_path / "killed.db", tmp_path / "played.log"
+    options = {"sleep_s": 0.15, "log": str(log)}
+    code = _CHILD.format(here=str(HERE), db=str(db_path), log=str(log))
+    proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
+    try:
+        deadline = time.monotonic() + 30.0
+        finished = 0
+        while finished < 6 and time.monotonic() < deadline:
+            time.sleep(0.05)
+            if db_path.exists():
+                try:
+                    with ResultsDB(db_path) as db:
+                        tid = db.latest_tournament()
+                        finished = 0 if tid is None else len(db.finished_indices(tid))
+                except ResultsDBError:
+                    finished = 0
+        assert finished >= 6, "the tournament did not get going"
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, mid-game
+    finally:
+        proc.wait(10)
+    assert proc.returncode == -signal.SIGKILL
+    with ResultsDB(db_path) as db:
+        tid = db.latest_tournament()
+        done_before = db.finished_indices(tid)
+    assert 6 <= len(done_before) < 20, "killed in the middle"
+    log.write_text("")
+    tid2, resumed = run_tournament(NAMES, fake_game, db_path, steps=100, seed=11, workers=2, resume=True,
+                                   progress=False, options=options)
+    assert tid2 == tid
+    replayed = sorted(int(x) for x in log.read_text().split())
+    assert replayed == sorted(set(range(20)) - done_before), "finished games are not played again"
+    _, uninterrupted = run_tournament(NAMES, fake_game, tmp_path / "whole.db", steps=100, seed=11, workers=1,
+                                      progress=False, options=options)
+    assert comparable(resumed) == comparable(uninterrupted)
+    assert len(resumed) == 20
