@@ -130,8 +130,11 @@ class AgentProcess:
         self.info: dict[str, Any] = {}
 
     # ------------------------------------------------------------------------------------------ lifecycle
-    def start(self) -> AgentProcess:
-        """Spawn the child and wait until the agent is built (raises ``AgentFault('build')`` otherwise)."""
+    def start(self, wait: bool = True) -> AgentProcess:
+        """Spawn the child and, with ``wait``, wait until the agent is built (else ``AgentFault('build')``).
+
+        ``start(wait=False)`` then :meth:`wait_ready` lets two agents build at the same time.
+        """
         ctx = mp.get_context("spawn")
         parent_conn, child_conn = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(target=_child_main, args=(child_conn, self.factory, self.request, os.getpid()),
@@ -141,6 +144,12 @@ class AgentProcess:
         finally:
             child_conn.close()
         self._conn = parent_conn
+        return self.wait_ready() if wait else self
+
+    def wait_ready(self) -> AgentProcess:
+        """Wait for the build started by ``start(wait=False)``; raises ``AgentFault('build')`` if it fails."""
+        if self._conn is None:
+            raise AgentFault("build", f"agent {self.factory} was not started")
         status, payload = self._receive(self.build_timeout_s, during="build", fault_kind="build")
         if status != "ok":
             self._fail("build", str(payload))
@@ -192,6 +201,10 @@ class AgentProcess:
         if not np.all(np.isfinite(action)):
             self._fail("invalid_action", "action contains NaN or inf")
         return action, float(seconds)
+
+    def act(self, obs: np.ndarray) -> tuple[np.ndarray, float]:
+        """:meth:`draw_action` under the name ``arena.match``'s ``Player`` protocol uses."""
+        return self.draw_action(obs)
 
     def _call(self, op: str, payload: Any) -> Any:
         if self._conn is None:

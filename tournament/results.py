@@ -5,11 +5,11 @@ most :data:`arena.penalties.MATCH_PENALTY_LIMIT` (135 points = 1.5 x 90 blocks);
 
 Forfeit rule (this project's, applied by the game function through :func:`forfeit_result`): an agent whose process
 fails during a game (fails to build, raises, exceeds the hard time limit, dies, or returns a NaN/inf action or one of
-the wrong shape) loses that game. The score is recorded as 0-3 against it (:data:`FORFEIT_GOALS`), unless the
-opponent was already leading by more than three goals, in which case the goals scored so far are kept. The forfeit
-counts in the agent's ``forfeits`` column. If both agents fail in the same game, it is a 0-0 draw and both forfeits
-are counted (``forfeit`` is then ``"both"`` and the reason names both agents). Penalties accumulated before the
-fault are kept as they were measured.
+the wrong shape) loses that game, however the penalties stand. The forfeiting agent's score is set to 0 and its
+opponent's to max(3, the opponent's score so far) (:data:`FORFEIT_GOALS`), the same rule as ``arena.match``'s. The
+forfeit counts in the agent's ``forfeits`` column. If both agents fail in the same game, it is a 0-0 draw and both
+forfeits are counted (``forfeit`` is then ``"both"`` and the reason names both agents). Penalties accumulated before
+the fault are kept as they were measured.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Any
 
 from arena.penalties import MATCH_PENALTY_LIMIT
 
-#: the margin a forfeit is scored with (the forfeiting side gets 0)
+#: the least score the opponent of a forfeiting agent gets (the forfeiting agent gets 0)
 FORFEIT_GOALS = 3
 #: ``GameResult.forfeit`` when both agents failed in the same game
 BOTH = "both"
@@ -94,14 +94,24 @@ def forfeit_result(index: int, home: str, away: str, failed: str | list[str], re
     if failed_set == {home, away}:
         hg, ag, result, who = 0, 0, "draw", BOTH
     elif home in failed_set:
-        keep = away_goals - home_goals > FORFEIT_GOALS
-        hg, ag = (home_goals, away_goals) if keep else (0, FORFEIT_GOALS)
-        result, who = "away", home
+        hg, ag, result, who = 0, max(FORFEIT_GOALS, away_goals), "away", home
     else:
-        keep = home_goals - away_goals > FORFEIT_GOALS
-        hg, ag = (home_goals, away_goals) if keep else (FORFEIT_GOALS, 0)
-        result, who = "home", away
+        hg, ag, result, who = max(FORFEIT_GOALS, home_goals), 0, "home", away
     events.append({"type": "forfeit", "agent": who, "reason": reason})
     return GameResult(index=index, home=home, away=away, home_goals=hg, away_goals=ag, home_penalty=home_penalty,
                       away_penalty=away_penalty, result=result, forfeit=who, forfeit_reason=reason, events=events,
                       wall_s=wall_s)
+
+
+def result_from_match(index: int, home: str, away: str, match: Any) -> GameResult:
+    """A :class:`GameResult` from an ``arena.match.MatchResult`` (agent 1 = home, agent 2 = away).
+
+    Goals are the match ``score`` (goals on the table plus the points from the opponent's faults), the numbers the
+    result is decided on; a forfeit by agent 1 or 2 is named by its participant.
+    """
+    forfeit = None if match.forfeit is None else (home, away)[int(match.forfeit) - 1]
+    return GameResult(index=index, home=home, away=away, home_goals=int(match.score[0]),
+                      away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
+                      away_penalty=float(match.penalty_points[1]), result=match.result, forfeit=forfeit,
+                      forfeit_reason=match.forfeit_reason or None, events=list(match.events),
+                      wall_s=float(match.wall_s))

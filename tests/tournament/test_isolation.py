@@ -32,7 +32,22 @@ def test_good_agent_with_env_info() -> None:
         action, seconds = agent.draw_action(OBS)
         assert action.shape == (2, 3) and np.all(action == 0.25)
         assert 0.0 <= seconds < 0.5
+        action, _ = agent.act(OBS)  # the arena.match Player protocol
+        assert action.shape == (2, 3)
     assert agent.pid is None and _gone(pid)
+
+
+def test_two_agents_build_concurrently() -> None:
+    agents = [AgentProcess("faulty_agents:good", {"robot": "iiwa14", "robot_id": rid}) for rid in (1, 2)]
+    try:
+        for agent in agents:
+            agent.start(wait=False)
+        for agent in agents:
+            agent.wait_ready()
+            assert agent.draw_action(OBS)[0].shape == (2, 7)
+    finally:
+        for agent in agents:
+            agent.close()
 
 
 @pytest.mark.parametrize(("factory", "kind", "text"), [

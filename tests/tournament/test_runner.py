@@ -58,9 +58,10 @@ def agent_game(spec: GameSpec) -> GameResult:
         for rid, name in enumerate((spec.home, spec.away), start=1):
             agent = AgentProcess(factories[name], {"robot": None, "robot_id": rid, "expected_shape": (2, 3)},
                                  timeout_s=spec.options.get("timeout_s", 1.0))
-            agents[name] = agent
+            agents[name] = agent.start(wait=False)
+        for name, agent in agents.items():
             try:
-                agent.start().reset()
+                agent.wait_ready().reset()
             except AgentFault as fault:
                 faults[name] = fault
         for _ in range(spec.steps):

@@ -9,7 +9,7 @@ import pytest
 from rich.console import Console
 from scipy.optimize import brentq, minimize
 
-from tournament.results import BOTH, GameResult, decide_result, forfeit_result
+from tournament.results import BOTH, GameResult, decide_result, forfeit_result, result_from_match
 from tournament.standings import ELO_SCALE, Z95, bradley_terry, compute_standings, standings_json, standings_table
 
 
@@ -37,12 +37,11 @@ def test_forfeit_rule() -> None:
     assert r.events[-1] == {"type": "forfeit", "agent": "h", "reason": "exception: boom"}
     r = forfeit_result(1, "h", "a", "a", "timeout", home_goals=1, away_goals=0)
     assert (r.home_goals, r.away_goals, r.result, r.forfeit) == (3, 0, "home", "a")
-    # The opponent already leads by more than 3: its goals are kept.
-    r = forfeit_result(2, "h", "a", "h", "died", home_goals=1, away_goals=6, home_penalty=7.0)
-    assert (r.home_goals, r.away_goals, r.result, r.home_penalty) == (1, 6, "away", 7.0)
-    # Leading by exactly 3 is replaced by the 0-3 forfeit score.
+    # The opponent keeps its goals when it has more than 3; the forfeiting side's goals go.
+    r = forfeit_result(2, "h", "a", "h", "died", home_goals=5, away_goals=6, home_penalty=7.0)
+    assert (r.home_goals, r.away_goals, r.result, r.home_penalty) == (0, 6, "away", 7.0)
     r = forfeit_result(3, "h", "a", "a", "died", home_goals=4, away_goals=1)
-    assert (r.home_goals, r.away_goals) == (3, 0)
+    assert (r.home_goals, r.away_goals) == (4, 0)
     r = forfeit_result(4, "h", "a", ["h", "a"], "both died", home_goals=5, away_goals=1)
     assert (r.home_goals, r.away_goals, r.result, r.forfeit) == (0, 0, "draw", BOTH)
     assert r.forfeits_of("h") == r.forfeits_of("a") == 1
@@ -172,3 +171,18 @@ def test_json_and_table() -> None:
     console.print(standings_table(rows))
     text = console.export_text()
     assert "A" in text and "B" in text and "deployable" in text
+
+
+def test_result_from_match() -> None:
+    from arena.match import MatchResult
+
+    match = MatchResult(score=[0, 4], goals=[0, 4], faults=[0, 0], penalty_points=[3.0, 1.5], result="away",
+                        steps=120, forfeit=1, forfeit_reason="timeout: no answer",
+                        events=[{"step": 120, "kind": "forfeit", "agent": 1}], wall_s=2.5)
+    r = result_from_match(7, "red", "blue", match)
+    assert (r.index, r.home, r.away, r.home_goals, r.away_goals, r.result) == (7, "red", "blue", 0, 4, "away")
+    assert (r.home_penalty, r.away_penalty, r.forfeit, r.forfeit_reason) == (3.0, 1.5, "red", "timeout: no answer")
+    assert r.events == match.events and r.wall_s == 2.5
+    match.forfeit, match.forfeit_reason, match.result = None, "", "draw"
+    r = result_from_match(7, "red", "blue", match)
+    assert (r.forfeit, r.forfeit_reason, r.result) == (None, None, "draw")
