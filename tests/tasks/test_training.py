@@ -1,0 +1,64 @@
+"""End to end: a short SAC run on Defend, and the evaluation harness on a few defend episodes."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from arena.evaluation import draw_initial_states, evaluate, wilson_interval
+
+
+@pytest.mark.slow
+def test_sac_smoke_on_defend():
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.monitor import Monitor
+
+    interface = "atacom" if importlib.util.find_spec("agent.atacom") else "joint"
+    env = Monitor(gym.make("AirHockey/Defend-v0", action_interface=interface))
+    model = SAC("MlpPolicy", env, learning_starts=500, batch_size=64, buffer_size=5000, train_freq=4,
+                gradient_steps=1, policy_kwargs={"net_arch": [32, 32]}, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=2000)
+    assert model.num_timesteps == 2000 and len(env.get_episode_rewards()) > 0
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
+
+
+def test_evaluate_hold_agent_on_defend():
+    result = evaluate("arena.evaluation:hold_agent", "defend", episodes=6, robot="iiwa14", seed=3, progress=False)
+    assert result["episodes"] == 6 and 0.0 <= result["success_rate"] <= 1.0
+    assert result["penalty_points"]["total"] == 0.0 and result["deployability"] == "deployable"
+    lo, hi = result["success_ci95"]
+    assert lo <= result["success_rate"] <= hi
+    for key in ("step_ms_median", "step_ms_p99", "step_ms_max"):
+        assert result[key] >= 0.0
+    again = evaluate("arena.evaluation:hold_agent", "defend", episodes=6, robot="iiwa14", seed=3, progress=False)
+    assert again["success_rate"] == result["success_rate"]
+
+
+def test_evaluate_with_two_workers_matches_one():
+    kw = dict(task="defend", episodes=12, robot="planar3", seed=5, progress=False)
+    one = evaluate("arena.evaluation:hold_agent", workers=1, **kw)
+    two = evaluate("arena.evaluation:hold_agent", workers=2, **kw)
+    assert one["success_rate"] == two["success_rate"] and one["mean_episode_steps"] == two["mean_episode_steps"]
+
+
+def test_initial_states_depend_only_on_seed():
+    a = draw_initial_states("defend", "iiwa14", 50, seed=7)
+    assert a == draw_initial_states("defend", "iiwa14", 50, seed=7)
+    assert a != draw_initial_states("defend", "iiwa14", 50, seed=8)
+
+
+def test_evaluate_validation_and_wilson():
+    with pytest.raises(ValueError, match="unknown task"):
+        evaluate("arena.evaluation:hold_agent", "juggle", episodes=1)
+    with pytest.raises(ValueError, match="module:function"):
+        evaluate(lambda info: None, "defend", episodes=1, workers=2)
+    with pytest.raises(ValueError, match="cannot load"):
+        evaluate("arena.evaluation:nope", "defend", episodes=1)
+    lo, hi = wilson_interval(50, 100)
+    assert lo == pytest.approx(0.4038, abs=1e-3) and hi == pytest.approx(0.5962, abs=1e-3)
+    assert wilson_interval(0, 10)[0] == 0.0 and np.isclose(wilson_interval(10, 10)[1], 1.0)
