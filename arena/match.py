@@ -8,9 +8,9 @@ writes an event log. Players are anything with ``reset()`` and ``act(obs) -> (ac
 challenge-style agent is wrapped by :class:`LocalPlayer`, a process-isolated one comes from
 ``tournament.isolation``.
 
-Forfeit rule (documented in docs/tournament.md): an agent that raises, hangs past the hard timeout, dies, or
-returns a non-finite or wrongly shaped command loses the game at once. The game ends there; the forfeiting agent
-is scored 0 and the opponent max(3, its goals so far), and ``forfeit`` names the agent.
+An agent that raises, hangs past its hard timeout, dies, or returns a non-finite or wrongly shaped command ends
+the game at once: ``forfeit`` names it (1 or 2), the result goes to the opponent, and the score stays as it was;
+how a league scores a forfeit is ``tournament.results.forfeit_result``'s business.
 """
 
 from __future__ import annotations
@@ -39,7 +39,6 @@ STEP_TIME_LIMIT_S = 0.02
 #: serve area (world x on the serving side, |y|): spec §7
 SERVE_X = (0.2, 0.7)
 SERVE_Y = TABLE.half_width - PUCK.radius - 2 * MALLET.radius  # 0.39105
-FORFEIT_MIN_GOALS = 3
 
 
 class Player(Protocol):
@@ -217,7 +216,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                     raise
                 except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
                     kind = getattr(exc, "kind", "exception")
-                    raise AgentError(i + 1, kind, str(exc)) from exc
+                    raise AgentError(i + 1, kind, getattr(exc, "message", str(exc))) from exc
                 if seconds > STEP_TIME_LIMIT_S and last_actions[i] is not None:
                     # The 20 ms rule: the previous command again, with its velocity row zeroed (still charged).
                     overruns[i] += 1
@@ -249,7 +248,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                 restart(serve_side, step + 1)
         step = steps
     except AgentError as exc:
-        forfeit, reason = exc.agent, f"{exc.kind}: {exc}"
+        forfeit, reason = exc.agent, str(exc)
         events.append({"step": step, "kind": "forfeit", "agent": forfeit, "reason": reason})
     for i in range(2):
         if accounts[i].open_steps:
@@ -259,10 +258,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     if forfeit is None:
         result = decide_result(score, penalties)
     else:
-        winner = 2 if forfeit == 1 else 1
-        score[forfeit - 1] = 0
-        score[winner - 1] = max(FORFEIT_MIN_GOALS, score[winner - 1])
-        result = "home" if winner == 1 else "away"
+        result = "away" if forfeit == 1 else "home"
     return MatchResult(
         score=score, goals=goals, faults=list(referee.faults), penalty_points=penalties, result=result,
         steps=step, forfeit=forfeit, forfeit_reason=reason, overruns=overruns,

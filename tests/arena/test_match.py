@@ -125,7 +125,7 @@ def test_a_step_over_twenty_milliseconds_repeats_the_last_command_and_is_charged
 def test_a_failing_agent_forfeits(agent, kind):
     result = play_match((LocalPlayer(HoldAgent()), LocalPlayer(agent)), steps=100, seed=0)
     assert result.forfeit == 2 and result.result == "home" and kind in result.forfeit_reason
-    assert result.score == [3, 0] and result.steps == 4
+    assert result.score == [0, 0] and result.steps == 4
 
 
 def test_match_is_reproducible_with_a_seed():

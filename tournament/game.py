@@ -1,0 +1,110 @@
+"""One tournament game: two agent versions, each in its own process, playing :func:`arena.match.play_match`.
+
+:func:`play_game` is the game function the runner calls (top-level, so worker processes can import it). The
+home agent is agent 1 (at -x), the away agent agent 2. Any agent fault (build, exception, hard timeout, death,
+invalid command) ends the game as a forfeit scored by :func:`tournament.results.forfeit_result`.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.versions import AgentVersion, AgentVersionError, resolve_participant
+from arena.match import MatchResult, play_match
+from tournament.isolation import AgentFault, AgentProcess
+from tournament.results import GameResult, forfeit_result
+from tournament.schedule import GameSpec
+
+#: hard limit for one reset/draw_action answer; beyond it the agent's process is killed and the game forfeited
+HARD_TIMEOUT_S = 2.0
+BUILD_TIMEOUT_S = 120.0
+
+
+class ProcessPlayer:
+    """Adapts an :class:`AgentProcess` to the match's player protocol."""
+
+    def __init__(self, process: AgentProcess) -> None:
+        self.process = process
+
+    def reset(self) -> None:
+        self.process.reset()
+
+    def act(self, observation: np.ndarray) -> tuple[np.ndarray, float]:
+        return self.process.draw_action(observation)
+
+
+def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TIMEOUT_S) -> AgentProcess:
+    """Verify the version's checkpoints and start its agent process (raises AgentFault('build') on failure)."""
+    try:
+        version.verify_checkpoints()
+    except AgentVersionError as exc:
+        raise AgentFault("build", str(exc)) from None
+    process = AgentProcess(version.factory, version.isolation_request(robot_id), timeout_s=timeout_s,
+                           build_timeout_s=BUILD_TIMEOUT_S)
+    return process.start()
+
+
+def run_match(home: str, away: str, steps: int, seed: int, realism: str = "ideal", record: bool = False,
+              timeout_s: float = HARD_TIMEOUT_S) -> tuple[MatchResult | None, str | None, str]:
+    """Play home vs away with process isolation. Returns (match result or None, failed side or None, reason).
+
+    A failure to build an agent returns no match result; a fault during play returns the match up to the fault.
+    """
+    versions = [resolve_participant(home), resolve_participant(away)]
+    processes: list[AgentProcess] = []
+    try:
+        for robot_id, version in enumerate(versions, start=1):
+            try:
+                processes.append(start_agent(version, robot_id, timeout_s))
+            except AgentFault as exc:
+                return None, ("home" if robot_id == 1 else "away"), f"{exc.kind}: {exc.message}"
+        players = (ProcessPlayer(processes[0]), ProcessPlayer(processes[1]))
+        result = play_match(players, steps=steps, seed=seed, realism=realism, record=record,
+                            interpolation_orders=(versions[0].interpolation_order, versions[1].interpolation_order))
+        failed = None if result.forfeit is None else ("home" if result.forfeit == 1 else "away")
+        return result, failed, result.forfeit_reason
+    finally:
+        for p in processes:
+            p.close()
+
+
+def play_game(spec: GameSpec) -> GameResult:
+    """The tournament's game function. ``spec.options`` may set 'realism' and 'timeout_s'."""
+    started = time.perf_counter()
+    options: dict[str, Any] = dict(spec.options)
+    match, failed, reason = run_match(spec.home, spec.away, spec.steps, spec.seed,
+                                      realism=options.get("realism", "ideal"),
+                                      timeout_s=float(options.get("timeout_s", HARD_TIMEOUT_S)))
+    wall = time.perf_counter() - started
+    if match is None:
+        name = spec.home if failed == "home" else spec.away
+        return forfeit_result(spec.index, spec.home, spec.away, name, reason, wall_s=wall,
+                              events=[{"step": 0, "kind": "forfeit", "agent": name, "reason": reason}])
+    events = match.events + [{"kind": "summary", "faults": match.faults, "overruns": match.overruns,
+                              "goals": match.goals, "violations": match.violations, "steps": match.steps}]
+    if failed is not None:
+        name = spec.home if failed == "home" else spec.away
+        return forfeit_result(spec.index, spec.home, spec.away, name, reason, home_goals=match.score[0],
+                              away_goals=match.score[1], home_penalty=match.penalty_points[0],
+                              away_penalty=match.penalty_points[1], events=events, wall_s=wall)
+    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=match.score[0],
+                      away_goals=match.score[1], home_penalty=match.penalty_points[0],
+                      away_penalty=match.penalty_points[1], result=match.result, events=events, wall_s=wall,
+                      seed=spec.seed)
+
+
+def save_recording(match: MatchResult, directory: str | Path, meta: dict[str, Any]) -> Path:
+    """Write a match's recorded states and its log to ``directory`` (for ``airhockey replay``)."""
+    import json
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    if match.recording is not None:
+        np.save(directory / "states.npy", match.recording)
+    with open(directory / "match.json", "w") as fh:
+        json.dump({**meta, **match.summary()}, fh, indent=1, default=float)
+    return directory
