@@ -100,6 +100,13 @@ class AtacomController:
         self._T0[: self.action_dim, : self.action_dim] = np.eye(self.action_dim)
         self._J_u = np.zeros((self.n_slack + self.n_equality, width))
         self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
+        # Joint position and velocity rows get a floor on their slack gain: a joint pinned at a limit can still be
+        # moved away by the least-norm solve when the Cartesian rows need it (several pinned joints otherwise leave
+        # too few free ones and the solve saturates); the price is a bounded overshoot that the margin absorbs.
+        floor = np.full(self.n_slack, self.cfg.slack_tol)
+        floor[: self.n] = self.cfg.joint_slack_floor
+        floor[self.rows.n_inequality:] = self.cfg.joint_slack_floor
+        self._slack_floor = floor
         self.warnings: dict[str, int] = {"nonfinite_action": 0, "clipped_action": 0, "nonfinite_observation": 0,
                                          "resync": 0, "tangent_scaled": 0, "rank_deficient": 0,
                                          "nonfinite_command": 0}
@@ -174,19 +181,33 @@ class AtacomController:
         return q + command * dt, command.copy()
 
     # ------------------------------------------------------------------------------------------ the method
-    def solve(self, q: np.ndarray, dq: np.ndarray, action: np.ndarray) -> StepInfo:
-        """ATACOM at the state (q, dq) for an action in [-1, 1]^m' (no integration, no controller state change)."""
+    def solve(self, q: np.ndarray, dq: np.ndarray, action: np.ndarray,
+              intended_u: np.ndarray | None = None) -> StepInfo:
+        """ATACOM at the state (q, dq) for an action in [-1, 1]^m' (no integration, no controller state change).
+
+        ``intended_u``: the normalised joint command the caller means (default: the action itself, as the tangent
+        basis is aligned to T0 = [I; 0]); it decides which rows are receding (see ``release_receding_rows``).
+        """
         rs = self.rows.evaluate(q, dq)
         c_tilde, psi, JG, n_ineq = self._stack_rows(rs, dq)
         cfg = self.cfg
         mu = np.maximum(-c_tilde[:n_ineq], cfg.slack_tol)
         residual = c_tilde.copy()
         residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
+        if cfg.release_receding_rows:
+            # A row near its boundary has a tiny slack gain, which also blocks motion *away* from it (a "sticky"
+            # boundary, spec pitfall 2): a joint at its limit could never leave. Rows that are satisfied and that
+            # the intended command moves away from are decoupled from u for this step.
+            if intended_u is None:
+                intended_u = np.zeros(self.n)
+                intended_u[: self.action_dim] = action
+            receding = (residual[:n_ineq] == 0.0) & (psi[:n_ineq] + JG[:n_ineq] @ intended_u < 0.0)
+            JG[:n_ineq][receding] = 0.0
         if cfg.drift_clipping:
             psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
         J_u = self._J_u
         J_u[:, : self.n] = JG
-        J_u[self._slack_diag] = slack_gain(mu, cfg)
+        J_u[self._slack_diag] = np.maximum(slack_gain(mu, cfg), self._slack_floor)
         rhs = -psi - cfg.error_gain * residual
         u_drift = np.zeros(self.n)
         if cfg.drift_compensation == "enforced":
@@ -297,7 +318,7 @@ class AtacomController:
         if not (np.isfinite(u_desired).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
             self.warnings["nonfinite_action"] += 1
             return np.zeros(self.action_dim)
-        info = self.solve(q, dq, np.zeros(self.action_dim))
+        info = self.solve(q, dq, np.zeros(self.action_dim), intended_u=np.clip(u_desired, -1.0, 1.0))
         B_u = info.B[: self.n]
         action = np.linalg.lstsq(B_u, u_desired - info.u_aux, rcond=None)[0]
         return np.clip(action, -1.0, 1.0)

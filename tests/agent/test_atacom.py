@@ -1,0 +1,287 @@
+"""Tests of the ATACOM controller on the real iiwa14 model (spec atacom.md §5, tests 1-9; timing is a benchmark).
+
+Rollouts here integrate the controller's own command (perfect tracking), so they test the method itself; the arena
+with its PD tracking and filtered velocities is tested in test_atacom_arena.py. All randomness is seeded.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from agent.atacom import AtacomController, AtacomConfig, load_atacom_config
+from arena.constraints import ConstraintList
+from arena.specs import IIWA14, PLANAR3
+
+N = IIWA14.n_joints
+H = IIWA14.ee_desired_height
+#: forward-invariance tolerance on the controller's own (margined) rows: 5 mm or 1e-3 normalised
+TOL_M = 5e-3
+TOL_NORMALISED = 1e-3
+
+
+@pytest.fixture(scope="module")
+def ctrl() -> AtacomController:
+    return AtacomController("iiwa14", load_atacom_config())
+
+
+def ik(ctrl: AtacomController, target: np.ndarray) -> np.ndarray:
+    """A joint configuration with the EE at ``target`` (robot frame), close to q0."""
+    def residual(q: np.ndarray) -> np.ndarray:
+        return np.r_[ctrl.rows.cartesian(q, np.zeros(N))[0][0] - target, 1e-3 * (q - IIWA14.q0)]
+    q = least_squares(residual, IIWA14.q0, xtol=1e-12, ftol=1e-12).x
+    assert np.allclose(ctrl.rows.cartesian(q, np.zeros(N))[0][0], target, atol=1e-5)
+    return q
+
+
+def rollout(ctrl: AtacomController, actions: np.ndarray, q: np.ndarray, dq: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Perfect-tracking rollout: the command is fed back as the observation. Returns the visited (q, dq)."""
+    ctrl.reset(q, dq)
+    qs, dqs = [], []
+    for a in actions:
+        q, dq = ctrl.step(a, q, dq)
+        qs.append(q)
+        dqs.append(dq)
+    return np.array(qs), np.array(dqs)
+
+
+def feasible_states(ctrl: AtacomController, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Moving, feasible states drawn from a random-action rollout that starts at q0."""
+    rng = np.random.default_rng(seed)
+    qs, dqs = rollout(ctrl, rng.uniform(-1, 1, (40 * count, ctrl.action_dim)), IIWA14.q0.copy(), np.zeros(N))
+    picks = rng.choice(len(qs), count, replace=False)
+    return [(qs[i], dqs[i]) for i in picks]
+
+
+def row_violation(ctrl: AtacomController, q: np.ndarray, dq: np.ndarray) -> tuple[float, float]:
+    """Worst position-row value (joint rows normalised, Cartesian rows in metres) and worst velocity row."""
+    rs = ctrl.rows.evaluate(q, dq)
+    k = rs.inequality.k
+    joint_worst = k[:N].max() / TOL_NORMALISED * TOL_M  # put both on the metre scale of TOL_M
+    return max(joint_worst, k[N:].max()), rs.vel_k.max()
+
+
+# ---------------------------------------------------------------------------------------------- config and API
+def test_config_defaults_load_and_validate(tmp_path: Path) -> None:
+    cfg = load_atacom_config(None)
+    assert isinstance(cfg, AtacomConfig) and cfg.level == "acceleration"
+    path = tmp_path / "atacom.yaml"
+    path.write_text("slack_type: linear\nslack_beta: 20\nee_x_upper: null\n")
+    cfg = load_atacom_config(path)
+    assert (cfg.slack_type, cfg.slack_beta, cfg.ee_x_upper) == ("linear", 20.0, None)
+    for text, key in [("zeta_ee: 0\n", "zeta_ee"), ("no_such_key: 1\n", "no_such_key"),
+                      ("drift_clipping: 1\n", "drift_clipping"), ("slack_type: cubic\n", "slack_type"),
+                      ("error_gain: 80\n", "error_gain"), ("acc_scale: fast\n", "acc_scale")]:
+        path.write_text(text)
+        with pytest.raises(ValueError, match=key):
+            load_atacom_config(path)
+
+
+def test_action_sanitising_and_command_shape(ctrl: AtacomController) -> None:
+    c = AtacomController("iiwa14", load_atacom_config())
+    q, dq = IIWA14.q0.copy(), np.zeros(N)
+    c.reset(q, dq)
+    cmd = c.step(np.full(N, np.nan), q, dq)
+    assert cmd.shape == (2, N) and np.isfinite(cmd).all()
+    assert c.warnings["nonfinite_action"] == 1
+    np.testing.assert_allclose(cmd[0], q, atol=1e-3)  # a zero action from rest stays (almost) at rest
+    cmd = c.step(np.full(N, 5.0), *cmd)
+    assert c.warnings["clipped_action"] == 1 and np.isfinite(cmd).all()
+    with pytest.raises(ValueError):
+        c.step(np.zeros(N + 1), q, dq)
+
+
+@pytest.mark.parametrize("level", ["acceleration", "velocity"])
+def test_planar_and_velocity_level_stay_feasible(level: str) -> None:
+    rng = np.random.default_rng(7)
+    for kind, spec in (("planar3", PLANAR3), ("iiwa14", IIWA14)):
+        c = AtacomController(kind, load_atacom_config(level=level))
+        assert c.action_dim == spec.n_joints
+        constraints = ConstraintList(spec, c.kin)
+        q, dq = spec.q0.copy(), np.zeros(spec.n_joints)
+        c.reset(q, dq)
+        for _ in range(300):
+            q, dq = c.step(rng.uniform(-1, 1, c.action_dim), q, dq)
+            worst = constraints.worst_by_kind(q, dq)
+            assert max(worst.values()) <= 0.0, (kind, level, worst)
+
+
+def test_equality_mode_removes_one_dimension() -> None:
+    c = AtacomController("iiwa14", load_atacom_config(height_mode="equality"))
+    assert c.action_dim == N - 1
+    rng = np.random.default_rng(2)
+    qs, dqs = rollout(c, rng.uniform(-1, 1, (300, c.action_dim)), IIWA14.q0.copy(), np.zeros(N))
+    z = np.array([c.rows.cartesian(q, dq)[0][0, 2] for q, dq in zip(qs[::5], dqs[::5])])
+    assert np.abs(z - H).max() < 0.01
+
+
+def test_skill_projections_move_the_right_way(ctrl: AtacomController) -> None:
+    q, dq = ik(ctrl, np.array([0.9, 0.0, H])), np.zeros(N)
+    c = AtacomController("iiwa14", load_atacom_config())
+    c.reset(q, dq)
+    for _ in range(15):
+        a = c.project_ee_velocity(*c.command_state, np.array([0.0, 0.5]))
+        assert np.abs(a).max() <= 1.0
+        q, dq = c.step(a, q, dq)
+    v = c.rows.cartesian(q, dq)[1][0] @ dq
+    assert v[1] > 0.35 and abs(v[0]) < 0.1 and abs(v[2]) < 0.05, v
+    ddq = np.zeros(N)
+    ddq[0] = 3.0
+    a = ctrl.project_joint_acceleration(q, np.zeros(N), ddq)
+    info = ctrl.solve(q, np.zeros(N), a)
+    assert info.command[0] > 1.5 and np.abs(info.command[1:]).max() < 1.5
+
+
+# ---------------------------------------------------------------------------------------------- spec §5
+def test_1_structure(ctrl: AtacomController) -> None:
+    rng = np.random.default_rng(11)
+    K = ctrl.n_slack
+    for q, dq in feasible_states(ctrl, 25, seed=1):
+        info = ctrl.solve(q, dq, rng.uniform(-1, 1, ctrl.action_dim))
+        B = info.B
+        assert B.shape == (N + K, ctrl.action_dim)
+        np.testing.assert_allclose(B.T @ B, np.eye(ctrl.action_dim), atol=1e-10)
+        assert np.abs(info.J_u @ B).max() < 1e-9
+        assert np.linalg.matrix_rank(info.J_u) == K == info.rank
+        assert 0.0 <= info.scale <= 1.0 and np.abs(info.u).max() <= 1.0
+
+
+def test_2_tangent_invariance() -> None:
+    c = AtacomController("iiwa14", load_atacom_config(release_receding_rows=False))
+    eps = 1e-6
+    worst = 0.0
+    for q, dq in feasible_states(c, 10, seed=2):
+        info = c.solve(q, dq, np.zeros(N))
+        alpha = np.diag(info.J_u[:, N:])
+        for j in range(c.action_dim):
+            b_u, b_mu = info.B[:N, j], info.B[N:, j]
+            # s = (q, dq), G = [0; diag(a_bar)]: a tangent step moves dq by eps a_bar B_u and mu by eps alpha B_mu
+            dq2 = dq + eps * c.acc_bar * b_u
+            c2 = c._stack_rows(c.rows.evaluate(q, dq2), dq2)[0]
+            # c = k_tilde + mu on the inequality rows (mu here is the solve's variable, not rebuilt)
+            delta = (c2 + 0.0) - info.c_tilde + eps * alpha * b_mu
+            worst = max(worst, np.abs(delta).max() / eps)
+    assert worst < 1e-4, worst
+
+
+@pytest.mark.parametrize("kind", ["random", "constant", "bang_bang"])
+def test_3_forward_invariance(ctrl: AtacomController, kind: str) -> None:
+    rng = np.random.default_rng({"random": 3, "constant": 4, "bang_bang": 5}[kind])
+    episodes, steps = (20, 300) if kind == "random" else (8, 300)
+    constraints = ConstraintList(IIWA14, ctrl.kin)
+    worst_row = worst_vel = -np.inf
+    worst_eval = -np.inf
+    for _ in range(episodes):
+        if kind == "random":
+            actions = rng.uniform(-1, 1, (steps, N))
+        elif kind == "constant":
+            actions = np.tile(rng.choice([-1.0, 1.0], N), (steps, 1))
+        else:
+            actions = rng.choice([-1.0, 1.0], N) * (-1.0) ** (np.arange(steps)[:, None] // 5)
+        qs, dqs = rollout(ctrl, actions, IIWA14.q0.copy(), np.zeros(N))
+        for q, dq in zip(qs, dqs):
+            row, vel = row_violation(ctrl, q, dq)
+            worst_row, worst_vel = max(worst_row, row), max(worst_vel, vel)
+            worst_eval = max(worst_eval, max(constraints.worst_by_kind(q, dq).values()))
+    assert worst_row <= TOL_M, worst_row
+    assert worst_vel <= 0.0, worst_vel  # |dq| within the controller's velocity bound, below v_max
+    assert worst_eval < 0.0, worst_eval
+
+
+def test_4_error_correction() -> None:
+    c = AtacomController("iiwa14", load_atacom_config())
+    q = ik(c, np.array([0.85, 0.1, H + 0.015]))  # 1 cm above the 5 mm band
+    c.reset(q, np.zeros(N))
+    residuals = []
+    dq = np.zeros(N)
+    for _ in range(25):
+        q, dq = c.step(np.zeros(N), q, dq)
+        residuals.append(c.last_info.residual.max())
+    residuals = np.array(residuals)
+    assert residuals[0] > 0.05
+    assert (np.diff(residuals) <= 1e-9).all(), residuals
+    assert residuals[-1] <= c.cfg.slack_tol, residuals
+    z = c.rows.cartesian(q, dq)[0][0, 2]
+    assert abs(z - H) <= c.cfg.height_band + 1e-3
+
+
+@pytest.mark.parametrize("clipping", [True, False])
+def test_5_braking_before_the_wall(clipping: bool) -> None:
+    c = AtacomController("iiwa14", load_atacom_config(drift_clipping=clipping))
+    q = ik(c, np.array([0.9, 0.0, H]))
+    dq = np.zeros(N)
+    dq[0] = 0.8 * IIWA14.joint_vel_limit[1, 0]  # joint 1 swings the EE toward +y (the wall) at ~0.7 m/s
+    assert (c.rows.cartesian(q, dq)[1][0] @ dq)[1] > 0.5
+    c.reset(q, dq)
+    ys, effort = [], 0.0
+    for _ in range(100):
+        q, dq = c.step(np.zeros(N), q, dq)
+        ys.append(c.rows.cartesian(q, dq)[0][0, 1])
+        effort += np.abs(c.last_info.u).sum()
+    assert max(ys) <= c.rows.y_bound + 1e-3, max(ys)
+    assert np.abs(dq).max() < 0.05  # stopped
+    print(f"drift clipping {clipping}: max y {max(ys):.4f} (bound {c.rows.y_bound:.4f}), effort {effort:.2f}")
+
+
+def test_6_basis_continuity() -> None:
+    smooth = AtacomController("iiwa14", load_atacom_config())
+    raw = AtacomController("iiwa14", load_atacom_config(basis_smoothing=False))
+    rng = np.random.default_rng(6)
+    worst_smooth = worst_raw = 0.0
+    for _ in range(3):
+        direction = rng.normal(size=N)
+        direction *= 0.01 / np.linalg.norm(direction)  # |dq step| = 0.01 rad
+        previous = None
+        for i in range(30):
+            q = IIWA14.q0 + i * direction
+            b_s = smooth.solve(q, np.zeros(N), np.zeros(N)).B
+            b_r = raw.solve(q, np.zeros(N), np.zeros(N)).B
+            if previous is not None:
+                worst_smooth = max(worst_smooth, np.abs(b_s - previous[0]).max())
+                worst_raw = max(worst_raw, np.abs(b_r - previous[1]).max())
+            previous = (b_s, b_r)
+    assert worst_smooth < 0.2, worst_smooth
+    assert worst_raw > 5 * worst_smooth, (worst_raw, worst_smooth)
+
+
+def test_7_authority() -> None:
+    c = AtacomController("iiwa14", load_atacom_config())
+    q = ik(c, np.array([0.9, 0.0, H]))
+    # all rows slack: a very large slack gain makes the action a plain normalised joint acceleration
+    loose = AtacomController("iiwa14", load_atacom_config(slack_vs=1000.0, height_band=0.0199))
+    sigma = np.linalg.svd(loose.solve(q, np.zeros(N), np.zeros(N)).B[:N], compute_uv=False)
+    assert sigma.min() > 0.95, sigma
+    # shipped gains, interior state: the height band pins one direction by design; the other six keep authority
+    sigma = np.linalg.svd(c.solve(q, np.zeros(N), np.zeros(N)).B[:N], compute_uv=False)
+    assert sigma[: N - 1].min() > 0.5, sigma
+    eq = AtacomController("iiwa14", load_atacom_config(height_mode="equality"))
+    sigma = np.linalg.svd(eq.solve(q, np.zeros(N), np.zeros(N - 1)).B[:N], compute_uv=False)
+    assert sigma.min() > 0.5, sigma
+
+
+def test_8_height_band(ctrl: AtacomController) -> None:
+    rng = np.random.default_rng(8)
+    qs, dqs = rollout(ctrl, rng.uniform(-1, 1, (500, N)), IIWA14.q0.copy(), np.zeros(N))
+    z = np.array([ctrl.rows.cartesian(q, dq)[0][0, 2] for q, dq in zip(qs, dqs)])
+    assert np.abs(z - H).max() <= ctrl.cfg.height_band + 2e-3, np.abs(z - H).max()
+
+
+def test_9_jacobians_against_finite_differences(ctrl: AtacomController) -> None:
+    h1, h2 = 1e-6, 1e-3
+    for q, dq in feasible_states(ctrl, 5, seed=9):
+        rows = ctrl.rows.evaluate(q, dq).inequality
+        J_fd = np.empty_like(rows.J)
+        for j in range(N):
+            e = np.zeros(N)
+            e[j] = h1
+            J_fd[:, j] = (ctrl.rows.evaluate(q + e, dq).inequality.k - ctrl.rows.evaluate(q - e, dq).inequality.k)
+        np.testing.assert_allclose(rows.J, J_fd / (2 * h1), atol=1e-5)
+        # d2k/dt2 along q(t) = q + t dq (zero acceleration) is J_dot dq
+        k_plus = ctrl.rows.evaluate(q + h2 * dq, dq).inequality.k
+        k_minus = ctrl.rows.evaluate(q - h2 * dq, dq).inequality.k
+        b_fd = (k_plus - 2 * rows.k + k_minus) / h2**2
+        np.testing.assert_allclose(rows.b, b_fd, atol=1e-5)
