@@ -79,6 +79,9 @@ class TaskEnv(gym.Env):
 
             self.opponent = ScriptedHitOpponent(robot)
         n = self.robot_spec.n_joints
+        m = self.world.model
+        self._mallet_geom = m.geom(f"{self.robot_spec.prefix(1)}mallet").id
+        self._puck_geom = m.geom("puck").id
         self.atacom = None
         if action_interface == "atacom":
             from agent.atacom import AtacomController, load_atacom_config
@@ -250,9 +253,19 @@ class TaskEnv(gym.Env):
             info["is_success"] = bool(success)
         return self._observation(obs_raw), reward, terminated, truncated, info
 
+    def mallet_contact(self) -> bool:
+        """Simulator puck-mallet contact now: ``world.puck_mallet_contact(1)``, vectorised over the contact array
+        (the per-contact Python loop there cost about a tenth of an env step)."""
+        d = self.world.data
+        if d.ncon == 0:
+            return False
+        g = d.contact.geom[: d.ncon]
+        return bool(np.any(((g[:, 0] == self._mallet_geom) & (g[:, 1] == self._puck_geom))
+                           | ((g[:, 1] == self._mallet_geom) & (g[:, 0] == self._puck_geom))))
+
     def _detect_hit(self, puck: np.ndarray, v: np.ndarray, v_prev: np.ndarray) -> bool:
         """Simulator contact at the end of the step, or a contact that came and went inside it (see HIT_GAP)."""
-        if self.world.puck_mallet_contact(1):
+        if self.mallet_contact():
             return True
         mallet = self.world.mallet_position(1)[:2]
         gap = float(np.linalg.norm(mallet - puck)) - PUCK.radius - MALLET.radius

@@ -138,3 +138,15 @@ def test_counter_attack_conceded():
     rec = run_from(env, (-0.95, 0.05), (-2.0, 0.0, 0.0))
     _, _, term, _, info = last(rec)
     assert term and not info["success"] and info["reward_features"]["counter_conceded"] == -100.0
+
+
+def test_fast_contact_check_matches_world():
+    env = make("AirHockey/Defend-v0")
+    env.reset(seed=0)
+    env.world.set_puck((-0.6, 0.02), (-2.0, 0.0, 0.0))
+    seen = []
+    for _ in range(25):
+        env.step(np.concatenate([env.robot_spec.q0, np.zeros(7)]).astype(np.float32))
+        assert env.mallet_contact() == env.world.puck_mallet_contact(1)
+        seen.append(env.mallet_contact())
+    assert any(seen)
