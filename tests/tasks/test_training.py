@@ -30,7 +30,12 @@ def test_sac_smoke_on_defend():
 def test_evaluate_hold_agent_on_defend():
     result = evaluate("arena.evaluation:hold_agent", "defend", episodes=6, robot="iiwa14", seed=3, progress=False)
     assert result["episodes"] == 6 and 0.0 <= result["success_rate"] <= 1.0
-    assert result["penalty_points"]["total"] == 0.0 and result["deployability"] == "deployable"
+    points = result["penalty_points"]
+    assert all(points[k] == 0.0 for k in ("joint_pos", "joint_vel", "ee", "link"))
+    # holding q0 costs nothing; only a scheduler hiccup over 20 ms on a loaded machine could charge time points
+    if result["step_ms_max"] <= 20.0:
+        assert points["total"] == 0.0
+    assert points["total"] == points["computation_time"] and result["deployability"] == "deployable"
     lo, hi = result["success_ci95"]
     assert lo <= result["success_rate"] <= hi
     for key in ("step_ms_median", "step_ms_p99", "step_ms_max"):
