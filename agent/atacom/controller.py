@@ -12,11 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena.kinematics import RobotModel
-from arena.specs import CONTROL_DT, robot_spec
-
 from agent.atacom.config import AtacomConfig, load_atacom_config
 from agent.atacom.rows import ConstraintRows, RowSet
+from arena.kinematics import RobotModel
+from arena.specs import CONTROL_DT, robot_spec
 
 #: exponent cap for the exp / soft_corner slack (exp(50) is far beyond 1/tol for any sane tol)
 _MAX_EXPONENT = 50.0
@@ -96,8 +95,7 @@ class AtacomController:
         self.q_low = self.rows.q_center - self.rows.q_half
         self.q_high = self.rows.q_center + self.rows.q_half
         width = self.n + self.n_slack
-        self._T0 = np.zeros((width, self.action_dim))
-        self._T0[: self.action_dim, : self.action_dim] = np.eye(self.action_dim)
+        self._T0 = self._reference_basis(width)
         self._J_u = np.zeros((self.n_slack + self.n_equality, width))
         self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
         # Joint position and velocity rows get a floor on their slack gain: a joint pinned at a limit can still be
@@ -107,6 +105,9 @@ class AtacomController:
         floor[: self.n] = self.cfg.joint_slack_floor
         floor[self.rows.n_inequality:] = self.cfg.joint_slack_floor
         self._slack_floor = floor
+        self._joint_rows = np.zeros(self.n_slack, dtype=bool)
+        self._joint_rows[: self.n] = True
+        self._joint_rows[self.rows.n_inequality:] = True
         self.warnings: dict[str, int] = {"nonfinite_action": 0, "clipped_action": 0, "nonfinite_observation": 0,
                                          "resync": 0, "tangent_scaled": 0, "rank_deficient": 0,
                                          "nonfinite_command": 0}
@@ -115,6 +116,22 @@ class AtacomController:
         self._a_f = np.zeros(self.action_dim)
         self._started = False
         self.last_info: StepInfo | None = None
+
+    def _reference_basis(self, width: int) -> np.ndarray:
+        """T0: the fixed frame the tangent basis is aligned to, one joint axis per action entry.
+
+        Without equality rows T0 = [I; 0]. An equality row removes the joint that it moves most at q0 (for the height:
+        not joint 7, whose axis passes through the EE and so lies in every tangent space), so that N^T T0 stays
+        well conditioned and the Procrustes alignment unique.
+        """
+        joints = list(range(self.n))
+        if self.n_equality:
+            rs = self.rows.evaluate(self.spec.q0, np.zeros(self.n))
+            for row in np.abs(rs.equality.J):
+                joints.remove(max(joints, key=lambda j: row[j]))
+        T0 = np.zeros((width, self.action_dim))
+        T0[joints, np.arange(self.action_dim)] = 1.0
+        return T0
 
     # ------------------------------------------------------------------------------------------ episode
     def reset(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
@@ -194,34 +211,58 @@ class AtacomController:
         mu = np.maximum(-c_tilde[:n_ineq], cfg.slack_tol)
         residual = c_tilde.copy()
         residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
+        satisfied = residual[:n_ineq] == 0.0
+        drift = psi[:n_ineq].copy()  # unclipped: the true rate of k_tilde at u = 0
+        alpha = np.maximum(slack_gain(mu, cfg), self._slack_floor)
+        if cfg.drift_clipping:
+            psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
+        released = np.zeros(n_ineq, dtype=bool)
         if cfg.release_receding_rows:
             # A row near its boundary has a tiny slack gain, which also blocks motion *away* from it (a "sticky"
-            # boundary, spec pitfall 2): a joint at its limit could never leave. Rows that are satisfied and that
-            # the intended command moves away from are decoupled from u for this step.
+            # boundary, spec pitfall 2): a joint at its limit could never leave. Satisfied rows that the intended
+            # command moves away from are decoupled from u for this step.
             if intended_u is None:
                 intended_u = np.zeros(self.n)
                 intended_u[: self.action_dim] = action
-            receding = (residual[:n_ineq] == 0.0) & (psi[:n_ineq] + JG[:n_ineq] @ intended_u < 0.0)
-            JG[:n_ineq][receding] = 0.0
-        if cfg.drift_clipping:
-            psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
+            released = satisfied & (drift + JG[:n_ineq] @ intended_u < 0.0)
+        info = self._solve_rows(q, dq, action, JG, released, alpha, psi, residual)
+        if cfg.release_receding_rows and (info.scale < 1.0 or (residual > 0.0).any()):
+            # A correction is under way or the box is tight: the correction itself may need to move away from a
+            # satisfied joint row (brake a joint at its velocity limit); release those rows too and solve once more.
+            # Only joint rows: a released Cartesian row (the narrow height band) would let the tangent part bounce
+            # the EE into it.
+            receding = JG[:n_ineq] @ info.u < -drift
+            more = released | (self._joint_rows & satisfied & receding)
+            if (more != released).any():
+                info = self._solve_rows(q, dq, action, JG, more, alpha, psi, residual)
+        info.c_tilde, info.mu = c_tilde, mu
+        return info
+
+    def _solve_rows(self, q: np.ndarray, dq: np.ndarray, action: np.ndarray, JG: np.ndarray, released: np.ndarray,
+                    alpha: np.ndarray, psi: np.ndarray, residual: np.ndarray) -> StepInfo:
+        """One least-norm solve, null-space basis, tangent scaling and safety bounds for given released rows."""
+        cfg = self.cfg
         J_u = self._J_u
         J_u[:, : self.n] = JG
-        J_u[self._slack_diag] = np.maximum(slack_gain(mu, cfg), self._slack_floor)
+        J_u[: self.n_slack][released, : self.n] = 0.0
+        J_u[self._slack_diag] = alpha
+        JG_used = J_u[:, : self.n]
         rhs = -psi - cfg.error_gain * residual
         u_drift = np.zeros(self.n)
         if cfg.drift_compensation == "enforced":
             # cancel the drift through the joints alone, then let the slack-augmented solve contract the residual
-            u_drift = np.linalg.lstsq(JG, -psi, rcond=None)[0]
-            rhs = -cfg.error_gain * residual - (psi + JG @ u_drift)
+            u_drift = np.linalg.lstsq(JG_used, -psi, rcond=None)[0]
+            rhs = -cfg.error_gain * residual - (psi + JG_used @ u_drift)
         w, N, rank = self._least_norm_and_null_space(J_u, rhs)
         B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
         u_aux = w[: self.n] + u_drift
         u_tan = B[: self.n] @ action
         scale = tangent_scale(u_aux, u_tan)
+        if scale < 1.0:
+            self.warnings["tangent_scaled"] += 1
         u = np.clip(u_aux + scale * u_tan, -1.0, 1.0)
         command = self._safety_bounds(q, dq, self.gain * u)
-        return StepInfo(c_tilde, mu, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank)
+        return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank)
 
     def _stack_rows(self, rs: RowSet, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """Constraint values c_tilde, drift psi and J_G = dc/du of all rows (inequalities first)."""
