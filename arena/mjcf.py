@@ -205,7 +205,7 @@ def _table_xml() -> str:
 
 _HEADER = """<mujoco model="{name}">
 <compiler angle="radian" autolimits="true"/>
-<option timestep="{dt}" cone="elliptic" impratio="1" gravity="0 0 -9.81"/>
+<option timestep="{dt}" cone="elliptic" impratio="1" gravity="0 0 -9.81" integrator="{integrator}"/>
 <size memory="4M"/>
 <visual><global offwidth="1280" offheight="720"/><quality shadowsize="2048"/></visual>
 <default>
@@ -253,7 +253,11 @@ def scene_xml(robot: str = "iiwa14", n_robots: int = 1, controller_mode: str = "
         motors.append(motor_block)
         levels.append(level_block)
     return "\n".join([
-        _HEADER.format(name=f"air_hockey_{spec.kind}_{n_robots}", dt=0.001),
+        # fast mode: the PD's D term is an actuator velocity term, which only an implicit integrator keeps stable
+        # (joints 1 and 3 of the iiwa have nearly aligned axes near q0: a coupled mode with a tiny inertia);
+        # exact mode applies the D term from Python as a constant torque per millisecond, like the reference.
+        _HEADER.format(name=f"air_hockey_{spec.kind}_{n_robots}", dt=0.001,
+                       integrator="implicitfast" if fast else "Euler"),
         "<worldbody>",
         '<light pos="0 0 3" dir="0 0 -1" diffuse="0.8 0.8 0.8" castshadow="true"/>',
         '<geom name="floor" type="plane" size="4 3 0.1" pos="0 0 -0.9" material="floor" contype="0" '

@@ -6,14 +6,11 @@ Set ``MUJOCO_GL=egl`` (or ``osmesa``) on a machine without a display. A rollout 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable
 from pathlib import Path
 
 import mujoco
 import numpy as np
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 class Recorder:
