@@ -50,15 +50,21 @@ def _half_table_path(leg_s: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
     return ee, np.array(q)
 
 
-def test_cubic_trajectory_across_the_half_table_is_tracked_within_a_centimetre():
+@pytest.mark.parametrize("mode", ["fast", "exact"])
+def test_cubic_trajectory_across_the_half_table_is_tracked_within_a_centimetre(mode):
     ee, q = _half_table_path()
     dq = np.gradient(q, 0.02, axis=0)
-    world = AirHockeyWorld("iiwa14", 1, interpolation_orders=3)
-    errors = []
+    world = AirHockeyWorld("iiwa14", 1, interpolation_orders=3, controller_mode=mode)
+    robot = world.robots[0]
+    errors, true_speed = [], []
     for k in range(1, len(q)):
         world.step([np.stack([q[k], dq[k]])])
         errors.append(np.linalg.norm(world.ee_position(1) - ee[k]))
+        true_speed.append(np.abs(world.data.qvel[robot.dof_idx]) / IIWA14.joint_vel_limit[1])
     assert max(errors) < 0.01
+    # The simulator's own joint velocity (not only the filtered one) stays near the command: no millisecond chatter.
+    commanded = np.max(np.abs(dq) / IIWA14.joint_vel_limit[1])
+    assert np.max(true_speed) < commanded + 0.1
 
 
 @pytest.mark.parametrize("order", ORDERS)
