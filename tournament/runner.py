@@ -17,6 +17,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import multiprocessing as mp
+import pickle
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -109,10 +110,15 @@ def _play_pool(game_fn: GameFn, specs: list[GameSpec], workers: int, rec: _Recor
             try:
                 broken = False
                 while (queue or running) and not broken:
-                    while queue and len(running) < workers:
+                    while queue and len(running) < workers and not broken:
                         spec = queue.pop()
-                        running[pool.submit(_play_checked, game_fn, spec)] = spec
-                    finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                        try:
+                            running[pool.submit(_play_checked, game_fn, spec)] = spec
+                        except BrokenProcessPool:
+                            # The pool broke between two submissions: this game never started.
+                            queue.append(spec)
+                            broken = True
+                    finished, _ = cf.wait(running, return_when=cf.ALL_COMPLETED if broken else cf.FIRST_COMPLETED)
                     for fut in finished:
                         spec = running.pop(fut)
                         try:
@@ -123,7 +129,14 @@ def _play_pool(game_fn: GameFn, specs: list[GameSpec], workers: int, rec: _Recor
                         except Exception as exc:
                             rec.failed(spec, _error_text(exc))
                 if broken:
-                    suspects.extend(running.values())
+                    # A broken pool fails every game still in it; which one killed its worker is unknown.
+                    for fut in cf.as_completed(running):
+                        try:
+                            rec.done(fut.result())
+                        except BrokenProcessPool:
+                            suspects.append(running[fut])
+                        except Exception as exc:
+                            rec.failed(running[fut], _error_text(exc))
                     running.clear()
             except BaseException:
                 pool.shutdown(wait=False, cancel_futures=True)
@@ -156,6 +169,12 @@ def run_tournament(participants: list[str], game_fn: GameFn, db_path: str | Path
     """
     if workers < 1:
         raise TournamentError(f"workers must be at least 1, got {workers}")
+    if workers > 1:
+        try:
+            pickle.dumps(game_fn)
+        except (pickle.PicklingError, AttributeError, TypeError) as exc:
+            raise TournamentError(f"game function {_qualified_name(game_fn)} cannot go to worker processes (it "
+                                  f"must be a top-level function): {exc}") from None
     try:
         schedule = double_round_robin(list(participants), seed, steps, options)
     except ValueError as exc:

@@ -138,6 +138,8 @@ def test_resume_checks(tmp_path: Path) -> None:
     # Resuming a complete tournament plays nothing and returns its results.
     _, results = run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
     assert len(results) == 2
+    with pytest.raises(TournamentError, match="top-level function"):
+        run_tournament(NAMES[:2], lambda spec: fake_game(spec), db_path, steps=10, seed=1, workers=2, progress=False)
     bad = tmp_path / "bad.db"
     bad.write_text("not a database")
     with pytest.raises(ResultsDBError, match="not an SQLite database"):
