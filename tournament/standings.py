@@ -63,6 +63,11 @@ class StandingRow:
         return asdict(self)
 
 
+def blocks_for_steps(steps: int) -> float:
+    """How many 500-step penalty blocks (challenge episodes) a game of ``steps`` control steps counts as."""
+    return steps / MATCH_BLOCK_STEPS
+
+
 def _outcome(result: GameResult, agent: str) -> str:
     """'win', 'draw' or 'loss' from ``agent``'s side of ``result``."""
     if result.result == "draw":
@@ -221,6 +226,6 @@ def standings_table(rows: Sequence[StandingRow], title: str = "Standings") -> Ta
     for row in rows:
         table.add_row(str(row.rank), row.agent, str(row.played), str(row.won), str(row.drawn), str(row.lost),
                       str(row.goals_for), str(row.goals_against), f"{row.goal_difference:+d}", str(row.points),
-                      f"{row.penalty_points:g}", row.deployability, str(row.forfeits), f"{row.rating:.0f}",
+                      f"{row.penalty_points:.1f}", row.deployability, str(row.forfeits), f"{row.rating:.0f}",
                       f"{row.rating_ci95[0]:.0f}-{row.rating_ci95[1]:.0f}")
     return table
