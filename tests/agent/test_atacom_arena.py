@@ -20,7 +20,7 @@ CELL = 0.02
 X_RANGE = (0.58, 1.51)
 Y_BOUND = 0.47
 #: measured 0.454 m^2 (seed 0, shipped config); the reachable part of the half table inside the margins and the
-#: x <= 1.3 row is ~0.66 m^2
+#: x <= 1.3 row is a 0.70 x 0.90 m box (0.63 m^2), minus what the arm cannot reach at table height
 MIN_AREA_M2 = 0.4
 
 
