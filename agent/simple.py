@@ -1,6 +1,6 @@
 """Simple challenge-style agents: opponents for tests and the tournament's floor.
 
-- :class:`HoldAgent` keeps its initial pose.
+- :class:`arena.agents.HoldAgent` keeps its pose (``build_hold_agent``).
 - :class:`GoalGuardAgent` slides its mallet along a guard line in front of its goal, following the puck's y (or,
   for a puck coming at it, the y where the puck will cross the line, with one rim bounce). It never attacks.
 
@@ -12,27 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from arena.agents import HoldAgent
 from arena.kinematics import RobotModel, inverse_kinematics
 from arena.specs import PUCK, TABLE, robot_spec
 
 GOAL_HALF_WIDTH = TABLE.goal_half_width
 #: the table's half width minus the puck radius, in the robot frame |y|: where the puck centre bounces
 BOUNCE_Y = TABLE.half_width - PUCK.radius
-
-
-class HoldAgent:
-    """Holds the initial joint configuration."""
-
-    def __init__(self, env_info: dict) -> None:
-        self.n = env_info["robot"]["n_joints"]
-        kind = "iiwa14" if self.n == 7 else "planar3"
-        self.q0 = robot_spec(kind).q0.copy()
-
-    def reset(self) -> None:
-        pass
-
-    def draw_action(self, observation: np.ndarray) -> np.ndarray:
-        return np.stack([self.q0, np.zeros(self.n)])
 
 
 def predict_crossing_y(x: float, y: float, vx: float, vy: float, line_x: float) -> float | None:

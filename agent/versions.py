@@ -167,7 +167,7 @@ def resolve_participant(spec: str, registry: Path = REGISTRY_DIR) -> AgentVersio
 
 def build_agent(version: AgentVersion, env_info: dict) -> Any:
     """Build the version's agent in this process (the tournament builds it in a child process instead)."""
-    from tournament.isolation import load_factory
+    from arena.agents import load_factory
 
     version.verify_checkpoints()
     return load_factory(version.factory)(env_info, **version.params)

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-from agent.simple import GoalGuardAgent, HoldAgent
+from agent.simple import GoalGuardAgent
+from arena.agents import HoldAgent
 from arena.match import LocalPlayer, play_match
 from arena.world import AirHockeyWorld
 

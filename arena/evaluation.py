@@ -2,72 +2,34 @@
 
 :func:`evaluate` pre-draws the episodes' initial states from the seed (the same seed gives the same episodes to
 every agent), splits them over worker processes (multiprocessing, spawn), and in each episode runs an agent built
-by ``agent_factory(env_info)`` -- an object with ``reset()`` and ``draw_action(obs) -> (2, n)`` order-3 command --
-on the task environment with the challenge observation layout and the joint interface. Every ``draw_action`` is
-timed with ``time.perf_counter``; the constraint values and step time of each step feed a
+by ``agent_factory(env_info, **agent_kwargs)`` -- an object with ``reset()`` and ``draw_action(obs) -> (2, n)``
+order-3 command -- on the task environment with the challenge observation layout and the joint interface. Every
+``draw_action`` is timed with ``time.perf_counter``; the constraint values and step time of each step feed a
 :class:`arena.penalties.PenaltyAccount`. The result reports success (with a 95 % Wilson interval), penalty points
 per kind and in total, the deployability class and step-time statistics.
 
 ``agent_factory`` is a callable or a ``"module:function"`` string; with ``workers > 1`` it must be the string (so
-that spawned workers can import it). :func:`hold_agent` is a trivial factory for tests and the command line.
+that spawned workers can import it). ``arena.evaluation:hold_agent`` (from :mod:`arena.agents`) is a trivial
+factory for tests and the command line.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 import multiprocessing as mp
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from arena.agents import AgentFactory, hold_agent, load_factory
 from arena.penalties import PenaltyAccount
 from arena.tasks import TASK_NAMES
 from arena.tasks.ranges import InitialState, default_ranges
 
-AgentFactory = Callable[[dict], Any]
+__all__ = ["evaluate", "hold_agent", "wilson_interval", "draw_initial_states"]
 #: episodes per work item sent to a worker (small enough for a smooth progress bar)
 CHUNK = 10
-
-
-class HoldAgent:
-    """Holds the pose of its first observation after each reset (position command, zero velocity)."""
-
-    def __init__(self, env_info: dict) -> None:
-        self.q_ids = list(env_info["joint_pos_ids"])
-        self.hold: np.ndarray | None = None
-
-    def reset(self) -> None:
-        self.hold = None
-
-    def draw_action(self, obs: np.ndarray) -> np.ndarray:
-        if self.hold is None:
-            q = np.asarray(obs)[self.q_ids]
-            self.hold = np.stack([q, np.zeros_like(q)])
-        return self.hold.copy()
-
-
-def hold_agent(env_info: dict, **_: Any) -> HoldAgent:
-    """Agent factory ``arena.evaluation:hold_agent``."""
-    return HoldAgent(env_info)
-
-
-def resolve_factory(factory: str | AgentFactory) -> AgentFactory:
-    """A factory from a ``"module:function"`` string (or the callable itself)."""
-    if callable(factory):
-        return factory
-    if not isinstance(factory, str) or ":" not in factory:
-        raise ValueError(f"agent_factory must be a callable or 'module:function', got {factory!r}")
-    module, _, name = factory.partition(":")
-    try:
-        fn = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as exc:
-        raise ValueError(f"cannot load agent factory {factory!r}: {exc}") from None
-    if not callable(fn):
-        raise ValueError(f"agent factory {factory!r} is not callable")
-    return fn
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -90,12 +52,12 @@ def draw_initial_states(task: str, robot: str, episodes: int, seed: int) -> list
 
 def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], list[int]]:
     """Run some episodes in one process: (factory, task, robot, realism, seed, states, index offset)."""
-    factory_ref, task, robot, realism, seed, states, offset = job
+    factory_ref, kwargs, task, robot, realism, seed, states, offset = job
     import gymnasium as gym
 
     env = gym.make(TASK_NAMES[task], robot=robot, action_interface="joint", observation="challenge",
                    realism=realism).unwrapped
-    agent = resolve_factory(factory_ref)(env.env_info())
+    agent = load_factory(factory_ref)(env.env_info(), **kwargs)
     account = PenaltyAccount()
     successes: list[bool] = []
     times: list[float] = []
@@ -124,7 +86,8 @@ def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], lis
 
 
 def evaluate(agent_factory: str | AgentFactory, task: str, episodes: int = 1000, robot: str = "iiwa14",
-             realism: str = "ideal", workers: int = 1, seed: int = 0, progress: bool = True) -> dict:
+             realism: str = "ideal", workers: int = 1, seed: int = 0, progress: bool = True,
+             agent_kwargs: dict[str, Any] | None = None) -> dict:
     """Evaluate an agent on ``task`` ('hit', 'defend', 'prepare', 'counter_attack'); returns a JSON-ready dict."""
     if task not in TASK_NAMES:
         raise ValueError(f"unknown task {task!r}; choose one of {sorted(TASK_NAMES)}")
@@ -134,9 +97,11 @@ def evaluate(agent_factory: str | AgentFactory, task: str, episodes: int = 1000,
         raise ValueError(f"workers must be a positive int, got {workers!r}")
     if workers > 1 and not isinstance(agent_factory, str):
         raise ValueError("with workers > 1 the agent factory must be a 'module:function' string")
-    resolve_factory(agent_factory)  # fail early in the parent
+    load_factory(agent_factory)  # fail early in the parent
     states = draw_initial_states(task, robot, episodes, seed)
-    jobs = [(agent_factory, task, robot, realism, seed, states[i:i + CHUNK], i) for i in range(0, episodes, CHUNK)]
+    kwargs = dict(agent_kwargs or {})
+    jobs = [(agent_factory, kwargs, task, robot, realism, seed, states[i:i + CHUNK], i)
+            for i in range(0, episodes, CHUNK)]
     start = time.perf_counter()
     results: list[tuple] = [None] * len(jobs)  # type: ignore[list-item]
 

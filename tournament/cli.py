@@ -189,13 +189,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from arena.evaluation import evaluate
 
     factory = args.agent
+    kwargs: dict[str, Any] = {}
     if ":" not in factory:
         version = resolve_participant(factory)
         version.verify_checkpoints()
         factory = version.factory
-        kwargs = version.params
-    else:
-        kwargs = {}
+        kwargs = dict(version.params)
     report = evaluate(factory, args.task, episodes=args.episodes, robot=args.robot, realism=args.realism,
                       workers=args.workers, seed=args.seed, progress=not args.quiet, agent_kwargs=kwargs)
     table = Table(title=f"{args.agent} on {args.task} ({report['episodes']} episodes, {args.robot}, {args.realism})")
