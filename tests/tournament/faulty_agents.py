@@ -85,9 +85,9 @@ def fails_to_build(env_info: dict | None) -> _Agent:
 
 
 FACTORIES = {
-    "good": "faulty_agents:good",
-    "raises": "faulty_agents:raises",
-    "sleeps": "faulty_agents:sleeps",
-    "nan": "faulty_agents:returns_nan",
-    "exits": "faulty_agents:exits",
+    "good": f"{__name__}:good",
+    "raises": f"{__name__}:raises",
+    "sleeps": f"{__name__}:sleeps",
+    "nan": f"{__name__}:returns_nan",
+    "exits": f"{__name__}:exits",
 }

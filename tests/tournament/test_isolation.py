@@ -11,6 +11,8 @@ import pytest
 from tournament.isolation import AgentFault, AgentProcess
 
 OBS = np.zeros(12)
+#: the faulty test agents, as "module:function" factories
+FA = "tests.tournament.faulty_agents"
 NO_ROBOT = {"robot": None, "expected_shape": (2, 3)}
 
 
@@ -24,7 +26,7 @@ def _gone(pid: int) -> bool:
 
 
 def test_good_agent_with_env_info() -> None:
-    with AgentProcess("faulty_agents:good", {"robot": "planar3", "robot_id": 2, "kwargs": {"value": 0.25}},
+    with AgentProcess(f"{FA}:good", {"robot": "planar3", "robot_id": 2, "kwargs": {"value": 0.25}},
                       timeout_s=5.0) as agent:
         pid = agent.pid
         assert agent.expected_shape == (2, 3)
@@ -38,7 +40,7 @@ def test_good_agent_with_env_info() -> None:
 
 
 def test_two_agents_build_concurrently() -> None:
-    agents = [AgentProcess("faulty_agents:good", {"robot": "iiwa14", "robot_id": rid}) for rid in (1, 2)]
+    agents = [AgentProcess(f"{FA}:good", {"robot": "iiwa14", "robot_id": rid}) for rid in (1, 2)]
     try:
         for agent in agents:
             agent.start(wait=False)
@@ -51,11 +53,11 @@ def test_two_agents_build_concurrently() -> None:
 
 
 @pytest.mark.parametrize(("factory", "kind", "text"), [
-    ("faulty_agents:raises", "exception", "ZeroDivisionError"),
-    ("faulty_agents:sleeps", "timeout", "within 0.5 s"),
-    ("faulty_agents:returns_nan", "invalid_action", "NaN"),
-    ("faulty_agents:wrong_shape", "invalid_action", "shape (7,)"),
-    ("faulty_agents:exits", "died", "exit code 17"),
+    (f"{FA}:raises", "exception", "ZeroDivisionError"),
+    (f"{FA}:sleeps", "timeout", "within 0.5 s"),
+    (f"{FA}:returns_nan", "invalid_action", "NaN"),
+    (f"{FA}:wrong_shape", "invalid_action", "shape (7,)"),
+    (f"{FA}:exits", "died", "exit code 17"),
 ])
 def test_faulty_agent(factory: str, kind: str, text: str) -> None:
     agent = AgentProcess(factory, NO_ROBOT, timeout_s=0.5).start()
@@ -74,8 +76,8 @@ def test_faulty_agent(factory: str, kind: str, text: str) -> None:
     agent.close()
 
 
-@pytest.mark.parametrize(("factory", "text"), [("faulty_agents:fails_to_build", "cannot build this agent"),
-                                               ("faulty_agents:no_such_factory", "AttributeError"),
+@pytest.mark.parametrize(("factory", "text"), [(f"{FA}:fails_to_build", "cannot build this agent"),
+                                               (f"{FA}:no_such_factory", "AttributeError"),
                                                ("no_such_module_xyz:agent", "ModuleNotFoundError")])
 def test_build_failure(factory: str, text: str) -> None:
     agent = AgentProcess(factory, NO_ROBOT)
@@ -87,7 +89,7 @@ def test_build_failure(factory: str, text: str) -> None:
 
 
 def test_keyboard_interrupt_cleans_up(monkeypatch: pytest.MonkeyPatch) -> None:
-    agent = AgentProcess("faulty_agents:good", NO_ROBOT).start()
+    agent = AgentProcess(f"{FA}:good", NO_ROBOT).start()
     pid = agent.pid
 
     def interrupted(timeout: float) -> bool:

@@ -25,7 +25,9 @@ from tournament.runner import TournamentError, run_tournament
 from tournament.schedule import GameSpec
 from tournament.storage import ResultsDB, ResultsDBError
 
-HERE = Path(__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+#: the faulty test agents, as "module:function" factories
+FA = "tests.tournament.faulty_agents"
 NAMES = ["ann", "bob", "cy", "dee", "eve"]
 
 
@@ -148,8 +150,8 @@ def test_resume_checks(tmp_path: Path) -> None:
 
 
 def test_faulty_agents_forfeit_and_the_rest_completes(tmp_path: Path) -> None:
-    agents = {"good1": "faulty_agents:good", "good2": "faulty_agents:good", "raises": "faulty_agents:raises",
-              "sleeps": "faulty_agents:sleeps", "nan": "faulty_agents:returns_nan", "exits": "faulty_agents:exits"}
+    agents = {"good1": f"{FA}:good", "good2": f"{FA}:good", "raises": f"{FA}:raises",
+              "sleeps": f"{FA}:sleeps", "nan": f"{FA}:returns_nan", "exits": f"{FA}:exits"}
     names = list(agents)
     db_path = tmp_path / "f.db"
     tid, results = run_tournament(names, agent_game, db_path, steps=3, seed=0, workers=2, progress=False,
@@ -176,8 +178,8 @@ def test_faulty_agents_forfeit_and_the_rest_completes(tmp_path: Path) -> None:
 
 _CHILD = """
 import sys
-sys.path.insert(0, {here!r})
-from test_runner import NAMES, fake_game
+sys.path.insert(0, {root!r})
+from tests.tournament.test_runner import NAMES, fake_game
 from tournament.runner import run_tournament
 run_tournament(NAMES, fake_game, {db!r}, steps=100, seed=11, workers=2, progress=False,
                options={{"sleep_s": 0.15, "log": {log!r}}})
@@ -187,7 +189,7 @@ run_tournament(NAMES, fake_game, {db!r}, steps=100, seed=11, workers=2, progress
 def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
     db_path, log = tmp_path / "killed.db", tmp_path / "played.log"
     options = {"sleep_s": 0.15, "log": str(log)}
-    code = _CHILD.format(here=str(HERE), db=str(db_path), log=str(log))
+    code = _CHILD.format(root=str(ROOT), db=str(db_path), log=str(log))
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
     try:
         deadline = time.monotonic() + 30.0
