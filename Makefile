@@ -19,7 +19,7 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 setup: $(VENV)/.installed
 
 run: setup
-	MUJOCO_GL=egl $(BIN)/python -m arena.demo
+	MUJOCO_GL=egl $(BIN)/airhockey tournament
 
 test: setup
 	$(BIN)/ruff check .
