@@ -271,19 +271,26 @@ def scene_xml(robot: str = "iiwa14", n_robots: int = 1, controller_mode: str = "
         *motors,
         *levels,
         "</actuator>",
-        _velocity_sensors(spec, n_robots) if fast else "",
+        _sensors(spec, n_robots, fast),
         "</mujoco>",
     ])
 
 
-def _velocity_sensors(spec: RobotSpec, n_robots: int) -> str:
-    """Joint-velocity sensors with a 20-sample history: one control step of velocities for the 1 kHz filter."""
+def _sensors(spec: RobotSpec, n_robots: int, fast: bool) -> str:
+    """Sensors with a 20-sample history, so one control step's every millisecond can be read back at once:
+    joint velocities (fast mode: for the 1 kHz velocity filter), then puck-mallet contact of each robot (a touch
+    that starts and ends between two control steps is still seen)."""
     lines = ["<sensor>"]
+    history = 'nsample="20" interp="zoh"' if fast else ""
+    if fast:
+        for rid in range(1, n_robots + 1):
+            prefix = spec.prefix(rid)
+            for i in range(spec.n_joints):
+                lines.append(f'<jointvel name="{prefix}dq_{i + 1}" joint="{prefix}joint_{i + 1}" {history}/>')
     for rid in range(1, n_robots + 1):
         prefix = spec.prefix(rid)
-        for i in range(spec.n_joints):
-            lines.append(f'<jointvel name="{prefix}dq_{i + 1}" joint="{prefix}joint_{i + 1}" nsample="20" '
-                         f'interp="zoh"/>')
+        lines.append(f'<contact name="{prefix}mallet_puck" geom1="{prefix}mallet" geom2="puck" data="found" '
+                     f'num="1" {history}/>')
     lines.append("</sensor>")
     return "\n".join(lines)
 

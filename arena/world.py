@@ -152,6 +152,12 @@ class AirHockeyWorld:
         self._nominal_link_mass = m.body_mass[self._link_bodies].copy()
         self._nominal_link_inertia = m.body_inertia[self._link_bodies].copy()
         self._obs_len = 6 + 2 * n + (3 if n_robots == 2 and self.spec.kind == "iiwa14" else 0)
+        # Puck-mallet contact sensors (arena.mjcf): any contact in the last control step, per robot.
+        contact_ids = [m.sensor(f"{self.spec.prefix(r.id)}mallet_puck").id for r in self.robots]
+        self._contact_adr = np.array([m.sensor_adr[i] for i in contact_ids])
+        self._contact_hist_idx = np.array([m.sensor_historyadr[i] + 2 + SUBSTEPS + np.arange(SUBSTEPS)
+                                           for i in contact_ids]) if controller_mode == "fast" else None
+        self._touched = np.zeros(n_robots, dtype=bool)
         self.steps = 0
         self.reset()
 
@@ -168,6 +174,7 @@ class AirHockeyWorld:
         for r in self.robots:
             r.obs_history.clear()
             r.last_noisy_puck = None
+        self._touched = np.zeros(self.n_robots, dtype=bool)
         self.steps = 0
 
     def teleport_robots_home(self) -> None:
@@ -301,6 +308,7 @@ class AirHockeyWorld:
         for k in self._motor_ids:
             mujoco.mj_initCtrlHistory(m, d, k, times, tl[k][:, None])
         mujoco.mj_step(m, d, SUBSTEPS)
+        self._touched = (d.history[self._contact_hist_idx] > 0).any(axis=1)
         # dq_f <- b^20 dq_f + sum_i a b^(20-i) v(t0 + i ms), i = 1..20, exactly the 1 kHz filter.
         weights = self._slot_weights[int(d.history[self._vel_cursor_idx])]
         recorded = d.history[self._vel_hist_idx] @ weights
@@ -321,11 +329,14 @@ class AirHockeyWorld:
         w = kd * np.concatenate([r.dq_filtered for r in self.robots])
         akd = self._filter_a * kd
         b = 1.0 - self._filter_a
+        touched = np.zeros(self.n_robots, dtype=bool)
         for i in range(SUBSTEPS):
             np.subtract(base[i], w, out=ctrl)
             mujoco.mj_step(m, d)
+            touched |= d.sensordata[self._contact_adr] > 0
             w *= b
             w += akd * qvel[dofs]
+        self._touched = touched
         dq = w / kd
         n = self.spec.n_joints
         for k, r in enumerate(self.robots):
@@ -362,11 +373,9 @@ class AirHockeyWorld:
         return r.constraints.worst_by_kind(self.data.qpos[r.qpos_idx], r.dq_filtered)
 
     def puck_mallet_contact(self, robot_id: int) -> bool:
-        """Whether the simulator has a contact between the puck and this robot's mallet right now."""
-        d, m = self.data, self.model
-        mallet = m.geom(f"{self.spec.prefix(robot_id)}mallet").id
-        puck = m.geom("puck").id
-        return any({c.geom1, c.geom2} == {mallet, puck} for c in d.contact[: d.ncon])
+        """Whether the puck touched this robot's mallet at any millisecond of the last control step (a MuJoCo
+        contact sensor; a touch that starts and ends between two control steps counts)."""
+        return bool(self._touched[robot_id - 1])
 
     # ------------------------------------------------------------------------------------------------ observe
     def true_observation(self, robot_id: int) -> np.ndarray:

@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from arena.penalties import KIND_POINTS
-from arena.specs import CONTROL_DT, MALLET, PUCK, TABLE
+from arena.specs import CONTROL_DT, PUCK, TABLE
 from arena.tasks.observations import LearningLayout, challenge_space
 from arena.tasks.ranges import InitialState, TaskRanges, default_ranges
 from arena.tasks.rewards import StepContext, compute_features, normalise_weights, weighted_reward
@@ -36,10 +36,6 @@ ACTION_INTERFACES = ("atacom", "joint")
 OBSERVATIONS = ("learning", "challenge")
 #: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
 MAX_PUCK_SPEED = 100.0
-#: fallback hit test for a contact that starts and ends inside one 20 ms step: puck this close to the mallet
-#: (centre distance minus both radii) and its velocity changed by more than HIT_DV
-HIT_GAP = 0.01
-HIT_DV = 0.1
 #: puck-centre x at which it touches the opponent's end rim, and how far back a bounce inside one step may leave it
 FAR_RIM_X = TABLE.half_length - PUCK.radius - 0.005
 FAR_RIM_BOUNCE_ZONE = 0.12
@@ -79,9 +75,6 @@ class TaskEnv(gym.Env):
 
             self.opponent = ScriptedHitOpponent(robot)
         n = self.robot_spec.n_joints
-        m = self.world.model
-        self._mallet_geom = m.geom(f"{self.robot_spec.prefix(1)}mallet").id
-        self._puck_geom = m.geom("puck").id
         self.atacom = None
         if action_interface == "atacom":
             from agent.atacom import AtacomController, load_atacom_config
@@ -202,7 +195,7 @@ class TaskEnv(gym.Env):
         puck, v = self._puck, self._puck_velocity
         _, v_full = self.world.puck_state()
 
-        self._contact = self._detect_hit(puck, v, v_prev)
+        self._contact = self.world.puck_mallet_contact(1)
         first_hit = self._contact and self._hit_step is None
         hit_before = self._hit_step is not None
         if first_hit:
@@ -254,22 +247,8 @@ class TaskEnv(gym.Env):
         return self._observation(obs_raw), reward, terminated, truncated, info
 
     def mallet_contact(self) -> bool:
-        """Simulator puck-mallet contact now: ``world.puck_mallet_contact(1)``, vectorised over the contact array
-        (the per-contact Python loop there cost about a tenth of an env step)."""
-        d = self.world.data
-        if d.ncon == 0:
-            return False
-        g = d.contact.geom[: d.ncon]
-        return bool(np.any(((g[:, 0] == self._mallet_geom) & (g[:, 1] == self._puck_geom))
-                           | ((g[:, 1] == self._mallet_geom) & (g[:, 0] == self._puck_geom))))
-
-    def _detect_hit(self, puck: np.ndarray, v: np.ndarray, v_prev: np.ndarray) -> bool:
-        """Simulator contact at the end of the step, or a contact that came and went inside it (see HIT_GAP)."""
-        if self.mallet_contact():
-            return True
-        mallet = self.world.mallet_position(1)[:2]
-        gap = float(np.linalg.norm(mallet - puck)) - PUCK.radius - MALLET.radius
-        return gap < HIT_GAP and float(np.linalg.norm(v - v_prev)) > HIT_DV
+        """Puck-mallet contact at any millisecond of the last step (``world.puck_mallet_contact(1)``)."""
+        return self.world.puck_mallet_contact(1)
 
     def _observation(self, obs_raw: np.ndarray) -> np.ndarray:
         if self.observation_kind == "challenge":

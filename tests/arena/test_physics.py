@@ -64,3 +64,18 @@ def test_planar_scene_has_the_same_table(world):
         planar.hold()
         world.hold()
     np.testing.assert_allclose(planar.puck_state()[0], world.puck_state()[0], atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["fast", "exact"])
+def test_puck_mallet_contact_is_seen_at_any_millisecond(mode):
+    world = AirHockeyWorld("iiwa14", 1, controller_mode=mode)
+    world.reset(puck_position=(-0.6, 0.0), puck_velocity=(-3.0, 0.0, 0.0))  # straight at the resting mallet
+    touched = []
+    for _ in range(15):
+        world.hold()
+        touched.append(world.puck_mallet_contact(1))
+    assert 1 <= sum(touched) <= 3  # a brief touch, seen even where it ends between two control steps
+    assert world.puck_state()[1][0] > 0.5  # and the puck went back
+    world.reset()
+    world.hold()
+    assert not world.puck_mallet_contact(1)
