@@ -92,10 +92,10 @@ def cmd_match(args: argparse.Namespace) -> int:
     return 0
 
 
-def _standings_payload(results: list, participants: list[str]) -> tuple[Any, dict]:
-    from tournament.standings import compute_standings, standings_json
+def _standings_payload(results: list, participants: list[str], steps: int) -> tuple[Any, dict]:
+    from tournament.standings import blocks_for_steps, compute_standings, standings_json
 
-    rows = compute_standings(results, participants)
+    rows = compute_standings(results, participants, blocks_per_game=blocks_for_steps(steps))
     payload = standings_json(rows)
     payload["games"] = [{"index": r.index, "home": r.home, "away": r.away, "score": [r.home_goals, r.away_goals],
                          "result": r.result, "penalties": [r.home_penalty, r.away_penalty], "forfeit": r.forfeit,
@@ -116,7 +116,7 @@ def cmd_tournament(args: argparse.Namespace) -> int:
     tid, results = run_tournament(participants, play_game, args.db, steps=args.steps, seed=args.seed,
                                   workers=args.workers, resume=args.resume, options=options,
                                   progress=not args.quiet)
-    rows, payload = _standings_payload(results, participants)
+    rows, payload = _standings_payload(results, participants, args.steps)
     console.print(standings_table(rows, title=f"Tournament {tid} ({len(results)} games, {args.steps} steps each)"))
     _write_json(args.json, payload)
     return 0
@@ -139,7 +139,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
             raise UsageError(f"{args.db} holds no tournament")
         info = db.tournament(tid)
         results = db.results(tid)
-    rows, payload = _standings_payload(results, list(info.participants))
+    rows, payload = _standings_payload(results, list(info.participants), int(info.config.get("steps", 45_000)))
     console.print(standings_table(rows, title=f"Tournament {tid}: {len(results)} games"))
     _write_json(args.json, payload)
     return 0

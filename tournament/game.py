@@ -16,7 +16,7 @@ import numpy as np
 from agent.versions import AgentVersion, AgentVersionError, resolve_participant
 from arena.match import MatchResult, play_match
 from tournament.isolation import AgentFault, AgentProcess
-from tournament.results import GameResult, forfeit_result
+from tournament.results import GameResult, forfeit_result, result_from_match
 from tournament.schedule import GameSpec
 
 #: hard limit for one reset/draw_action answer; beyond it the agent's process is killed and the game forfeited
@@ -84,17 +84,10 @@ def play_game(spec: GameSpec) -> GameResult:
         name = spec.home if failed == "home" else spec.away
         return forfeit_result(spec.index, spec.home, spec.away, name, reason, wall_s=wall,
                               events=[{"step": 0, "kind": "forfeit", "agent": name, "reason": reason}])
-    events = match.events + [{"kind": "summary", "faults": match.faults, "overruns": match.overruns,
-                              "goals": match.goals, "violations": match.violations, "steps": match.steps}]
-    if failed is not None:
-        name = spec.home if failed == "home" else spec.away
-        return forfeit_result(spec.index, spec.home, spec.away, name, reason, home_goals=match.score[0],
-                              away_goals=match.score[1], home_penalty=match.penalty_points[0],
-                              away_penalty=match.penalty_points[1], events=events, wall_s=wall)
-    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=match.score[0],
-                      away_goals=match.score[1], home_penalty=match.penalty_points[0],
-                      away_penalty=match.penalty_points[1], result=match.result, events=events, wall_s=wall,
-                      seed=spec.seed)
+    match.events.append({"kind": "summary", "faults": match.faults, "overruns": match.overruns,
+                         "goals": match.goals, "violations": match.violations, "steps": match.steps})
+    match.wall_s = wall
+    return result_from_match(spec.index, spec.home, spec.away, match)
 
 
 def save_recording(match: MatchResult, directory: str | Path, meta: dict[str, Any]) -> Path:

@@ -18,7 +18,6 @@ After any fault the child is gone (killed if needed), and :meth:`AgentProcess.cl
 from __future__ import annotations
 
 import contextlib
-import importlib
 import multiprocessing as mp
 import os
 import signal
@@ -29,6 +28,8 @@ from multiprocessing.connection import Connection
 from typing import Any, NoReturn
 
 import numpy as np
+
+from arena.agents import load_factory
 
 FAULT_KINDS = ("build", "exception", "timeout", "died", "invalid_action")
 
@@ -42,17 +43,6 @@ class AgentFault(RuntimeError):  # noqa: N818 - the name the tournament spec use
         super().__init__(f"{kind}: {message}")
         self.kind = kind
         self.message = message
-
-
-def load_factory(factory: str) -> Any:
-    """Import ``"module:function"`` and return the function."""
-    module_name, sep, attr = factory.partition(":")
-    if not sep or not module_name or not attr:
-        raise ValueError(f"agent factory must be 'module:function', got {factory!r}")
-    obj: Any = importlib.import_module(module_name)
-    for part in attr.split("."):
-        obj = getattr(obj, part)
-    return obj
 
 
 def _watch_parent(parent_pid: int) -> None:

@@ -18,7 +18,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from arena.penalties import MATCH_PENALTY_LIMIT
+from arena.match import decide_result as arena_decide_result
 
 #: the least score the opponent of a forfeiting agent gets (the forfeiting agent gets 0)
 FORFEIT_GOALS = 3
@@ -28,12 +28,8 @@ RESULTS = ("home", "away", "draw")
 
 
 def decide_result(home_goals: int, away_goals: int, home_penalty: float, away_penalty: float) -> str:
-    """'home', 'away' or 'draw': a win needs the higher score and the winner's penalty <= 135 points."""
-    if home_goals > away_goals and home_penalty <= MATCH_PENALTY_LIMIT:
-        return "home"
-    if away_goals > home_goals and away_penalty <= MATCH_PENALTY_LIMIT:
-        return "away"
-    return "draw"
+    """'home', 'away' or 'draw': the referee's rule (:func:`arena.match.decide_result`) in home/away terms."""
+    return arena_decide_result([home_goals, away_goals], [home_penalty, away_penalty])
 
 
 @dataclass
@@ -97,7 +93,8 @@ def forfeit_result(index: int, home: str, away: str, failed: str | list[str], re
         hg, ag, result, who = 0, max(FORFEIT_GOALS, away_goals), "away", home
     else:
         hg, ag, result, who = max(FORFEIT_GOALS, home_goals), 0, "home", away
-    events.append({"type": "forfeit", "agent": who, "reason": reason})
+    if not any(e.get("kind") == "forfeit" for e in events):  # a match log already records its forfeit
+        events.append({"kind": "forfeit", "agent": who, "reason": reason})
     return GameResult(index=index, home=home, away=away, home_goals=hg, away_goals=ag, home_penalty=home_penalty,
                       away_penalty=away_penalty, result=result, forfeit=who, forfeit_reason=reason, events=events,
                       wall_s=wall_s)
@@ -107,11 +104,16 @@ def result_from_match(index: int, home: str, away: str, match: Any) -> GameResul
     """A :class:`GameResult` from an ``arena.match.MatchResult`` (agent 1 = home, agent 2 = away).
 
     Goals are the match ``score`` (goals on the table plus the points from the opponent's faults), the numbers the
-    result is decided on; a forfeit by agent 1 or 2 is named by its participant.
+    result is decided on; a match that ended in a forfeit is scored by :func:`forfeit_result`.
     """
-    forfeit = None if match.forfeit is None else (home, away)[int(match.forfeit) - 1]
+    if match.forfeit is not None:
+        failed = (home, away)[int(match.forfeit) - 1]
+        return forfeit_result(index, home, away, failed, match.forfeit_reason, home_goals=int(match.score[0]),
+                              away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
+                              away_penalty=float(match.penalty_points[1]), events=list(match.events),
+                              wall_s=float(match.wall_s))
     return GameResult(index=index, home=home, away=away, home_goals=int(match.score[0]),
                       away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
-                      away_penalty=float(match.penalty_points[1]), result=match.result, forfeit=forfeit,
-                      forfeit_reason=match.forfeit_reason or None, events=list(match.events),
+                      away_penalty=float(match.penalty_points[1]), result=match.result, forfeit=None,
+                      events=list(match.events),
                       wall_s=float(match.wall_s))

@@ -77,8 +77,8 @@ def test_faulty_agent(factory: str, kind: str, text: str) -> None:
 
 
 @pytest.mark.parametrize(("factory", "text"), [(f"{FA}:fails_to_build", "cannot build this agent"),
-                                               (f"{FA}:no_such_factory", "AttributeError"),
-                                               ("no_such_module_xyz:agent", "ModuleNotFoundError")])
+                                               (f"{FA}:no_such_factory", "has no attribute"),
+                                               ("no_such_module_xyz:agent", "No module named")])
 def test_build_failure(factory: str, text: str) -> None:
     agent = AgentProcess(factory, NO_ROBOT)
     with pytest.raises(AgentFault) as info:

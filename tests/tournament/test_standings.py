@@ -34,7 +34,7 @@ def test_decide_result_penalty_limit() -> None:
 def test_forfeit_rule() -> None:
     r = forfeit_result(0, "h", "a", "h", "exception: boom", home_goals=2, away_goals=1)
     assert (r.home_goals, r.away_goals, r.result, r.forfeit) == (0, 3, "away", "h")
-    assert r.events[-1] == {"type": "forfeit", "agent": "h", "reason": "exception: boom"}
+    assert r.events[-1] == {"kind": "forfeit", "agent": "h", "reason": "exception: boom"}
     r = forfeit_result(1, "h", "a", "a", "timeout", home_goals=1, away_goals=0)
     assert (r.home_goals, r.away_goals, r.result, r.forfeit) == (3, 0, "home", "a")
     # The opponent keeps its goals when it has more than 3; the forfeiting side's goals go.
