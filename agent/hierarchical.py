@@ -1,0 +1,223 @@
+"""The hierarchical agent: puck filter -> strategy FSM -> base skill -> shared ATACOM controller -> (2, 7) command.
+
+A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interpolation order 3) built by
+:func:`build_agent` from a version file's ``params``::
+
+    filter:   {position_std, accel_std, latency_steps, gate_sigma, damping, restitution_normal, restitution_tangent}
+    strategy: {see agent.strategy.DEFAULTS}
+    skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}  (scripted kwargs)
+    learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
+    atacom_config: null | path
+
+Missing keys take the shipped ``baseline`` version's values (agent/versions/baseline.yaml): the evaluation harness
+calls ``build_agent(env_info)`` without keyword arguments. Every key is validated (:func:`validate_params`).
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agent.atacom import AtacomController, load_atacom_config
+from agent.puck_filter import X_CENTER, PuckFilter, PuckModel
+from agent.strategy import Strategy, validate_strategy_params
+from arena.kinematics import RobotModel
+from arena.specs import CONTROL_DT
+from policies import scripted
+from policies.skill import LearnedSkill, Skill, SkillContext
+
+BASELINE_YAML = Path(__file__).resolve().parent / "versions" / "baseline.yaml"
+SKILL_CLASSES: dict[str, type[Skill]] = {
+    "home": scripted.HomeSkill, "defend": scripted.DefendSkill, "counter_attack": scripted.CounterAttackSkill,
+    "hit": scripted.HitSkill, "prepare": scripted.PrepareSkill,
+}
+FILTER_KEYS: dict[str, tuple[type, float, float]] = {
+    "position_std": (float, 1e-5, 0.05), "accel_std": (float, 0.0, 50.0), "latency_steps": (int, 0, 5),
+    "gate_sigma": (float, 1.0, 100.0), "damping": (float, 0.0, 5.0), "restitution_normal": (float, 0.0, 1.0),
+    "restitution_tangent": (float, 0.0, 1.0),
+}
+TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config"}
+
+
+def _check_number(name: str, value: Any, kind: type, lo: float, hi: float) -> Any:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and not isinstance(value, int)):
+        raise ValueError(f"parameter {name!r} must be {'an integer' if kind is int else 'a number'}, got {value!r}")
+    if not (lo <= value <= hi) or not np.isfinite(value):
+        raise ValueError(f"parameter {name!r} must be in [{lo}, {hi}], got {value!r}")
+    return value
+
+
+def _skill_kwargs(state: str) -> dict[str, Any]:
+    sig = inspect.signature(SKILL_CLASSES[state].__init__)
+    return {k: v.default for k, v in sig.parameters.items() if k != "self"}
+
+
+def baseline_params() -> dict[str, Any]:
+    """The shipped baseline version's params (the defaults of every key)."""
+    raw = yaml.safe_load(BASELINE_YAML.read_text())
+    return copy.deepcopy(raw.get("params") or {})
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def validate_params(params: dict[str, Any]) -> dict[str, Any]:
+    """Check every key, type and range (ValueError naming the key); returns the complete, validated params."""
+    if not isinstance(params, dict):
+        raise ValueError("agent params must be a mapping")
+    unknown = set(params) - TOP_KEYS
+    if unknown:
+        raise ValueError(f"unknown parameter {sorted(unknown)[0]!r}; valid: {sorted(TOP_KEYS)}")
+    out: dict[str, Any] = {}
+    flt = params.get("filter") or {}
+    if not isinstance(flt, dict):
+        raise ValueError("parameter 'filter' must be a mapping")
+    out["filter"] = {}
+    for k, v in flt.items():
+        if k not in FILTER_KEYS:
+            raise ValueError(f"unknown parameter 'filter.{k}'; valid: {sorted(FILTER_KEYS)}")
+        out["filter"][k] = _check_number(f"filter.{k}", v, *FILTER_KEYS[k])
+    strat = params.get("strategy") or {}
+    if not isinstance(strat, dict):
+        raise ValueError("parameter 'strategy' must be a mapping")
+    out["strategy"] = validate_strategy_params(strat)
+    skills = params.get("skills") or {}
+    if not isinstance(skills, dict):
+        raise ValueError("parameter 'skills' must be a mapping")
+    out["skills"] = {}
+    for state, kwargs in skills.items():
+        if state not in SKILL_CLASSES:
+            raise ValueError(f"unknown parameter 'skills.{state}'; valid: {sorted(SKILL_CLASSES)}")
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"parameter 'skills.{state}' must be a mapping")
+        defaults = _skill_kwargs(state)
+        for k, v in kwargs.items():
+            name = f"skills.{state}.{k}"
+            if k not in defaults:
+                raise ValueError(f"unknown parameter {name!r}; valid: {sorted(defaults)}")
+            if isinstance(defaults[k], bool):
+                if not isinstance(v, bool):
+                    raise ValueError(f"parameter {name!r} must be a bool, got {v!r}")
+            else:
+                _check_number(name, v, float, -10.0, 10.0)
+                if v < 0 and k not in ("y_home",):
+                    raise ValueError(f"parameter {name!r} must be >= 0, got {v!r}")
+        out["skills"][state] = dict(kwargs)
+    learned = params.get("learned") or {}
+    if not isinstance(learned, dict):
+        raise ValueError("parameter 'learned' must be a mapping")
+    out["learned"] = {}
+    for state, spec in learned.items():
+        if state not in SKILL_CLASSES:
+            raise ValueError(f"unknown parameter 'learned.{state}'; valid: {sorted(SKILL_CLASSES)}")
+        if not isinstance(spec, dict) or not isinstance(spec.get("checkpoint"), str):
+            raise ValueError(f"parameter 'learned.{state}' needs a 'checkpoint' path string")
+        extra = set(spec) - {"checkpoint", "done_after"}
+        if extra:
+            raise ValueError(f"unknown parameter 'learned.{state}.{sorted(extra)[0]}'")
+        if "done_after" in spec:
+            _check_number(f"learned.{state}.done_after", spec["done_after"], float, 0.02, 60.0)
+        out["learned"][state] = dict(spec)
+    cfg = params.get("atacom_config")
+    if cfg is not None and not isinstance(cfg, str):
+        raise ValueError(f"parameter 'atacom_config' must be null or a path, got {cfg!r}")
+    out["atacom_config"] = cfg
+    return out
+
+
+class HierarchicalAgent:
+    """Challenge-style agent: the strategy picks a skill each step, the skill's ATACOM action becomes the command."""
+
+    def __init__(self, env_info: dict, params: dict[str, Any]) -> None:
+        self.params = params
+        robot = env_info["robot"]
+        if robot["n_joints"] != 7:
+            raise ValueError("the hierarchical agent is written for the iiwa14")
+        self.q_ids = list(env_info["joint_pos_ids"])
+        self.dq_ids = list(env_info["joint_vel_ids"])
+        self.opp_ids = list(env_info.get("opponent_ee_ids") or [])
+        self.ctrl = AtacomController("iiwa14", load_atacom_config(params.get("atacom_config")))
+        self.kin = RobotModel("iiwa14", gravity=False)
+        f = dict(params["filter"])
+        model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
+                          restitution_tangent=f.pop("restitution_tangent", 0.84))
+        self.filter = PuckFilter(model=model, **f)
+        self.strategy = Strategy(params["strategy"], model)
+        self.skills: dict[str, Skill] = {}
+        for state, cls in SKILL_CLASSES.items():
+            if state in params["learned"]:
+                spec = params["learned"][state]
+                self.skills[state] = LearnedSkill(state, spec["checkpoint"], spec.get("done_after", 2.0))
+            else:
+                self.skills[state] = cls(**params["skills"].get(state, {}))
+        #: state sequence of the episode (for traces and tests)
+        self.trace: list[str] = []
+        self.reset()
+
+    def reset(self) -> None:
+        self.filter.reset()
+        self.strategy.reset()
+        self.active: Skill = self.skills["home"]
+        self._fresh = True
+        self.steps = 0
+        self.side_timer = 0.0
+        self._side: int | None = None
+        self.trace = []
+
+    def _context(self, obs: np.ndarray) -> SkillContext:
+        q, dq = self.ctrl.command_state
+        self.kin.set_state(q)
+        ee = self.kin.ee_position()
+        ee_vel = (self.kin.jacobian()[:2, :7] @ dq)
+        opp = np.asarray(obs[self.opp_ids[:2]], dtype=float) if self.opp_ids else None
+        return SkillContext(obs=obs, puck=self.filter, ctrl=self.ctrl, q=q, dq=dq, ee=ee, ee_velocity=ee_vel,
+                            time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp)
+
+    def draw_action(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=float)
+        q_obs, dq_obs = obs[self.q_ids], obs[self.dq_ids]
+        if self._fresh:
+            self.ctrl.reset(q_obs, dq_obs)
+            self._fresh = False
+        self.filter.update(obs[0:2])
+        pos, vel = self.filter.state()
+        side = 0 if pos[0] < X_CENTER else 1
+        if side != self._side:
+            self._side, self.side_timer = side, 0.0
+        else:
+            self.side_timer += CONTROL_DT
+        ctx = self._context(obs)
+        previous = self.strategy.state
+        state = self.strategy.update(pos, vel, self.side_timer, self.active.done, self.active.stroke_active)
+        if state != previous or self.steps == 0:
+            self.active = self.skills[state]
+            self.active.start(ctx)
+        self.trace.append(state)
+        action = self.active.act(ctx)
+        self.steps += 1
+        return self.ctrl.step(action, q_obs, dq_obs)
+
+
+def build_agent(env_info: dict, **params: Any) -> HierarchicalAgent:
+    """Agent factory (``agent.hierarchical:build_agent``): baseline params updated by ``params``, validated."""
+    merged = _merge(baseline_params(), params)
+    return HierarchicalAgent(env_info, validate_params(merged))
+
+
+def build_aggressive(env_info: dict, **params: Any) -> HierarchicalAgent:
+    """The ``aggressive`` version's params (for the evaluation harness, which passes no keyword arguments)."""
+    raw = yaml.safe_load((BASELINE_YAML.parent / "aggressive.yaml").read_text())
+    merged = _merge(_merge(baseline_params(), raw.get("params") or {}), params)
+    return HierarchicalAgent(env_info, validate_params(merged))

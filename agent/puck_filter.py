@@ -1,0 +1,253 @@
+"""Puck state estimation for the scripted agent: a Kalman filter with rim-bounce prediction (robot frame).
+
+The filter tracks [x, y, vx, vy] from the observed puck position only (the observed velocity is a finite
+difference in the ``noisy`` profile, so it adds no information). The motion model is the arena's: free sliding
+with exponential velocity decay (0.5 1/s) and rim bounces that scale the normal velocity by ``restitution_normal``
+and the tangential one by ``restitution_tangent`` (measured in the arena: 0.76 and 0.84 on the long rims).
+
+Prediction is closed-form between bounces (x(t) = x0 + v0 (1 - e^-ct) / c), so ``predict(0.5)`` costs a few
+microseconds; ``time_to_line`` and ``intercept`` answer the strategy's questions (when does the puck reach a line,
+where, how fast). An innovation gate re-opens the velocity covariance after a hit (a velocity jump the
+constant-velocity model cannot explain) so that the estimate follows within two or three steps instead of lagging.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from arena.specs import BASE_X, CONTROL_DT, PUCK, TABLE
+
+#: robot-frame playing area for the puck centre (rims minus the puck radius)
+X_OWN_RIM = BASE_X - TABLE.half_length + PUCK.radius
+X_OPP_RIM = BASE_X + TABLE.half_length - PUCK.radius
+Y_RIM = TABLE.half_width - PUCK.radius
+GOAL_HALF = TABLE.goal_half_width
+X_CENTER = BASE_X
+
+
+@dataclass(frozen=True)
+class PuckModel:
+    """Motion model constants (robot frame)."""
+
+    damping: float = 0.5
+    restitution_normal: float = 0.76
+    restitution_tangent: float = 0.84
+    y_rim: float = Y_RIM
+    x_own_rim: float = X_OWN_RIM
+    x_opp_rim: float = X_OPP_RIM
+
+
+@dataclass
+class PuckPrediction:
+    """A predicted puck state ``t`` seconds ahead, and the number of rim bounces on the way."""
+
+    t: float
+    position: np.ndarray
+    velocity: np.ndarray
+    bounces: int = 0
+    #: True when the puck would leave the table through a goal mouth on the way (prediction stops there)
+    in_goal: bool = False
+
+
+def _free_flight(p: float, v: float, c: float, t: float) -> tuple[float, float]:
+    d = math.exp(-c * t)
+    return p + v * (1.0 - d) / c, v * d
+
+
+def _time_to_reach(p: float, v: float, c: float, target: float) -> float | None:
+    """Time for a decaying 1-D motion from p with velocity v to reach ``target`` (None if it stops before)."""
+    gap = target - p
+    if abs(v) < 1e-9 or gap * v <= 0.0:
+        return 0.0 if abs(gap) < 1e-12 else None
+    arg = 1.0 - c * gap / v
+    if arg <= 1e-12:
+        return None
+    return -math.log(arg) / c
+
+
+def predict_state(position: np.ndarray, velocity: np.ndarray, t: float, model: PuckModel = PuckModel(),
+                  max_bounces: int = 6) -> PuckPrediction:
+    """Roll the motion model ``t`` seconds ahead from (position, velocity), reflecting at the rims."""
+    x, y = float(position[0]), float(position[1])
+    vx, vy = float(velocity[0]), float(velocity[1])
+    c = model.damping
+    left = max(0.0, float(t))
+    bounces = 0
+    while left > 0.0 and bounces <= max_bounces:
+        # earliest rim reached within the remaining time
+        candidates: list[tuple[float, str]] = []
+        if vy != 0.0:
+            ty = _time_to_reach(y, vy, c, math.copysign(model.y_rim, vy))
+            if ty is not None and ty <= left:
+                candidates.append((ty, "y"))
+        if vx != 0.0:
+            tx = _time_to_reach(x, vx, c, model.x_opp_rim if vx > 0 else model.x_own_rim)
+            if tx is not None and tx <= left:
+                candidates.append((tx, "x"))
+        if not candidates:
+            x, vx = _free_flight(x, vx, c, left)
+            y, vy = _free_flight(y, vy, c, left)
+            break
+        tb, axis = min(candidates)
+        x, vx = _free_flight(x, vx, c, tb)
+        y, vy = _free_flight(y, vy, c, tb)
+        left -= tb
+        bounces += 1
+        if axis == "y":
+            vy, vx = -model.restitution_normal * vy, model.restitution_tangent * vx
+        else:
+            if abs(y) < GOAL_HALF:
+                return PuckPrediction(t - left, np.array([x, y]), np.array([vx, vy]), bounces, in_goal=True)
+            vx, vy = -model.restitution_normal * vx, model.restitution_tangent * vy
+    return PuckPrediction(float(t) - left, np.array([x, y]), np.array([vx, vy]), bounces)
+
+
+def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, horizon: float = 2.0,
+                 model: PuckModel = PuckModel(), max_bounces: int = 4) -> PuckPrediction | None:
+    """When and where the puck centre first reaches x = line_x (side-rim bounces included), within ``horizon``.
+
+    End-rim bounces are not followed (a puck that needs one to reach the line is not coming at it); None when the
+    puck does not reach the line in time.
+    """
+    x, y = float(position[0]), float(position[1])
+    vx, vy = float(velocity[0]), float(velocity[1])
+    c = model.damping
+    tx = _time_to_reach(x, vx, c, line_x)
+    if tx is None or tx > horizon:
+        return None
+    # side bounces only change vy (and scale vx): walk them until the line is reached
+    elapsed, bounces = 0.0, 0
+    while True:
+        tx = _time_to_reach(x, vx, c, line_x)
+        if tx is None or elapsed + tx > horizon:
+            return None
+        ty = _time_to_reach(y, vy, c, math.copysign(model.y_rim, vy)) if vy != 0.0 else None
+        if ty is None or ty >= tx or bounces >= max_bounces:
+            x, vx = _free_flight(x, vx, c, tx)
+            y, vy = _free_flight(y, vy, c, tx)
+            return PuckPrediction(elapsed + tx, np.array([line_x, y]), np.array([vx, vy]), bounces)
+        x, vx = _free_flight(x, vx, c, ty)
+        y, vy = _free_flight(y, vy, c, ty)
+        vy, vx = -model.restitution_normal * vy, model.restitution_tangent * vx
+        elapsed += ty
+        bounces += 1
+
+
+class PuckFilter:
+    """Kalman filter on [x, y, vx, vy] (robot frame) fed with the observed puck position every control step.
+
+    ``latency_steps``: observation delay to compensate (the ``noisy`` profile delays by one step): the reported
+    state is the estimate rolled that many steps forward.
+    """
+
+    def __init__(self, position_std: float = 0.002, accel_std: float = 2.0, latency_steps: int = 0,
+                 gate_sigma: float = 4.0, model: PuckModel | None = None, dt: float = CONTROL_DT) -> None:
+        self.model = model or PuckModel()
+        self.dt = dt
+        self.latency_steps = int(latency_steps)
+        self.gate_sigma = gate_sigma
+        self.R = np.eye(2) * position_std**2
+        d = math.exp(-self.model.damping * dt)
+        a = (1.0 - d) / self.model.damping
+        self.F = np.array([[1, 0, a, 0], [0, 1, 0, a], [0, 0, d, 0], [0, 0, 0, d]], dtype=float)
+        # white acceleration noise (discretised)
+        q = accel_std**2
+        g = np.array([0.5 * dt * dt, dt])
+        block = q * np.outer(g, g)
+        self.Q = np.zeros((4, 4))
+        self.Q[np.ix_([0, 2], [0, 2])] = block
+        self.Q[np.ix_([1, 3], [1, 3])] = block
+        self.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+        self.x = np.zeros(4)
+        self.P = np.eye(4)
+        self.initialised = False
+        self.jumps = 0
+        self._prev_meas: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the track (a new episode or a re-serve)."""
+        self.initialised = False
+        self._prev_meas = None
+
+    def _predict(self) -> None:
+        x = self.F @ self.x
+        P = self.F @ self.P @ self.F.T + self.Q
+        m = self.model
+        # a rim crossed inside the step: mirror the position and apply the impact map (with extra uncertainty)
+        if abs(x[1]) > m.y_rim:
+            s = math.copysign(1.0, x[1])
+            x[1] = 2 * s * m.y_rim - x[1]
+            if x[3] * s > 0:
+                x[3], x[2] = -m.restitution_normal * x[3], m.restitution_tangent * x[2]
+            P[2:, 2:] += np.eye(2) * 0.05
+        for rim in (m.x_own_rim, m.x_opp_rim):
+            s = 1.0 if rim > X_CENTER else -1.0
+            if (x[0] - rim) * s > 0 and abs(x[1]) > GOAL_HALF:
+                x[0] = 2 * rim - x[0]
+                if x[2] * s > 0:
+                    x[2], x[3] = -m.restitution_normal * x[2], m.restitution_tangent * x[3]
+                P[2:, 2:] += np.eye(2) * 0.05
+        self.x, self.P = x, P
+
+    def update(self, measured_xy: np.ndarray) -> None:
+        """One control step: predict, then correct with the measured position (non-finite input is skipped)."""
+        z = np.asarray(measured_xy, dtype=float)[:2]
+        if not np.isfinite(z).all():
+            if self.initialised:
+                self._predict()
+            return
+        if not self.initialised:
+            self.x = np.array([z[0], z[1], 0.0, 0.0])
+            self.P = np.diag([self.R[0, 0], self.R[1, 1], 1.0, 1.0])
+            self.initialised = True
+            self._prev_meas = z
+            return
+        self._predict()
+        innov = z - self.H @ self.x
+        S = self.H @ self.P @ self.H.T + self.R
+        d2 = float(innov @ np.linalg.solve(S, innov))
+        if d2 > self.gate_sigma**2:
+            # a velocity jump (mallet hit, teleport): re-open the velocity uncertainty and restart from the
+            # finite difference of the last two measurements
+            self.jumps += 1
+            if float(np.linalg.norm(innov)) > 0.2:
+                self.x = np.array([z[0], z[1], 0.0, 0.0])
+            elif self._prev_meas is not None:
+                self.x = np.concatenate([z, (z - self._prev_meas) / self.dt])
+            self.P = np.diag([self.R[0, 0], self.R[1, 1], 4.0, 4.0])
+            self._prev_meas = z
+            return
+        K = self.P @ self.H.T @ np.linalg.inv(S)
+        self.x = self.x + K @ innov
+        self.P = (np.eye(4) - K @ self.H) @ self.P
+        self._prev_meas = z
+
+    # ------------------------------------------------------------------------------------------------ queries
+    @property
+    def position(self) -> np.ndarray:
+        """Filtered position now (latency compensated)."""
+        return self.state()[0]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.state()[1]
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position, velocity) now: the filter estimate rolled forward by the observation latency."""
+        if self.latency_steps <= 0:
+            return self.x[:2].copy(), self.x[2:].copy()
+        p = predict_state(self.x[:2], self.x[2:], self.latency_steps * self.dt, self.model)
+        return p.position, p.velocity
+
+    def predict(self, t: float) -> PuckPrediction:
+        """The puck ``t`` seconds from now, through rim bounces."""
+        pos, vel = self.state()
+        return predict_state(pos, vel, t, self.model)
+
+    def time_to_line(self, line_x: float, horizon: float = 2.0) -> PuckPrediction | None:
+        """When and where the puck reaches x = line_x (None if not within ``horizon``)."""
+        pos, vel = self.state()
+        return time_to_line(pos, vel, line_x, horizon, self.model)

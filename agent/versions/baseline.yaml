@@ -1,0 +1,43 @@
+name: baseline
+version: 1
+description: Hierarchical FSM (home, defend, counter-attack, hit, prepare) over scripted skills through ATACOM.
+factory: agent.hierarchical:build_agent
+interpolation_order: 3
+params:
+  filter:
+    position_std: 0.002      # m, measurement noise the filter assumes
+    accel_std: 2.0           # m/s^2, white-acceleration process noise
+    latency_steps: 0         # observation delay compensated (noisy profile delays 1 step)
+    gate_sigma: 4.0          # innovation gate (velocity jump: hit, teleport)
+    damping: 0.5             # 1/s puck speed decay
+    restitution_normal: 0.76
+    restitution_tangent: 0.84
+  strategy:
+    min_dwell_steps: 10
+    fault_time: 11.0
+    own_side_margin: 0.05
+    defend_line_x: 0.80
+    defend_min_speed: 0.6
+    defend_width: 0.45
+    defend_min_time: 0.08
+    max_prediction_time: 1.5
+    counter_min_speed: 0.35
+    counter_max_speed: 0.6
+    counter_width: 0.35
+    counter_min_time: 0.35
+    hit_max_speed: 0.6
+    hit_x_min: 0.70
+    hit_x_max: 1.35
+    hit_y_max: 0.38
+    prepare_max_speed: 0.3
+    speed_hysteresis: 0.1
+    zone_hysteresis: 0.03
+  skills:
+    home: {x_home: 0.68, speed: 0.8}
+    defend: {line_x: 0.80, catch_time: 0.1, catch_ratio: 0.35, done_speed: 0.15}
+    counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
+    hit: {hit_speed: 1.2, approach_speed: 1.0, backoff: 0.10, bank: true}
+    prepare: {target_x: 1.0, push_speed: 0.45}
+  learned: {}
+  atacom_config: null
+checkpoints: []

@@ -1,0 +1,377 @@
+"""Scripted (model-based) base skills: home, defend, counter-attack, hit, prepare.
+
+Every skill computes a target in task space (the EE's planar position and a feed-forward velocity, robot frame),
+turns it into a desired EE velocity with a saturated P law, and asks the shared ATACOM controller for the nearest
+safe action (``ctrl.project_ee_velocity``): the constraint handling stays in one place, the skills only plan.
+
+Geometry (robot frame): own goal line x = 0.536, centre line 1.51; the EE is kept inside ``REACH`` (a little inside
+ATACOM's own rows, x in [0.604, 1.3], |y| <= 0.45) so that targets are reachable and the projection does not have
+to fight them. Contact distance between mallet and puck centres is ``R_CONTACT``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from agent.puck_filter import X_OPP_RIM, X_OWN_RIM, Y_RIM
+from arena.specs import MALLET, PUCK
+from policies.skill import Skill, SkillContext
+
+R_CONTACT = MALLET.radius + PUCK.radius
+#: EE box the skills plan in (x_min, x_max, |y| max)
+REACH = (0.62, 1.27, 0.44)
+GOAL = np.array([X_OPP_RIM + PUCK.radius, 0.0])
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else np.array([1.0, 0.0])
+
+
+def clamp_reach(p: np.ndarray) -> np.ndarray:
+    return np.array([np.clip(p[0], REACH[0], REACH[1]), np.clip(p[1], -REACH[2], REACH[2])])
+
+
+def in_reach(p: np.ndarray, tol: float = 1e-6) -> bool:
+    return bool(REACH[0] - tol <= p[0] <= REACH[1] + tol and abs(p[1]) <= REACH[2] + tol)
+
+
+def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
+         v_max: float = 1.0) -> np.ndarray:
+    """ATACOM action that drives the EE toward ``target`` (clamped into reach) with a feed-forward velocity."""
+    target = clamp_reach(np.asarray(target, dtype=float))
+    v = gain * (target - ctx.ee[:2])
+    if v_ff is not None:
+        v = v + v_ff
+    speed = float(np.linalg.norm(v))
+    if speed > v_max:
+        v *= v_max / speed
+    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
+
+
+def bank_direction(start: np.ndarray, target: np.ndarray, side: float, e_n: float = 0.76,
+                   e_t: float = 0.84) -> np.ndarray:
+    """Direction to shoot from ``start`` so that, after one bounce on the long rim at y = side * Y_RIM, the puck
+    reaches ``target``. The rim keeps e_t of the tangential and e_n of the normal velocity, so the path's slope
+    after the bounce is (e_n / e_t) times the slope before."""
+    ratio = e_n / e_t
+    wall = side * Y_RIM
+    dx = float(target[0] - start[0])
+    if dx <= 1e-6:
+        return unit(target - start)
+    slope = (abs(wall - start[1]) + abs(wall - target[1]) / ratio) / dx
+    return unit(np.array([1.0, side * slope]))
+
+
+@dataclass
+class Shot:
+    """A planned shot: unit direction from the puck and the kind ('direct', 'bank+', 'bank-')."""
+
+    direction: np.ndarray
+    kind: str
+
+
+def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
+              block_margin: float = 0.02, bank_cost: float = 0.25) -> Shot:
+    """Pick direct or bank shot at the goal: feasible pre-hit point, small turn from the EE's side, not blocked by
+    the opponent's mallet (its current position)."""
+    options = [Shot(unit(GOAL - puck), "direct")]
+    if bank:
+        options += [Shot(bank_direction(puck, GOAL, 1.0), "bank+"), Shot(bank_direction(puck, GOAL, -1.0), "bank-")]
+    best, best_cost = options[0], math.inf
+    for shot in options:
+        d = shot.direction
+        pre = puck - d * (R_CONTACT + 0.08)
+        cost = 0.0 if shot.kind == "direct" else bank_cost
+        if not in_reach(pre, tol=0.02):
+            cost += 2.0 + float(np.linalg.norm(pre - clamp_reach(pre))) * 10
+        # coming from the wrong side costs a detour around the puck
+        approach = unit(puck - ee[:2])
+        cost += 0.3 * (1.0 - float(approach @ d))
+        if opponent is not None and shot.kind == "direct":
+            # distance of the opponent mallet from the straight path
+            rel = opponent - puck
+            along = float(rel @ d)
+            if along > 0:
+                lateral = abs(float(rel[0] * d[1] - rel[1] * d[0]))
+                if lateral < R_CONTACT + block_margin:
+                    cost += 0.5
+        if cost < best_cost:
+            best, best_cost = shot, cost
+    return best
+
+
+# ---------------------------------------------------------------------------------------------------- skills
+class HomeSkill(Skill):
+    """Return to the ready pose (x_home) and wait there; done when close and slow."""
+
+    name = "home"
+
+    def __init__(self, x_home: float = 0.68, y_home: float = 0.0, speed: float = 0.8, tolerance: float = 0.03) -> None:
+        super().__init__()
+        self.target = np.array([x_home, y_home])
+        self.speed = speed
+        self.tolerance = tolerance
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        if float(np.linalg.norm(ctx.ee[:2] - self.target)) < self.tolerance and np.linalg.norm(ctx.ee_velocity) < 0.1:
+            self._done = True
+        return move(ctx, self.target, gain=4.0, v_max=self.speed)
+
+
+class DefendSkill(Skill):
+    """Intercept on the defence line and take the speed out of the puck: at arrival the mallet gives way along
+    the puck's direction (a soft catch), then holds; done when the puck is slow or leaves."""
+
+    name = "defend"
+
+    def __init__(self, line_x: float = 0.80, catch_time: float = 0.1, catch_ratio: float = 0.35,
+                 done_speed: float = 0.15, max_time: float = 3.0, speed: float = 1.2) -> None:
+        super().__init__()
+        self.line_x = line_x
+        self.catch_time = catch_time
+        self.catch_ratio = catch_ratio
+        self.done_speed = done_speed
+        self.max_time = max_time
+        self.speed = speed
+        self.contact = False
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.contact = False
+
+    @property
+    def stroke_active(self) -> bool:
+        return not self._done
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        pos, vel = ctx.puck.state()
+        gap = float(np.linalg.norm(pos - ctx.ee[:2])) - R_CONTACT
+        if gap < 0.01:
+            self.contact = True
+        speed = float(np.linalg.norm(vel))
+        if (self.contact and (speed < self.done_speed or vel[0] > 0.2)) or self.elapsed > self.max_time:
+            self._done = True
+        if self.contact or vel[0] > -0.05:
+            # after the catch: stay put (a moving mallet would re-launch the puck)
+            return move(ctx, ctx.ee[:2], gain=2.0, v_max=0.3)
+        pred = ctx.puck.time_to_line(self.line_x, horizon=2.0)
+        if pred is None:
+            return move(ctx, np.array([self.line_x, pos[1]]), v_max=self.speed)
+        y = float(pred.position[1])
+        if pred.t < self.catch_time:
+            v_ff = self.catch_ratio * np.array([pred.velocity[0], pred.velocity[1]])
+            return move(ctx, np.array([self.line_x, y]) + v_ff * pred.t, v_ff=v_ff, v_max=self.speed)
+        return move(ctx, np.array([self.line_x, y]), v_max=self.speed)
+
+
+class CounterAttackSkill(Skill):
+    """Intercept the incoming puck and shoot it back at the opponent's goal (direct or bank): the contact normal
+    is chosen so that the deflected velocity points at the aim, and the mallet moves along it at contact."""
+
+    name = "counter_attack"
+
+    def __init__(self, line_x: float = 0.85, strike_time: float = 0.15, strike_speed: float = 1.0,
+                 bank: bool = True, speed: float = 1.2, max_time: float = 2.5) -> None:
+        super().__init__()
+        self.line_x = line_x
+        self.strike_time = strike_time
+        self.strike_speed = strike_speed
+        self.bank = bank
+        self.speed = speed
+        self.max_time = max_time
+        self.contact_step: int | None = None
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.contact_step = None
+
+    @property
+    def stroke_active(self) -> bool:
+        return not self._done
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        pos, vel = ctx.puck.state()
+        if self.contact_step is None and float(np.linalg.norm(pos - ctx.ee[:2])) - R_CONTACT < 0.01:
+            self.contact_step = self.steps
+        if self.contact_step is not None:
+            if self.steps - self.contact_step > 10 or vel[0] > 0.3:
+                self._done = True
+            return move(ctx, ctx.ee[:2], gain=2.0, v_max=0.5)
+        if self.elapsed > self.max_time or vel[0] > 0.1:
+            self._done = True
+        pred = ctx.puck.time_to_line(self.line_x, horizon=2.0)
+        if pred is None:
+            return move(ctx, np.array([self.line_x - 0.05, pos[1]]), v_max=self.speed)
+        p = pred.position
+        d = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank).direction
+        # outgoing v' = v - (1 + e)((v - v_m).n) n: for v' along d the normal bisects -v and d
+        n = unit(d * (0.6 * float(np.linalg.norm(pred.velocity)) + self.strike_speed) - pred.velocity)
+        contact = p - n * R_CONTACT
+        if pred.t < self.strike_time:
+            v_ff = n * self.strike_speed
+            return move(ctx, contact - v_ff * pred.t, v_ff=v_ff, gain=8.0, v_max=self.speed)
+        return move(ctx, contact - n * self.strike_speed * self.strike_time, v_max=self.speed)
+
+
+class HitSkill(Skill):
+    """Approach a slow puck from behind its shot line, then strike through it toward the goal (direct or bank,
+    chosen once at the start and re-aimed every step); done after the stroke or when the puck is gone."""
+
+    name = "hit"
+
+    def __init__(self, hit_speed: float = 1.2, approach_speed: float = 1.0, backoff: float = 0.10,
+                 align_tolerance: float = 0.03, bank: bool = True, max_time: float = 4.0) -> None:
+        super().__init__()
+        self.hit_speed = hit_speed
+        self.approach_speed = approach_speed
+        self.backoff = backoff
+        self.align_tolerance = align_tolerance
+        self.bank = bank
+        self.max_time = max_time
+        self.phase = "approach"
+        self.shot: Shot | None = None
+        self.phase_steps = 0
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.phase = "approach"
+        self.phase_steps = 0
+        pos, _ = ctx.puck.state()
+        self.shot = plan_shot(pos, ctx.ee, ctx.opponent_ee, self.bank)
+
+    @property
+    def stroke_active(self) -> bool:
+        return self.phase == "strike"
+
+    def _direction(self, puck: np.ndarray) -> np.ndarray:
+        kind = self.shot.kind if self.shot is not None else "direct"
+        if kind == "direct":
+            return unit(GOAL - puck)
+        return bank_direction(puck, GOAL, 1.0 if kind == "bank+" else -1.0)
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        self.phase_steps += 1
+        if self.shot is None:
+            self.start(ctx)
+        pos, vel = ctx.puck.state()
+        ee = ctx.ee[:2]
+        if self.elapsed > self.max_time:
+            self._done = True
+        if self.phase == "approach":
+            lead = min(1.0, float(np.linalg.norm(ee - pos)) / self.approach_speed + 0.1)
+            p = ctx.puck.predict(lead).position
+            d = self._direction(p)
+            pre = p - d * (R_CONTACT + self.backoff)
+            if not in_reach(pre, tol=0.03) and self.phase_steps > 5:
+                # the shot line starts out of reach (puck moved): re-plan
+                self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank)
+                d = self._direction(p)
+                pre = p - d * (R_CONTACT + self.backoff)
+            # do not run through the puck on the way: pass it on the side of the pre-hit point
+            rel = ee - p
+            if float(rel @ d) > -R_CONTACT * 0.5 and float(np.linalg.norm(rel)) < R_CONTACT + 0.08:
+                side = np.array([-d[1], d[0]])
+                side *= 1.0 if float(rel @ side) >= 0 else -1.0
+                pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
+            err = float(np.linalg.norm(clamp_reach(pre) - ee))
+            if err < self.align_tolerance and float(np.linalg.norm(ctx.ee_velocity)) < 0.35:
+                self.phase, self.phase_steps = "strike", 0
+            return move(ctx, pre, gain=5.0, v_max=self.approach_speed)
+        if self.phase == "strike":
+            dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
+            t_c = max(0.0, dist / self.hit_speed)
+            p = ctx.puck.predict(min(t_c, 0.5)).position
+            d = self._direction(p)
+            # follow the line through the puck along d; pass through it by 5 cm
+            through = p + d * 0.05
+            rel = ee - p
+            lateral = rel - d * float(rel @ d)
+            v = d * self.hit_speed - 8.0 * lateral
+            moving_away = float(vel @ d) > 0.4
+            if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > REACH[1] - 0.01:
+                self.phase, self.phase_steps = "follow", 0
+            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
+        # follow-through: brake and hold
+        if self.phase_steps > 12:
+            self._done = True
+        return move(ctx, ee, gain=1.0, v_max=0.2)
+
+
+class PrepareSkill(Skill):
+    """Get a puck stuck at a side rim or in a corner back into the hit zone: push it toward ``target`` directly
+    or off the side rim, the end rim, or both (mirror images of the target), whichever contact point is reachable;
+    then back off out of its way."""
+
+    name = "prepare"
+
+    def __init__(self, target_x: float = 1.0, push_speed: float = 0.45, backoff: float = 0.06,
+                 max_time: float = 4.0) -> None:
+        super().__init__()
+        self.target = np.array([target_x, 0.0])
+        self.push_speed = push_speed
+        self.backoff = backoff
+        self.max_time = max_time
+        self.phase = "approach"
+        self.phase_steps = 0
+        self.direction = np.array([0.0, 1.0])
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.phase, self.phase_steps = "approach", 0
+        self.direction = self.plan(ctx.puck.state()[0])
+
+    @property
+    def stroke_active(self) -> bool:
+        return self.phase == "push"
+
+    def plan(self, puck: np.ndarray) -> np.ndarray:
+        """Push direction: toward the target or one of its mirror images, the first with a reachable contact."""
+        sy = 1.0 if puck[1] >= 0 else -1.0
+        tx, ty = self.target
+        mirrors = [(tx, ty), (tx, 2 * sy * Y_RIM - ty), (2 * X_OWN_RIM - tx, ty),
+                   (2 * X_OWN_RIM - tx, 2 * sy * Y_RIM - ty)]
+        best, best_excess = None, math.inf
+        for m in mirrors:
+            d = unit(np.array(m) - puck)
+            contact = puck - d * (R_CONTACT + self.backoff)
+            excess = float(np.linalg.norm(contact - clamp_reach(contact)))
+            if excess < 1e-6:
+                return d
+            if excess < best_excess:
+                best, best_excess = d, excess
+        return best if best is not None else unit(self.target - puck)
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        self.phase_steps += 1
+        pos, vel = ctx.puck.state()
+        ee = ctx.ee[:2]
+        d = self.direction
+        if self.elapsed > self.max_time:
+            self._done = True
+        if self.phase == "approach":
+            pre = pos - d * (R_CONTACT + self.backoff)
+            if float(np.linalg.norm(vel)) > 0.3:
+                self._done = True  # something else moved it
+            err = float(np.linalg.norm(clamp_reach(pre) - ee))
+            if err < 0.02 or (self.phase_steps > 100 and err < 0.05):
+                self.phase, self.phase_steps = "push", 0
+            return move(ctx, pre, gain=5.0, v_max=0.8)
+        if self.phase == "push":
+            rel = ee - pos
+            lateral = rel - d * float(rel @ d)
+            if float(vel @ d) > 0.15 or self.phase_steps > 30 or not in_reach(ee + d * 0.02, tol=0.0):
+                self.phase, self.phase_steps = "retreat", 0
+            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
+        # retreat: back away along -d, out of the rebound's path
+        if self.phase_steps > 20:
+            self._done = True
+        return move(ctx, ee - d * 0.15, gain=4.0, v_max=0.6)
