@@ -42,7 +42,9 @@ SERVE_Y = TABLE.half_width - PUCK.radius - 2 * MALLET.radius  # 0.39105
 
 
 class Player(Protocol):
-    """What a match needs from an agent."""
+    """What a match needs from an agent. A player may also offer ``request_action(obs)`` and
+    ``collect_action() -> (action, seconds)``: the match then asks both players before waiting for either, so
+    agents in separate processes think at the same time."""
 
     def reset(self) -> None: ...
 
@@ -204,19 +206,19 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     forfeit: int | None = None
     reason = ""
     step = 0
+    split = [i for i, p in enumerate(players) if hasattr(p, "request_action") and hasattr(p, "collect_action")]
     try:
         restart(serve_side, 0)
         for step in range(steps):
             actions = []
+            observations = [world.observe(1), world.observe(2)]
+            for i in split:
+                _ask(players[i], i, lambda p, o=observations[i]: p.request_action(o))
             for i, player in enumerate(players):
-                obs = world.observe(i + 1)
-                try:
-                    action, seconds = player.act(obs)
-                except AgentError:
-                    raise
-                except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
-                    kind = getattr(exc, "kind", "exception")
-                    raise AgentError(i + 1, kind, getattr(exc, "message", str(exc))) from exc
+                if i in split:
+                    action, seconds = _ask(player, i, lambda p: p.collect_action())
+                else:
+                    action, seconds = _ask(player, i, lambda p, o=observations[i]: p.act(o))
                 if seconds > STEP_TIME_LIMIT_S and last_actions[i] is not None:
                     # The 20 ms rule: the previous command again, with its velocity row zeroed (still charged).
                     overruns[i] += 1
@@ -266,6 +268,15 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
         wall_s=time.perf_counter() - started,
         recording=recorder.as_array() if recorder is not None else None,
     )
+
+
+def _ask(player: Player, index: int, call: Callable[[Player], object]) -> object:
+    """Call into a player; any failure becomes an AgentError naming the agent (1 or 2) and the fault kind."""
+    try:
+        return call(player)
+    except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
+        kind = getattr(exc, "kind", "exception")
+        raise AgentError(index + 1, kind, getattr(exc, "message", str(exc))) from exc
 
 
 def _close_block(account: PenaltyAccount, agent: int, step: int, events: list[dict]) -> None:

@@ -24,28 +24,16 @@ HARD_TIMEOUT_S = 2.0
 BUILD_TIMEOUT_S = 120.0
 
 
-class ProcessPlayer:
-    """Adapts an :class:`AgentProcess` to the match's player protocol."""
-
-    def __init__(self, process: AgentProcess) -> None:
-        self.process = process
-
-    def reset(self) -> None:
-        self.process.reset()
-
-    def act(self, observation: np.ndarray) -> tuple[np.ndarray, float]:
-        return self.process.draw_action(observation)
-
-
 def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TIMEOUT_S) -> AgentProcess:
-    """Verify the version's checkpoints and start its agent process (raises AgentFault('build') on failure)."""
+    """Verify the version's checkpoints and spawn its agent process without waiting for the build
+    (``wait_ready()`` raises AgentFault('build') if it fails); a bad checkpoint raises AgentFault('build') here."""
     try:
         version.verify_checkpoints()
     except AgentVersionError as exc:
         raise AgentFault("build", str(exc)) from None
     process = AgentProcess(version.factory, version.isolation_request(robot_id), timeout_s=timeout_s,
                            build_timeout_s=BUILD_TIMEOUT_S)
-    return process.start()
+    return process.start(wait=False)
 
 
 def run_match(home: str, away: str, steps: int, seed: int, realism: str = "ideal", record: bool = False,
@@ -57,12 +45,17 @@ def run_match(home: str, away: str, steps: int, seed: int, realism: str = "ideal
     versions = [resolve_participant(home), resolve_participant(away)]
     processes: list[AgentProcess] = []
     try:
-        for robot_id, version in enumerate(versions, start=1):
+        for robot_id, version in enumerate(versions, start=1):  # both agents build at the same time
             try:
                 processes.append(start_agent(version, robot_id, timeout_s))
             except AgentFault as exc:
                 return None, ("home" if robot_id == 1 else "away"), f"{exc.kind}: {exc.message}"
-        players = (ProcessPlayer(processes[0]), ProcessPlayer(processes[1]))
+        for robot_id, process in enumerate(processes, start=1):
+            try:
+                process.wait_ready()
+            except AgentFault as exc:
+                return None, ("home" if robot_id == 1 else "away"), f"{exc.kind}: {exc.message}"
+        players = (processes[0], processes[1])  # AgentProcess speaks the match's player protocol
         result = play_match(players, steps=steps, seed=seed, realism=realism, record=record,
                             interpolation_orders=(versions[0].interpolation_order, versions[1].interpolation_order))
         failed = None if result.forfeit is None else ("home" if result.forfeit == 1 else "away")

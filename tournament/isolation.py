@@ -185,7 +185,16 @@ class AgentProcess:
 
     def draw_action(self, obs: np.ndarray) -> tuple[np.ndarray, float]:
         """The agent's action for ``obs`` and its compute time in seconds, measured in the child."""
-        action, seconds = self._call("act", np.asarray(obs, dtype=float))
+        self.request_action(obs)
+        return self.collect_action()
+
+    def request_action(self, obs: np.ndarray) -> None:
+        """Send ``obs`` without waiting, so that two agents can think at the same time (see collect_action)."""
+        self._send("act", np.asarray(obs, dtype=float))
+
+    def collect_action(self) -> tuple[np.ndarray, float]:
+        """The answer to the last :meth:`request_action`: (action, compute seconds), validated."""
+        action, seconds = self._answer("act")
         if self.expected_shape is not None and action.shape != self.expected_shape:
             self._fail("invalid_action", f"action shape {action.shape}, expected {self.expected_shape}")
         if not np.all(np.isfinite(action)):
@@ -197,12 +206,18 @@ class AgentProcess:
         return self.draw_action(obs)
 
     def _call(self, op: str, payload: Any) -> Any:
+        self._send(op, payload)
+        return self._answer(op)
+
+    def _send(self, op: str, payload: Any) -> None:
         if self._conn is None:
             raise AgentFault("died", f"agent {self.factory} is not running")
         try:
             self._conn.send((op, payload))
         except (OSError, ValueError):
             self._fail("died", self._death_note())
+
+    def _answer(self, op: str) -> Any:
         status, result = self._receive(self.timeout_s, during=op, fault_kind="timeout")
         if status == "ok":
             return result
