@@ -33,12 +33,12 @@ DEFAULTS: dict[str, float] = {
     "fault_time": 11.0,
     "own_side_margin": 0.05,
     "defend_line_x": 0.80,
-    "defend_min_speed": 0.6,
+    "defend_min_speed": 0.5,
     "defend_width": 0.45,
     "defend_min_time": 0.08,
-    "max_prediction_time": 1.5,
-    "counter_min_speed": 0.35,
-    "counter_max_speed": 0.6,
+    "max_prediction_time": 2.5,
+    "counter_min_speed": 0.3,
+    "counter_max_speed": 0.5,
     "counter_width": 0.35,
     "counter_min_time": 0.35,
     "hit_max_speed": 0.6,
@@ -141,7 +141,7 @@ class Strategy:
         for dest in ("hit", "prepare"):
             self.machine.add_transition("tick", [s for s in STATES if s != dest], dest,
                                         conditions=["fault_imminent", f"want_{dest}"])
-        for dest in ("defend", "counter_attack", "hit", "prepare"):
+        for dest in ("defend", "hit", "counter_attack", "prepare"):
             self.machine.add_transition("tick", [s for s in STATES if s != dest], dest,
                                         conditions=["may_leave", f"want_{dest}"], unless=["keep_current"])
         self.machine.add_transition("tick", [s for s in STATES if s != "home"], "home",
@@ -243,7 +243,7 @@ def _transitions_table(params: dict[str, Any] | None = None) -> list[tuple[str, 
     rows: list[tuple[str, str, str]] = []
     for dest in ("hit", "prepare"):
         rows.append(("* (not " + dest + ")", dest, f"fault_imminent (side_timer >= {p['fault_time']} s) and want_{dest}"))
-    for dest in ("defend", "counter_attack", "hit", "prepare"):
+    for dest in ("defend", "hit", "counter_attack", "prepare"):
         rows.append(("* (not " + dest + ")", dest, f"may_leave and want_{dest} and not keep_current"))
     rows.append(("* (not home)", "home", "may_leave and not keep_current"))
     return rows

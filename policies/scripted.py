@@ -75,7 +75,7 @@ class Shot:
 
 
 def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
-              block_margin: float = 0.02, bank_cost: float = 0.25) -> Shot:
+              block_margin: float = 0.02, bank_cost: float = 0.6) -> Shot:
     """Pick direct or bank shot at the goal: feasible pre-hit point, small turn from the EE's side, not blocked by
     the opponent's mallet (its current position)."""
     options = [Shot(unit(GOAL - puck), "direct")]
@@ -130,8 +130,10 @@ class DefendSkill(Skill):
     name = "defend"
 
     def __init__(self, line_x: float = 0.80, catch_time: float = 0.1, catch_ratio: float = 0.35,
-                 done_speed: float = 0.15, max_time: float = 3.0, speed: float = 1.2) -> None:
+                 done_speed: float = 0.15, leave_speed: float = 0.6, max_time: float = 3.0,
+                 speed: float = 1.2) -> None:
         super().__init__()
+        self.leave_speed = leave_speed
         self.line_x = line_x
         self.catch_time = catch_time
         self.catch_ratio = catch_ratio
@@ -155,19 +157,22 @@ class DefendSkill(Skill):
         if gap < 0.01:
             self.contact = True
         speed = float(np.linalg.norm(vel))
-        if (self.contact and (speed < self.done_speed or vel[0] > 0.2)) or self.elapsed > self.max_time:
+        if (self.contact and (speed < self.done_speed or vel[0] > self.leave_speed)) or self.elapsed > self.max_time:
             self._done = True
         if self.contact or vel[0] > -0.05:
             # after the catch: stay put (a moving mallet would re-launch the puck)
             return move(ctx, ctx.ee[:2], gain=2.0, v_max=0.3)
-        pred = ctx.puck.time_to_line(self.line_x, horizon=2.0)
+        # the puck centre meets the mallet one contact distance in front of the defence line
+        pred = ctx.puck.time_to_line(self.line_x + R_CONTACT, horizon=2.5)
         if pred is None:
             return move(ctx, np.array([self.line_x, pos[1]]), v_max=self.speed)
-        y = float(pred.position[1])
+        meet = np.array([self.line_x, float(pred.position[1])])
         if pred.t < self.catch_time:
-            v_ff = self.catch_ratio * np.array([pred.velocity[0], pred.velocity[1]])
-            return move(ctx, np.array([self.line_x, y]) + v_ff * pred.t, v_ff=v_ff, v_max=self.speed)
-        return move(ctx, np.array([self.line_x, y]), v_max=self.speed)
+            # give way: at contact the mallet moves with catch_ratio of the puck velocity (less relative speed,
+            # less rebound); now it must be that far ahead of the meeting point
+            v_ff = self.catch_ratio * pred.velocity
+            return move(ctx, meet - v_ff * pred.t, v_ff=v_ff, gain=8.0, v_max=self.speed)
+        return move(ctx, meet - self.catch_ratio * pred.velocity * self.catch_time, v_max=self.speed)
 
 
 class CounterAttackSkill(Skill):
@@ -227,7 +232,7 @@ class HitSkill(Skill):
     name = "hit"
 
     def __init__(self, hit_speed: float = 1.2, approach_speed: float = 1.0, backoff: float = 0.10,
-                 align_tolerance: float = 0.03, bank: bool = True, max_time: float = 4.0) -> None:
+                 align_tolerance: float = 0.012, bank: bool = True, max_time: float = 4.0) -> None:
         super().__init__()
         self.hit_speed = hit_speed
         self.approach_speed = approach_speed
@@ -281,8 +286,9 @@ class HitSkill(Skill):
                 side = np.array([-d[1], d[0]])
                 side *= 1.0 if float(rel @ side) >= 0 else -1.0
                 pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
-            err = float(np.linalg.norm(clamp_reach(pre) - ee))
-            if err < self.align_tolerance and float(np.linalg.norm(ctx.ee_velocity)) < 0.35:
+            behind = float((p - ee) @ d)
+            lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
+            if lateral < self.align_tolerance and behind > R_CONTACT + 0.03 and float(np.linalg.norm(ctx.ee_velocity)) < 0.5:
                 self.phase, self.phase_steps = "strike", 0
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed)
         if self.phase == "strike":

@@ -17,12 +17,12 @@ params:
     fault_time: 11.0
     own_side_margin: 0.05
     defend_line_x: 0.80
-    defend_min_speed: 0.6
+    defend_min_speed: 0.5
     defend_width: 0.45
     defend_min_time: 0.08
-    max_prediction_time: 1.5
-    counter_min_speed: 0.35
-    counter_max_speed: 0.6
+    max_prediction_time: 2.5
+    counter_min_speed: 0.3
+    counter_max_speed: 0.5
     counter_width: 0.35
     counter_min_time: 0.35
     hit_max_speed: 0.6
@@ -34,9 +34,9 @@ params:
     zone_hysteresis: 0.03
   skills:
     home: {x_home: 0.68, speed: 0.8}
-    defend: {line_x: 0.80, catch_time: 0.1, catch_ratio: 0.35, done_speed: 0.15}
+    defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
-    hit: {hit_speed: 1.2, approach_speed: 1.0, backoff: 0.10, bank: true}
+    hit: {hit_speed: 1.5, approach_speed: 1.0, backoff: 0.20, bank: true}
     prepare: {target_x: 1.0, push_speed: 0.45}
   learned: {}
   atacom_config: null
