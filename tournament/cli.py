@@ -127,7 +127,7 @@ def _open_db(path: str) -> Any:
 
     if not Path(path).exists():
         raise UsageError(f"no results database at {path}")
-    return ResultsDB(path)
+    return ResultsDB(path, create=False)
 
 
 def cmd_leaderboard(args: argparse.Namespace) -> int:
@@ -277,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         return args.fn(args)
     except (UsageError, AgentVersionError, ResultsDBError, TournamentError, ValueError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        Console(stderr=True).print(f"[red]error:[/red] {first}", highlight=False)
+        Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {first}", highlight=False)
         return 2
     except KeyboardInterrupt:
         Console(stderr=True).print("interrupted; finished games are saved (use --resume)")

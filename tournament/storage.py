@@ -77,11 +77,16 @@ def _one_line(exc: BaseException) -> str:
 
 
 class ResultsDB:
-    """One results database file; opening it checks it is ours, creating the schema if the file is new or empty."""
+    """One results database file; opening it checks it is ours, creating the schema if the file is new or empty.
 
-    def __init__(self, path: str | Path) -> None:
+    ``create=False`` (for readers such as the leaderboard) refuses a missing or empty file instead of writing one.
+    """
+
+    def __init__(self, path: str | Path, create: bool = True) -> None:
         self.path = Path(path)
         self._check_file()
+        if not create and (not self.path.exists() or self.path.stat().st_size == 0):
+            raise ResultsDBError(f"{self.path} holds no results")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.conn = sqlite3.connect(self.path, timeout=30.0)
