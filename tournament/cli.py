@@ -2,7 +2,7 @@
 
     airhockey agents                               list the shipped agent versions
     airhockey match A B [--steps] [--seed] [--realism] [--record DIR]
-    airhockey tournament [VERSIONS...] [--steps] [--workers] [--db PATH] [--resume] [--json PATH]
+    airhockey tournament [VERSIONS...] [--steps] [--workers] [--db PATH] [--resume] [--json PATH] [--ray ADDRESS]
     airhockey leaderboard [--db PATH] [--json PATH]
     airhockey replay GAME --video out.mp4 [--db PATH]
     airhockey evaluate AGENT --task defend [--episodes] [--robot] [--realism] [--workers] [--seed] [--json]
@@ -115,7 +115,7 @@ def cmd_tournament(args: argparse.Namespace) -> int:
     options = {"realism": args.realism}
     tid, results = run_tournament(participants, play_game, args.db, steps=args.steps, seed=args.seed,
                                   workers=args.workers, resume=args.resume, options=options,
-                                  progress=not args.quiet)
+                                  progress=not args.quiet, ray_address=args.ray)
     rows, payload = _standings_payload(results, participants, args.steps)
     console.print(standings_table(rows, title=f"Tournament {tid} ({len(results)} games, {args.steps} steps each)"))
     _write_json(args.json, payload)
@@ -236,6 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--realism", default="ideal")
     p.add_argument("--json", default=None)
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="play the games on a Ray cluster ('auto', 'local' or ray://host:port; needs the ray extra)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(fn=cmd_tournament)
 

@@ -8,6 +8,10 @@ so a later ``resume`` plays those games again. With several workers, a game whos
 whole pool; the runner then restarts the pool and replays each game that was in flight alone in a one-worker pool,
 so only the game that kills its worker ends as an error.
 
+With ``ray_address`` (the ``ray`` extra) the same games run as Ray tasks on a cluster instead: each task calls the
+game function on one GameSpec and returns its GameResult; results are written here as each task ends, and a task
+that fails (its worker died, the game function raised) is an error row, as with local workers.
+
 Resume: the stored config (participants, seed, steps, options, game function) must equal the new one, so the schedule
 and the per-game seeds are the same; finished games are skipped and the rest are played.
 """
@@ -157,9 +161,39 @@ def _play_alone(game_fn: GameFn, spec: GameSpec, ctx: Any, rec: _Recorder) -> No
             rec.failed(spec, _error_text(exc))
 
 
+def _play_ray(game_fn: GameFn, specs: list[GameSpec], address: str, rec: _Recorder) -> None:
+    """Each game as a Ray task on the cluster at ``address`` ('auto', 'local' or 'ray://host:port')."""
+    try:
+        import ray
+    except ImportError:
+        raise TournamentError("the Ray backend needs the 'ray' extra: pip install 'airhockey[ray]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        try:
+            ray.init(address=None if address == "local" else address, include_dashboard=False,
+                     log_to_driver=False)
+        except Exception as exc:  # a wrong address or an unreachable cluster: one clear line
+            raise TournamentError(f"cannot connect to Ray at {address!r}: {_error_text(exc)}") from None
+    try:
+        remote = ray.remote(num_cpus=2)(_play_checked)  # a game runs two agent processes
+        pending = {remote.remote(game_fn, spec): spec for spec in specs}
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                spec = pending.pop(ref)
+                try:
+                    rec.done(ray.get(ref))
+                except Exception as exc:  # RayTaskError, WorkerCrashedError, ...: this game is an error row
+                    rec.failed(spec, _error_text(exc).splitlines()[0])
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
 def run_tournament(participants: list[str], game_fn: GameFn, db_path: str | Path, steps: int, seed: int,
                    workers: int = 1, resume: bool = False, tournament_id: int | None = None, progress: bool = True,
-                   options: dict[str, Any] | None = None) -> tuple[int, list[GameResult]]:
+                   options: dict[str, Any] | None = None, ray_address: str | None = None
+                   ) -> tuple[int, list[GameResult]]:
     """Create (or, with ``resume``, continue) a tournament in ``db_path`` and play its missing games.
 
     ``tournament_id`` picks the tournament to resume (default: the latest in the database). Returns the tournament
@@ -200,7 +234,9 @@ def run_tournament(participants: list[str], game_fn: GameFn, db_path: str | Path
         with Progress(*columns, disable=not progress) as bar:
             task = bar.add_task("games", total=len(schedule), completed=len(done))
             rec = _Recorder(db, tid, bar, task)
-            if workers == 1 or len(todo) <= 1:
+            if ray_address is not None and todo:
+                _play_ray(game_fn, todo, ray_address, rec)
+            elif workers == 1 or len(todo) <= 1:
                 _play_inline(game_fn, todo, rec)
             else:
                 _play_pool(game_fn, todo, min(workers, len(todo)), rec)
