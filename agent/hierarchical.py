@@ -41,7 +41,7 @@ FILTER_KEYS: dict[str, tuple[type, float, float]] = {
     "gate_sigma": (float, 1.0, 100.0), "damping": (float, 0.0, 5.0), "restitution_normal": (float, 0.0, 1.0),
     "restitution_tangent": (float, 0.0, 1.0),
 }
-TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config"}
+TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config", "only_tactic"}
 
 
 def _check_number(name: str, value: Any, kind: type, lo: float, hi: float) -> Any:
@@ -134,6 +134,10 @@ def validate_params(params: dict[str, Any]) -> dict[str, Any]:
     if cfg is not None and not isinstance(cfg, str):
         raise ValueError(f"parameter 'atacom_config' must be null or a path, got {cfg!r}")
     out["atacom_config"] = cfg
+    only = params.get("only_tactic")
+    if only is not None and only not in SKILL_CLASSES:
+        raise ValueError(f"parameter 'only_tactic' must be null or one of {sorted(SKILL_CLASSES)}, got {only!r}")
+    out["only_tactic"] = only
     return out
 
 
@@ -154,7 +158,7 @@ class HierarchicalAgent:
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))
         self.filter = PuckFilter(model=model, **f)
-        self.strategy = Strategy(params["strategy"], model)
+        self.strategy = Strategy(params["strategy"], model, params.get("only_tactic"))
         self.skills: dict[str, Skill] = {}
         for state, cls in SKILL_CLASSES.items():
             if state in params["learned"]:
@@ -221,3 +225,13 @@ def build_aggressive(env_info: dict, **params: Any) -> HierarchicalAgent:
     raw = yaml.safe_load((BASELINE_YAML.parent / "aggressive.yaml").read_text())
     merged = _merge(_merge(baseline_params(), raw.get("params") or {}), params)
     return HierarchicalAgent(env_info, validate_params(merged))
+
+
+def build_defend_only(env_info: dict, **params: Any) -> HierarchicalAgent:
+    """Baseline restricted to home + defend (the reference evaluates its defend env with ``only_tactic``)."""
+    return build_agent(env_info, **_merge(params, {"only_tactic": "defend"}))
+
+
+def build_prepare_only(env_info: dict, **params: Any) -> HierarchicalAgent:
+    """Baseline restricted to home + prepare (the reference's ``only_tactic`` for its prepare env)."""
+    return build_agent(env_info, **_merge(params, {"only_tactic": "prepare"}))

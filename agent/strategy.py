@@ -129,8 +129,13 @@ class Strategy:
 
     state: str
 
-    def __init__(self, params: dict[str, Any] | None = None, model: PuckModel | None = None) -> None:
+    def __init__(self, params: dict[str, Any] | None = None, model: PuckModel | None = None,
+                 only_tactic: str | None = None) -> None:
         self.p = validate_strategy_params(params or {})
+        if only_tactic is not None and only_tactic not in STATES[1:]:
+            raise ValueError(f"parameter 'only_tactic' must be null or one of {STATES[1:]}, got {only_tactic!r}")
+        #: like the reference's only_tactic: restrict play to home + one skill (task evaluations)
+        self.only_tactic = only_tactic
         self.model = model or PuckModel()
         self.f: PuckFeatures | None = None
         self.skill_done = False
@@ -200,6 +205,8 @@ class Strategy:
 
     def want_defend(self) -> bool:
         f, p = self.f, self.p
+        if self.only_tactic not in (None, "defend"):
+            return False
         r = self._relax("defend")
         if f is None or f.cross_t is None:
             return False
@@ -209,6 +216,8 @@ class Strategy:
 
     def want_counter_attack(self) -> bool:
         f, p = self.f, self.p
+        if self.only_tactic not in (None, "counter_attack"):
+            return False
         r = self._relax("counter_attack")
         if f is None or f.cross_t is None:
             return False
@@ -224,6 +233,8 @@ class Strategy:
 
     def want_hit(self) -> bool:
         f, p = self.f, self.p
+        if self.only_tactic not in (None, "hit"):
+            return False
         if f is None or not f.own_side:
             return False
         r = self._relax("hit")
@@ -231,6 +242,8 @@ class Strategy:
 
     def want_prepare(self) -> bool:
         f, p = self.f, self.p
+        if self.only_tactic not in (None, "prepare"):
+            return False
         if f is None or not f.own_side:
             return False
         r = self._relax("prepare")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.puck_filter import X_OPP_RIM, X_OWN_RIM, Y_RIM
+from agent.puck_filter import X_OPP_RIM, Y_RIM, predict_state
 from arena.specs import MALLET, PUCK
 from policies.skill import Skill, SkillContext
 
@@ -319,8 +319,10 @@ class PrepareSkill(Skill):
     name = "prepare"
 
     def __init__(self, target_x: float = 1.0, push_speed: float = 0.45, backoff: float = 0.06,
-                 max_time: float = 4.0) -> None:
+                 launch_speed: float = 0.7, settle_speed: float = 0.2, max_time: float = 6.0) -> None:
         super().__init__()
+        self.settle_speed = settle_speed
+        self.launch_speed = launch_speed
         self.target = np.array([target_x, 0.0])
         self.push_speed = push_speed
         self.backoff = backoff
@@ -336,24 +338,26 @@ class PrepareSkill(Skill):
 
     @property
     def stroke_active(self) -> bool:
-        return self.phase == "push"
+        return self.phase in ("push", "retreat") and not self._done
 
     def plan(self, puck: np.ndarray) -> np.ndarray:
-        """Push direction: toward the target or one of its mirror images, the first with a reachable contact."""
-        sy = 1.0 if puck[1] >= 0 else -1.0
-        tx, ty = self.target
-        mirrors = [(tx, ty), (tx, 2 * sy * Y_RIM - ty), (2 * X_OWN_RIM - tx, ty),
-                   (2 * X_OWN_RIM - tx, 2 * sy * Y_RIM - ty)]
-        best, best_excess = None, math.inf
-        for m in mirrors:
-            d = unit(np.array(m) - puck)
+        """Push direction: over a fan of directions with a reachable contact point, the one whose predicted puck
+        path (rim bounces included, ``predict_state``) ends nearest the target, slow and clear of the rims."""
+        best, best_cost = unit(self.target - puck), math.inf
+        for angle in np.linspace(-math.pi, math.pi, 48, endpoint=False):
+            d = np.array([math.cos(angle), math.sin(angle)])
             contact = puck - d * (R_CONTACT + self.backoff)
             excess = float(np.linalg.norm(contact - clamp_reach(contact)))
-            if excess < 1e-6:
-                return d
-            if excess < best_excess:
-                best, best_excess = d, excess
-        return best if best is not None else unit(self.target - puck)
+            if excess > 1e-6:
+                continue
+            end = predict_state(puck, d * self.launch_speed, 2.5)
+            # pushing into the own end rim costs reach (ATACOM keeps the EE above x = 0.6)
+            cost = float(np.linalg.norm(end.position - self.target)) + 0.3 * max(0.0, -d[0])
+            if end.in_goal:
+                cost += 10.0
+            if cost < best_cost:
+                best, best_cost = d, cost
+        return best
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
@@ -377,7 +381,7 @@ class PrepareSkill(Skill):
             if float(vel @ d) > 0.15 or self.phase_steps > 30 or not in_reach(ee + d * 0.02, tol=0.0):
                 self.phase, self.phase_steps = "retreat", 0
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
-        # retreat: back away along -d, out of the rebound's path
-        if self.phase_steps > 20:
+        # retreat: back away along -d, out of the rebound's path, and let the puck settle before handing over
+        if self.phase_steps > 100 or (self.phase_steps > 20 and float(np.linalg.norm(vel)) < self.settle_speed):
             self._done = True
         return move(ctx, ee - d * 0.15, gain=4.0, v_max=0.6)

@@ -37,7 +37,8 @@ params:
     defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
     hit: {hit_speed: 1.5, approach_speed: 1.0, backoff: 0.20, bank: true}
-    prepare: {target_x: 1.0, push_speed: 0.45}
+    prepare: {target_x: 1.0, push_speed: 0.45, launch_speed: 0.7}
   learned: {}
   atacom_config: null
+  only_tactic: null         # null = full machine; a state name restricts play to home + it
 checkpoints: []
