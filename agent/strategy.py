@@ -191,7 +191,8 @@ class Strategy:
         """Dwell and finish-the-stroke."""
         if self.stroke_active:
             return False
-        return self.skill_done or self.steps_in_state >= self.p["min_dwell_steps"]
+        # home is the ready state: it is left as soon as there is something to play
+        return self.state == "home" or self.skill_done or self.steps_in_state >= self.p["min_dwell_steps"]
 
     def keep_current(self) -> bool:
         """Hysteresis: the current state's own guard (relaxed) still holds and its skill is not done."""
