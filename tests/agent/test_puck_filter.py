@@ -1,0 +1,109 @@
+"""Kalman filter and bounce prediction: closed-form motion, rim bounces, line crossings, and 0.5 s-ahead
+prediction on simulated puck trajectories (ideal: within 3 cm; noisy: looser)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agent.puck_filter import Y_RIM, PuckFilter, PuckModel, predict_state, time_to_line
+from arena.world import AirHockeyWorld
+
+
+def test_free_flight_matches_exponential_decay():
+    p = predict_state(np.array([1.0, 0.0]), np.array([1.0, 0.1]), 0.5)
+    c = PuckModel().damping
+    assert p.position[0] == pytest.approx(1.0 + (1 - math.exp(-c * 0.5)) / c)
+    assert p.velocity[0] == pytest.approx(math.exp(-c * 0.5))
+    assert p.bounces == 0
+
+
+def test_side_rim_bounce_reflects_and_damps():
+    m = PuckModel()
+    p = predict_state(np.array([1.5, Y_RIM - 0.05]), np.array([0.5, 1.0]), 0.3, m)
+    assert p.bounces == 1
+    assert p.velocity[1] < 0 and abs(p.position[1]) < Y_RIM
+    # normal speed after the bounce is e_n times the one just before it
+    assert abs(p.velocity[1]) < m.restitution_normal * 1.0
+
+
+def test_puck_into_goal_stops_the_prediction():
+    p = predict_state(np.array([1.0, 0.0]), np.array([-2.0, 0.0]), 2.0)
+    assert p.in_goal
+
+
+def test_time_to_line_with_bounce_and_unreachable_line():
+    pred = time_to_line(np.array([2.0, 0.3]), np.array([-2.0, 1.0]), 0.8)
+    assert pred is not None and pred.bounces == 1 and pred.position[0] == pytest.approx(0.8)
+    assert abs(pred.position[1]) <= Y_RIM
+    # 0.3 m/s cannot cover 1.2 m with 0.5 1/s decay (max travel v / c = 0.6 m)
+    assert time_to_line(np.array([2.0, 0.0]), np.array([-0.3, 0.0]), 0.8) is None
+    assert time_to_line(np.array([1.0, 0.0]), np.array([1.0, 0.0]), 0.8) is None
+
+
+def _world_prediction_errors(realism: str, latency: int, seeds: range) -> list[float]:
+    """Run the simulator with a sliding puck, filter 15 steps, predict 0.5 s ahead, compare with the truth."""
+    errors = []
+    bounced = 0
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        world = AirHockeyWorld("iiwa14", 1, realism=realism, seed=seed)
+        speed, angle = rng.uniform(1.0, 2.5), rng.uniform(-1.2, 1.2)
+        y0 = rng.uniform(-0.3, 0.3)
+        vy = speed * math.sin(angle)
+        # the filter gets 0.3 s of free flight to converge; the bounces fall inside the predicted 0.5 s
+        if abs(y0 + vy * 0.3) > Y_RIM - 0.02:
+            continue
+        # world frame, moving away from the robot (its mallet would be an obstacle the model does not know) and
+        # diagonally so that side rims (and the far end rim) are hit
+        v = (speed * math.cos(angle), speed * math.sin(angle), 0.0)
+        world.reset(puck_position=(rng.uniform(-0.4, 0.0), y0), puck_velocity=v)
+        f = PuckFilter(latency_steps=latency)
+        for _ in range(15):
+            world.step([world.hold_command(1)])
+            f.update(world.observe(1)[0:2])
+        pred = f.predict(0.5)
+        for _ in range(25):
+            world.step([world.hold_command(1)])
+        truth = world.true_observation(1)[0:2]
+        if pred.in_goal or truth[0] > 2.48:  # into the far goal: nothing to compare
+            continue
+        errors.append(float(np.linalg.norm(pred.position - truth)))
+        bounced += pred.bounces > 0
+    assert bounced >= 3, "the trajectories must include rim bounces"
+    return errors
+
+
+def test_predicts_half_a_second_ahead_within_3_cm_ideal():
+    errors = _world_prediction_errors("ideal", 0, range(24))
+    assert len(errors) >= 6
+    assert max(errors) < 0.03, errors
+
+
+def test_robust_to_the_noisy_profile():
+    errors = _world_prediction_errors("noisy", 1, range(24))
+    assert len(errors) >= 6
+    # noise, the one-step delay and the per-episode model gap (damping, rim restitution x U[0.6, 1.4])
+    assert float(np.median(errors)) < 0.06, errors
+
+
+def test_velocity_jump_is_followed_quickly():
+    f = PuckFilter()
+    pos = np.array([1.0, 0.0])
+    for _ in range(10):
+        f.update(pos)
+    # a hit: the puck suddenly moves at 2 m/s
+    v = np.array([2.0, 0.5])
+    for _ in range(4):
+        pos = pos + v * 0.02
+        f.update(pos)
+    assert np.linalg.norm(f.velocity - v) < 0.2
+
+
+def test_non_finite_measurement_is_skipped():
+    f = PuckFilter()
+    f.update(np.array([1.0, 0.0]))
+    f.update(np.array([np.nan, 0.0]))
+    assert np.isfinite(f.position).all()
