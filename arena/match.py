@@ -9,8 +9,9 @@ challenge-style agent is wrapped by :class:`LocalPlayer`, a process-isolated one
 ``tournament.isolation``.
 
 An agent that raises, hangs past its hard timeout, dies, or returns a non-finite or wrongly shaped command ends
-the game at once: ``forfeit`` names it (1 or 2), the result goes to the opponent, and the score stays as it was;
-how a league scores a forfeit is ``tournament.results.forfeit_result``'s business.
+the game at once: ``forfeit`` names it (1 or 2; 0 if both failed in the same step), the result goes to the
+opponent (a draw if both failed), and the score stays as it was; how a league scores a forfeit is
+``tournament.results.forfeit_result``'s business.
 """
 
 from __future__ import annotations
@@ -22,11 +23,12 @@ from typing import Protocol
 
 import numpy as np
 
+from arena.control import validate_action
 from arena.penalties import MATCH_BLOCK_STEPS, MATCH_PENALTY_LIMIT, PenaltyAccount
 from arena.realism import RealismProfile
 from arena.render import Recorder
 from arena.specs import CONTROL_DT, MALLET, PUCK, TABLE
-from arena.world import AirHockeyWorld, InvalidAction
+from arena.world import AirHockeyWorld
 
 DEFAULT_MATCH_STEPS = 45_000
 FAULT_TIME_S = 15.0
@@ -58,6 +60,19 @@ class AgentError(RuntimeError):
         super().__init__(f"agent {agent} {kind}: {message}")
         self.agent = agent
         self.kind = kind
+
+
+class Forfeit(Exception):  # noqa: N818 - a game outcome, not an error of the match
+    """One or both agents failed in the same step."""
+
+    def __init__(self, errors: list[AgentError]) -> None:
+        super().__init__("; ".join(str(e) for e in errors))
+        self.errors = errors
+
+    @property
+    def agent(self) -> int:
+        """1 or 2, or 0 if both failed."""
+        return 0 if len(self.errors) == 2 else self.errors[0].agent
 
 
 class LocalPlayer:
@@ -159,6 +174,7 @@ class MatchResult:
     penalty_points: list[float]
     result: str
     steps: int
+    #: None, the failing agent (1 or 2), or 0 if both failed in the same step
     forfeit: int | None = None
     forfeit_reason: str = ""
     overruns: list[int] = field(default_factory=lambda: [0, 0])
@@ -212,13 +228,11 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
         for step in range(steps):
             actions = []
             observations = [world.observe(1), world.observe(2)]
-            for i in split:
-                _ask(players[i], i, lambda p, o=observations[i]: p.request_action(o))
-            for i, player in enumerate(players):
-                if i in split:
-                    action, seconds = _ask(player, i, lambda p: p.collect_action())
-                else:
-                    action, seconds = _ask(player, i, lambda p, o=observations[i]: p.act(o))
+            answers = _collect(players, observations, split, world)
+            failures = [a for a in answers if isinstance(a, AgentError)]
+            if failures:
+                raise Forfeit(failures)
+            for i, (action, seconds) in enumerate(answers):
                 if seconds > STEP_TIME_LIMIT_S and last_actions[i] is not None:
                     # The 20 ms rule: the previous command again, with its velocity row zeroed (still charged).
                     overruns[i] += 1
@@ -228,10 +242,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                     events.append({"step": step, "kind": "overrun", "agent": i + 1, "ms": round(seconds * 1e3, 2)})
                 actions.append(action)
                 step_seconds[i] = seconds
-            try:
-                world.step(actions)
-            except InvalidAction as exc:
-                raise AgentError(exc.robot_id, "invalid_action", str(exc)) from exc
+            world.step(actions)  # both commands were validated in _collect
             last_actions = [np.array(a, dtype=float) for a in actions]
             for i in range(2):
                 accounts[i].record_step(world.constraint_worst(i + 1), step_seconds[i])
@@ -249,7 +260,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                 serve_side = referee.next_serve_side(event, serve_side)
                 restart(serve_side, step + 1)
         step = steps
-    except AgentError as exc:
+    except (Forfeit, AgentError) as exc:
         forfeit, reason = exc.agent, str(exc)
         events.append({"step": step, "kind": "forfeit", "agent": forfeit, "reason": reason})
     for i in range(2):
@@ -260,7 +271,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     if forfeit is None:
         result = decide_result(score, penalties)
     else:
-        result = "away" if forfeit == 1 else "home"
+        result = {0: "draw", 1: "away", 2: "home"}[forfeit]
     return MatchResult(
         score=score, goals=goals, faults=list(referee.faults), penalty_points=penalties, result=result,
         steps=step, forfeit=forfeit, forfeit_reason=reason, overruns=overruns,
@@ -270,13 +281,35 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     )
 
 
-def _ask(player: Player, index: int, call: Callable[[Player], object]) -> object:
-    """Call into a player; any failure becomes an AgentError naming the agent (1 or 2) and the fault kind."""
-    try:
-        return call(player)
-    except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
-        kind = getattr(exc, "kind", "exception")
-        raise AgentError(index + 1, kind, getattr(exc, "message", str(exc))) from exc
+def _collect(players: tuple[Player, Player], observations: list[np.ndarray], split: list[int],
+             world: AirHockeyWorld) -> list[tuple[np.ndarray, float] | AgentError]:
+    """Each player's validated (command, seconds) for its observation, or the AgentError it caused. Players that
+    can be asked without waiting are asked first, so that they think at the same time."""
+    answers: list[tuple[np.ndarray, float] | AgentError | None] = [None, None]
+    for i in split:
+        try:
+            players[i].request_action(observations[i])
+        except Exception as exc:  # noqa: BLE001 - isolation layer faults and in-process errors alike
+            answers[i] = _agent_error(i, exc)
+    for i, player in enumerate(players):
+        if answers[i] is not None:
+            continue
+        try:
+            action, seconds = player.collect_action() if i in split else player.act(observations[i])
+        except Exception as exc:  # noqa: BLE001
+            answers[i] = _agent_error(i, exc)
+            continue
+        try:
+            order = world.robots[i].controller.order
+            answers[i] = (validate_action(action, order, world.spec.n_joints), float(seconds))
+        except ValueError as exc:
+            answers[i] = AgentError(i + 1, "invalid_action", str(exc))
+    return answers  # type: ignore[return-value]
+
+
+def _agent_error(index: int, exc: Exception) -> AgentError:
+    kind = getattr(exc, "kind", "exception")
+    return AgentError(index + 1, kind, getattr(exc, "message", str(exc)))
 
 
 def _close_block(account: PenaltyAccount, agent: int, step: int, events: list[dict]) -> None:

@@ -107,7 +107,7 @@ def result_from_match(index: int, home: str, away: str, match: Any) -> GameResul
     result is decided on; a match that ended in a forfeit is scored by :func:`forfeit_result`.
     """
     if match.forfeit is not None:
-        failed = (home, away)[int(match.forfeit) - 1]
+        failed: str | list[str] = [home, away] if match.forfeit == 0 else (home, away)[int(match.forfeit) - 1]
         return forfeit_result(index, home, away, failed, match.forfeit_reason, home_goals=int(match.score[0]),
                               away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
                               away_penalty=float(match.penalty_points[1]), events=list(match.events),

@@ -133,3 +133,9 @@ def test_match_is_reproducible_with_a_seed():
     r2 = play_match((LocalPlayer(HoldAgent()), LocalPlayer(HoldAgent())), steps=300, seed=11, record=True)
     assert r1.events == r2.events
     np.testing.assert_array_equal(r1.recording, r2.recording)
+
+
+def test_both_agents_failing_in_the_same_step_is_a_draw():
+    result = play_match((LocalPlayer(HoldAgent(fail_at=3)), LocalPlayer(HoldAgent(nan_at=3))), steps=50, seed=0)
+    assert result.forfeit == 0 and result.result == "draw" and result.steps == 2
+    assert "agent 1 exception" in result.forfeit_reason and "agent 2 invalid_action" in result.forfeit_reason

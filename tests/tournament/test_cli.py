@@ -95,3 +95,29 @@ def test_resume_continues_a_stored_tournament(tmp_path, capsys):
     assert main([*args, "--resume"]) == 0
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT COUNT(*) FROM games").fetchone()[0] == 2
+
+
+FA = "tests.tournament.faulty_agents"
+
+
+def test_faulty_agents_forfeit_real_games_and_the_rest_complete(tmp_path):
+    """Real matches with process-isolated agents: each faulty agent forfeits every game it plays."""
+    from tournament.game import play_game
+    from tournament.runner import run_tournament
+
+    faulty = [f"{FA}:raises", f"{FA}:sleeps", f"{FA}:returns_nan", f"{FA}:exits"]
+    participants = ["guard", *faulty]
+    _, results = run_tournament(participants, play_game, tmp_path / "f.sqlite", steps=40, seed=1, workers=2,
+                                progress=False, options={"timeout_s": 0.5})
+    assert len(results) == 20  # every game has a result: none was lost to a crash
+    for r in results:
+        failed = {a for a in (r.home, r.away) if a in faulty}
+        if len(failed) == 2:
+            assert r.forfeit == "both" and r.result == "draw"
+        else:
+            assert r.forfeit == failed.pop()
+            winner = r.home if r.result == "home" else r.away
+            assert winner == "guard" and r.forfeit_reason
+    kinds = {r.forfeit_reason.split(":")[0].split()[-1] for r in results if r.forfeit not in (None, "both")}
+    assert kinds == {"exception", "timeout", "invalid_action", "died"}
+    assert sum(r.forfeit == "both" for r in results) == 12  # two faulty agents fail in the same first step
