@@ -42,7 +42,7 @@ DEFAULTS: dict[str, float] = {
     "counter_width": 0.35,
     "counter_min_time": 0.35,
     "hit_max_speed": 0.6,
-    "hit_x_min": 0.70,
+    "hit_x_min": 0.74,
     "hit_x_max": 1.35,
     "hit_y_max": 0.38,
     "prepare_max_speed": 0.3,
@@ -256,7 +256,8 @@ def _transitions_table(params: dict[str, Any] | None = None) -> list[tuple[str, 
     p = validate_strategy_params(params or {})
     rows: list[tuple[str, str, str]] = []
     for dest in ("hit", "prepare"):
-        rows.append(("* (not " + dest + ")", dest, f"fault_imminent (side_timer >= {p['fault_time']} s) and want_{dest}"))
+        cond = f"fault_imminent (side_timer >= {p['fault_time']} s) and want_{dest}"
+        rows.append(("* (not " + dest + ")", dest, cond))
     for dest in ("defend", "hit", "counter_attack", "prepare"):
         rows.append(("* (not " + dest + ")", dest, f"may_leave and want_{dest} and not keep_current"))
     rows.append(("* (not home)", "home", "may_leave and not keep_current"))
@@ -289,7 +290,8 @@ def mermaid(params: dict[str, Any] | None = None) -> str:
     lines = ["stateDiagram-v2", "    [*] --> home"]
     labels = {
         "defend": f"vx < -{p['defend_min_speed']}, crosses x={p['defend_line_x']} at abs(y) <= {p['defend_width']}",
-        "counter_attack": f"{p['counter_min_speed']} <= speed <= {p['counter_max_speed']}, t >= {p['counter_min_time']}",
+        "counter_attack": (f"{p['counter_min_speed']} <= speed <= {p['counter_max_speed']}, "
+                           f"t >= {p['counter_min_time']}"),
         "hit": f"own side, speed < {p['hit_max_speed']}, in hit zone",
         "prepare": f"own side, speed < {p['prepare_max_speed']}, at a rim",
     }

@@ -98,7 +98,7 @@ def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, ban
             if along > 0:
                 lateral = abs(float(rel[0] * d[1] - rel[1] * d[0]))
                 if lateral < R_CONTACT + block_margin:
-                    cost += 0.5
+                    cost += 1.0
         if cost < best_cost:
             best, best_cost = shot, cost
     return best
@@ -288,7 +288,8 @@ class HitSkill(Skill):
                 pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
-            if lateral < self.align_tolerance and behind > R_CONTACT + 0.03 and float(np.linalg.norm(ctx.ee_velocity)) < 0.5:
+            slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
+            if lateral < self.align_tolerance and behind > R_CONTACT + 0.03 and slow:
                 self.phase, self.phase_steps = "strike", 0
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed)
         if self.phase == "strike":
@@ -319,8 +320,11 @@ class PrepareSkill(Skill):
     name = "prepare"
 
     def __init__(self, target_x: float = 1.0, push_speed: float = 0.45, backoff: float = 0.06,
-                 launch_speed: float = 0.7, settle_speed: float = 0.2, max_time: float = 6.0) -> None:
+                 launch_speed: float = 0.7, settle_speed: float = 0.2, min_oblique: float = 0.0,
+                 vx_cost: float = 0.0, max_time: float = 6.0) -> None:
         super().__init__()
+        self.min_oblique = min_oblique
+        self.vx_cost = vx_cost
         self.settle_speed = settle_speed
         self.launch_speed = launch_speed
         self.target = np.array([target_x, 0.0])
@@ -330,6 +334,7 @@ class PrepareSkill(Skill):
         self.phase = "approach"
         self.phase_steps = 0
         self.direction = np.array([0.0, 1.0])
+        self.retreat_to = np.array(REACH[:2])
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
@@ -344,19 +349,28 @@ class PrepareSkill(Skill):
         """Push direction: over a fan of directions with a reachable contact point, the one whose predicted puck
         path (rim bounces included, ``predict_state``) ends nearest the target, slow and clear of the rims."""
         best, best_cost = unit(self.target - puck), math.inf
+        fallback, fallback_excess = best, math.inf
         for angle in np.linspace(-math.pi, math.pi, 48, endpoint=False):
             d = np.array([math.cos(angle), math.sin(angle)])
             contact = puck - d * (R_CONTACT + self.backoff)
             excess = float(np.linalg.norm(contact - clamp_reach(contact)))
+            if excess < fallback_excess:
+                fallback, fallback_excess = d, excess
+            if abs(d[0]) < self.min_oblique and d[1] * puck[1] > 0:
+                # a push square into the side rim leaves the puck stuck on it (rim friction): go oblique
+                continue
             if excess > 1e-6:
                 continue
             end = predict_state(puck, d * self.launch_speed, 2.5)
-            # pushing into the own end rim costs reach (ATACOM keeps the EE above x = 0.6)
-            cost = float(np.linalg.norm(end.position - self.target)) + 0.3 * max(0.0, -d[0])
+            # end near the target, not still running toward the centre line (the task wants vx < 0.1)
+            cost = float(np.linalg.norm(end.position - self.target)) + self.vx_cost * max(0.0, float(end.velocity[0]))
+            cost += 0.3 * max(0.0, -d[0])  # pushing into the own end rim costs reach (EE x >= 0.6)
             if end.in_goal:
                 cost += 10.0
             if cost < best_cost:
                 best, best_cost = d, cost
+        if best_cost == math.inf:
+            return fallback
         return best
 
     def act(self, ctx: SkillContext) -> np.ndarray:
@@ -380,8 +394,9 @@ class PrepareSkill(Skill):
             lateral = rel - d * float(rel @ d)
             if float(vel @ d) > 0.15 or self.phase_steps > 30 or not in_reach(ee + d * 0.02, tol=0.0):
                 self.phase, self.phase_steps = "retreat", 0
+                self.retreat_to = clamp_reach(ee - d * 0.15)
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
         # retreat: back away along -d, out of the rebound's path, and let the puck settle before handing over
         if self.phase_steps > 100 or (self.phase_steps > 20 and float(np.linalg.norm(vel)) < self.settle_speed):
             self._done = True
-        return move(ctx, ee - d * 0.15, gain=4.0, v_max=0.6)
+        return move(ctx, self.retreat_to, gain=4.0, v_max=0.6)

@@ -26,7 +26,7 @@ params:
     counter_width: 0.35
     counter_min_time: 0.35
     hit_max_speed: 0.6
-    hit_x_min: 0.70
+    hit_x_min: 0.74
     hit_x_max: 1.35
     hit_y_max: 0.38
     prepare_max_speed: 0.3
@@ -36,8 +36,8 @@ params:
     home: {x_home: 0.68, speed: 0.8}
     defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
-    hit: {hit_speed: 1.5, approach_speed: 1.0, backoff: 0.20, bank: true}
-    prepare: {target_x: 1.0, push_speed: 0.45, launch_speed: 0.7}
+    hit: {hit_speed: 1.5, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.012, bank: true}
+    prepare: {target_x: 1.0, push_speed: 0.45, launch_speed: 0.7, min_oblique: 0.0}
   learned: {}
   atacom_config: null
   only_tactic: null         # null = full machine; a state name restricts play to home + it

@@ -1,0 +1,146 @@
+"""Base skills: the shared interface, shot geometry (direct / bank), scripted skills driving the arm through
+ATACOM, and a LearnedSkill on a tiny freshly saved SB3 SAC checkpoint."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agent.atacom import AtacomController, load_atacom_config
+from agent.puck_filter import Y_RIM, PuckFilter
+from arena.kinematics import RobotModel
+from arena.world import AirHockeyWorld
+from policies.scripted import GOAL, R_CONTACT, DefendSkill, HitSkill, HomeSkill, PrepareSkill, bank_direction, plan_shot
+from policies.skill import LearnedSkill, Skill, SkillContext
+
+
+@pytest.fixture(scope="module")
+def ctrl() -> AtacomController:
+    return AtacomController("iiwa14", load_atacom_config(None))
+
+
+def _context(world: AirHockeyWorld, ctrl: AtacomController, puck: PuckFilter, kin: RobotModel) -> SkillContext:
+    obs = world.observe(1)
+    puck.update(obs[0:2])
+    q, dq = ctrl.command_state
+    kin.set_state(q)
+    return SkillContext(obs=obs, puck=puck, ctrl=ctrl, q=q, dq=dq, ee=kin.ee_position(),
+                        ee_velocity=kin.jacobian()[:2, :7] @ dq)
+
+
+def _play(skill: Skill, ctrl: AtacomController, puck_world: tuple, puck_vel: tuple = (0.0, 0.0, 0.0),
+          steps: int = 150) -> tuple[AirHockeyWorld, list[np.ndarray]]:
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=puck_world, puck_velocity=puck_vel)
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    actions = []
+    ctx = _context(world, ctrl, puck, kin)
+    skill.start(ctx)
+    for _ in range(steps):
+        action = skill.act(ctx)
+        actions.append(action)
+        world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = _context(world, ctrl, puck, kin)
+        if skill.done:
+            break
+    return world, actions
+
+
+def test_bank_direction_reaches_the_goal_after_one_bounce():
+    start = np.array([1.0, -0.2])
+    d = bank_direction(start, GOAL, 1.0)
+    assert d[0] > 0 and d[1] > 0
+    # follow the ray to the rim, bounce with the slope ratio e_n / e_t, and check the x where y returns to 0
+    t_wall = (Y_RIM - start[1]) / d[1]
+    hit = start + d * t_wall
+    slope_after = (d[1] / d[0]) * (0.76 / 0.84)
+    x_goal = hit[0] + Y_RIM / slope_after
+    assert x_goal == pytest.approx(GOAL[0], abs=1e-6)
+
+
+def test_plan_shot_direct_when_free_bank_when_blocked():
+    puck, ee = np.array([1.0, 0.0]), np.array([0.7, 0.0, 0.16])
+    assert plan_shot(puck, ee, None).kind == "direct"
+    blocker = np.array([2.3, 0.0])
+    assert plan_shot(puck, ee, blocker).kind.startswith("bank")
+    assert plan_shot(puck, ee, blocker, bank=False).kind == "direct"
+
+
+def test_home_skill_returns_and_finishes(ctrl):
+    world, actions = _play(HomeSkill(x_home=0.75, y_home=0.1), ctrl, (0.5, 0.0), steps=200)
+    assert np.linalg.norm(world.ee_position(1)[:2] - [0.75, 0.1]) < 0.04
+    assert all(a.shape == (ctrl.action_dim,) and np.abs(a).max() <= 1.0 for a in actions)
+
+
+def test_hit_skill_strikes_a_resting_puck_forward(ctrl):
+    skill = HitSkill()
+    world, _ = _play(skill, ctrl, (-0.5, 0.0), steps=120)
+    _, vel = world.puck_state()
+    assert vel[0] > 0.5  # shot toward the opponent
+    assert skill.done or skill.phase == "follow"
+
+
+def test_defend_skill_slows_the_puck(ctrl):
+    skill = DefendSkill()
+    world, _ = _play(skill, ctrl, (0.4, 0.0), (-2.0, 0.0, 0.0), steps=150)
+    pos, vel = world.puck_state()
+    assert np.linalg.norm(vel[:2]) < 1.0
+    assert pos[0] > -0.974  # not in our goal
+
+
+def test_prepare_skill_gets_the_puck_off_the_rim(ctrl):
+    # with an oblique push (a square push into the rim can leave the puck stuck on it: rim friction)
+    skill = PrepareSkill(min_oblique=0.4)
+    world, _ = _play(skill, ctrl, (-0.45, 0.45), steps=250)
+    pos, _ = world.puck_state()
+    assert abs(pos[1]) < 0.45
+
+
+def test_prepare_plan_contact_is_reachable():
+    skill = PrepareSkill()
+    d = skill.plan(np.array([0.62, 0.3]))
+    contact = np.array([0.62, 0.3]) - d * (R_CONTACT + skill.backoff)
+    assert contact[0] >= 0.62 - 1e-6 and abs(contact[1]) <= 0.44 + 1e-6
+
+
+def test_learned_skill_from_a_fresh_sac_checkpoint(tmp_path, ctrl):
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    from arena.specs import robot_spec
+    from arena.tasks.observations import LearningLayout
+
+    layout = LearningLayout(robot_spec("iiwa14"))
+
+    class Dummy(gym.Env):
+        observation_space = layout.space
+        action_space = gym.spaces.Box(-1.0, 1.0, shape=(ctrl.action_dim,), dtype=np.float32)
+
+        def reset(self, *, seed=None, options=None):
+            return np.zeros(layout.size, dtype=np.float32), {}
+
+        def step(self, action):
+            return np.zeros(layout.size, dtype=np.float32), 0.0, True, False, {}
+
+    model = SAC("MlpPolicy", Dummy(), policy_kwargs={"net_arch": [8]}, learning_starts=0, buffer_size=10,
+                device="cpu")
+    path = tmp_path / "tiny_sac.zip"
+    model.save(path)
+    skill = LearnedSkill("defend", path, done_after=0.04)
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(0.3, 0.0), puck_velocity=(-1.0, 0.0, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    ctx = _context(world, ctrl, PuckFilter(), RobotModel("iiwa14", gravity=False))
+    skill.start(ctx)
+    assert skill.observation(ctx).shape == (layout.size,)
+    a = skill.act(ctx)
+    assert a.shape == (ctrl.action_dim,) and np.abs(a).max() <= 1.0
+    skill.act(ctx)
+    assert skill.done
+    with pytest.raises(ValueError, match="observation shape"):
+        bad = SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8]}, buffer_size=10, device="cpu")
+        bad.save(tmp_path / "bad.zip")
+        LearnedSkill("hit", tmp_path / "bad.zip")
