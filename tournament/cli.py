@@ -5,6 +5,7 @@
     airhockey tournament [VERSIONS...] [--steps] [--workers] [--db PATH] [--resume] [--json PATH] [--ray ADDRESS]
     airhockey leaderboard [--db PATH] [--json PATH]
     airhockey replay GAME --video out.mp4 [--db PATH]
+    airhockey fsm VERSION [--mermaid]              the strategy's states, transitions and guards
     airhockey evaluate AGENT --task defend [--episodes] [--robot] [--realism] [--workers] [--seed] [--json]
 
 Errors in what the user gave (an unknown version, a malformed YAML, a checkpoint whose sha256 differs, an
@@ -185,6 +186,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_fsm(args: argparse.Namespace) -> int:
+    """The strategy of a hierarchical agent version: states, transitions and guards, or a Mermaid diagram."""
+    from agent import strategy
+
+    version = resolve_participant(args.version)
+    if "strategy" not in version.params:
+        raise UsageError(f"agent {version.name} has no finite-state strategy (factory {version.factory})")
+    params = version.params["strategy"]
+    print(strategy.mermaid(params) if args.mermaid else strategy.describe(params))
+    return 0
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from arena.evaluation import evaluate
 
@@ -256,6 +269,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=int, default=360)
     p.set_defaults(fn=cmd_replay)
 
+    p = sub.add_parser("fsm", help="print an agent version's strategy (states, transitions, guards)")
+    p.add_argument("version")
+    p.add_argument("--mermaid", action="store_true", help="a Mermaid stateDiagram instead of text")
+    p.set_defaults(fn=cmd_fsm)
+
     p = sub.add_parser("evaluate", help="success and deployability of an agent on a task")
     p.add_argument("agent", help="a registered version or module:function")
     p.add_argument("--task", required=True, choices=["hit", "defend", "prepare", "counter_attack"])
@@ -281,6 +299,9 @@ def main(argv: list[str] | None = None) -> int:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {first}", highlight=False)
         return 2
+    except BrokenPipeError:  # output piped into `head` and friends
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         Console(stderr=True).print("interrupted; finished games are saved (use --resume)")
         return 130

@@ -20,6 +20,16 @@ def test_agents_lists_the_shipped_versions(capsys):
     assert "guard" in out and "statue" in out
 
 
+def test_fsm_prints_the_strategy(capsys):
+    assert main(["fsm", "baseline"]) == 0
+    out = capsys.readouterr().out
+    assert "states: home, defend, counter_attack, hit, prepare" in out and "guards:" in out
+    assert main(["fsm", "baseline", "--mermaid"]) == 0
+    assert capsys.readouterr().out.startswith("stateDiagram-v2")
+    assert main(["fsm", "guard"]) == 2
+    assert "no finite-state strategy" in _error_line(capsys)
+
+
 def test_quick_tournament_writes_standings_and_games(tmp_path, capsys):
     db, out = tmp_path / "league.sqlite", tmp_path / "standings.json"
     assert main(["tournament", "guard", "statue", "--steps", "300", "--workers", "1", "--db", str(db),
