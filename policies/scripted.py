@@ -232,8 +232,10 @@ class HitSkill(Skill):
     name = "hit"
 
     def __init__(self, hit_speed: float = 1.2, approach_speed: float = 1.0, backoff: float = 0.10,
-                 align_tolerance: float = 0.012, bank: bool = True, max_time: float = 4.0) -> None:
+                 align_tolerance: float = 0.012, bank: bool = True, approach_patience: int = 30,
+                 max_time: float = 4.0) -> None:
         super().__init__()
+        self.approach_patience = approach_patience
         self.hit_speed = hit_speed
         self.approach_speed = approach_speed
         self.backoff = backoff
@@ -289,7 +291,10 @@ class HitSkill(Skill):
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
             slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
-            if lateral < self.align_tolerance and behind > R_CONTACT + 0.03 and slow:
+            # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives
+            closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
+            late = self.phase_steps > self.approach_patience and lateral < 3 * self.align_tolerance
+            if behind > R_CONTACT + 0.01 and ((lateral < self.align_tolerance and slow) or closing or late):
                 self.phase, self.phase_steps = "strike", 0
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed)
         if self.phase == "strike":

@@ -16,5 +16,5 @@ params:
     fault_time: 8.0
     min_dwell_steps: 6
   skills:
-    hit: {hit_speed: 1.5, backoff: 0.15}
+    hit: {hit_speed: 0.9, backoff: 0.15}
 checkpoints: []
