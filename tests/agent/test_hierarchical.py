@@ -101,8 +101,9 @@ def test_match_smoke_and_golden_trace(env_info):
     assert result.forfeit is None
     assert set(player.states) <= set(STATES)
     # constraint penalties stay at zero (computation time may be charged on a loaded machine)
-    kinds = {k for v in result.violations[:1] for k in v if k != "computation_time"}
-    assert not any(result.violations[0].get(k, {}).get("count", 0) for k in kinds)
+    violated = {k: r["steps_violated"] for k, r in result.violations[0].items()
+                if k != "computation_time" and r["steps_violated"]}
+    assert not violated
     trace = {"seed": 3, "steps": GOLDEN_STEPS, "score": result.score, "states": _run_length(player.states)}
     if os.environ.get("AIRHOCKEY_UPDATE_GOLDEN") == "1" or not GOLDEN.exists():
         GOLDEN.write_text(json.dumps(trace, indent=0) + "\n")
