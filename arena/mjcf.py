@@ -1,8 +1,8 @@
 """MJCF models of the table, the puck and both robot kinds, written from the facts in :mod:`arena.specs`.
 
 The models are generated text rather than files on disk so that robot 1 and robot 2 (two name prefixes, two
-bases) and the robot-only controller models come from one description. ``airhockey-dump-mjcf`` style access:
-:func:`scene_xml` returns the XML that MuJoCo compiles, so a user can save and inspect it.
+bases) and the robot-only controller models come from one description. :func:`scene_xml` returns the XML that
+MuJoCo compiles, so a user can save it and open it in MuJoCo's viewer.
 
 Design choices (documented in docs/arena.md):
 - Only the mallets, the puck and the rims collide. The table surface never touches the puck or the robots (the
