@@ -40,7 +40,7 @@ def in_reach(p: np.ndarray, tol: float = 1e-6) -> bool:
 
 
 def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
-         v_max: float = 1.0) -> np.ndarray:
+         v_max: float = 1.0, posture: np.ndarray | None = None, posture_gain: float | None = None) -> np.ndarray:
     """ATACOM action that drives the EE toward ``target`` (clamped into reach) with a feed-forward velocity."""
     target = clamp_reach(np.asarray(target, dtype=float))
     v = gain * (target - ctx.ee[:2])
@@ -49,7 +49,7 @@ def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, 
     speed = float(np.linalg.norm(v))
     if speed > v_max:
         v *= v_max / speed
-    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
+    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain)
 
 
 def bank_direction(start: np.ndarray, target: np.ndarray, side: float, e_n: float = 0.76,
@@ -102,6 +102,70 @@ def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, ban
         if cost < best_cost:
             best, best_cost = shot, cost
     return best
+
+
+# ---------------------------------------------------------------------------------------------------- strike postures
+#: Grid of the strike-posture table: shot angle (rad, from +x), EE x, EE y (robot frame)
+POSTURE_ANGLES = (-0.5, 0.0, 0.5)
+POSTURE_XS = (0.75, 0.95, 1.15)
+POSTURE_YS = (-0.3, 0.0, 0.3)
+#: iiwa14 postures (joint 1 negative family) with a high EE speed along the shot direction: per grid point, the
+#: best of seeded null-space IK restarts by the LP max of the EE speed along the direction (planar normal and z
+#: velocity 0, |dq| <= ATACOM's joint velocity bound), taken as the minimum over the point and +-0.1 m along the
+#: line, all of ATACOM's position rows satisfied. At the q0 family the same LP gives 0.6-1.1 m/s along +x, here
+#: 1.2-1.9 m/s. Ordered [angle][x][y]; the other family is the mirror image (y, angle and joints 1/3/5/7 negated).
+STRIKE_POSTURES = np.array([
+    [-0.993, 0.772, -0.163, -1.007, 0.991, 1.582, -0.299],
+    [-0.749, 0.776, 0.028, -0.994, 0.843, 1.632, -0.26],
+    [-0.479, 0.904, 0.164, -1.018, 0.909, 1.539, -0.26],
+    [-0.89, 0.877, 0.072, -0.881, 0.914, 1.243, -0.166],
+    [-0.629, 0.882, 0.058, -0.885, 0.932, 1.344, -0.26],
+    [-0.398, 0.986, 0.178, -0.899, 0.995, 1.261, -0.26],
+    [-0.702, 1.043, 0.137, -0.704, 0.902, 0.906, -0.059],
+    [-0.551, 1.057, 0.225, -0.751, 0.925, 0.979, -0.059],
+    [-0.325, 1.147, 0.322, -0.736, 0.974, 0.902, -0.059],
+    [-0.84, 0.752, -0.279, -0.853, 0.915, 1.63, -0.448],
+    [-0.664, 0.819, -0.151, -0.931, 0.958, 1.715, -0.448],
+    [-0.479, 0.904, 0.164, -1.018, 0.909, 1.539, -0.26],
+    [-0.701, 0.933, -0.193, -0.562, 0.889, 1.419, -0.328],
+    [-0.617, 0.927, 0.065, -0.767, 0.885, 1.398, -0.331],
+    [-0.398, 0.986, 0.178, -0.899, 0.995, 1.261, -0.26],
+    [-0.702, 1.043, 0.137, -0.704, 0.902, 0.906, -0.059],
+    [-0.551, 1.057, 0.225, -0.751, 0.925, 0.979, -0.059],
+    [-0.325, 1.147, 0.322, -0.736, 0.974, 0.902, -0.059],
+    [-0.584, 0.7, -0.64, -0.916, 1.025, 1.644, -0.159],
+    [-0.195, 0.723, -0.551, -0.69, 0.83, 1.783, -0.173],
+    [-0.299, 0.99, -0.032, -0.637, 0.922, 1.736, -0.106],
+    [-0.174, 0.781, -0.899, -0.888, 1.106, 1.312, -0.067],
+    [-0.158, 0.832, -0.531, -0.598, 0.904, 1.493, -0.173],
+    [-0.251, 1.057, -0.037, -0.544, 0.977, 1.448, -0.106],
+    [-0.702, 1.043, 0.137, -0.704, 0.902, 0.906, -0.059],
+    [-0.551, 1.057, 0.225, -0.751, 0.925, 0.979, -0.059],
+    [-0.325, 1.147, 0.322, -0.736, 0.974, 0.902, -0.059],
+]).reshape(3, 3, 3, 7)
+_MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def _interp_weights(grid: tuple[float, ...], v: float) -> tuple[int, float]:
+    v = float(np.clip(v, grid[0], grid[-1]))
+    i = min(int(np.searchsorted(grid, v, side="right")) - 1, len(grid) - 2)
+    return i, (v - grid[i]) / (grid[i + 1] - grid[i])
+
+
+def strike_posture(point: np.ndarray, direction: np.ndarray, family: float = 1.0) -> np.ndarray:
+    """Null-space posture target for a strike from ``point`` along ``direction`` (trilinear in the table, clipped
+    to its grid); ``family`` +1: joint 1 negative (best for y >= 0), -1: the mirror image."""
+    y = float(point[1]) * family
+    ang = math.atan2(float(direction[1]), float(direction[0])) * family
+    ia, wa = _interp_weights(POSTURE_ANGLES, ang)
+    ix, wx = _interp_weights(POSTURE_XS, float(point[0]))
+    iy, wy = _interp_weights(POSTURE_YS, y)
+    q = np.zeros(7)
+    for da, fa in ((0, 1 - wa), (1, wa)):
+        for dx, fx in ((0, 1 - wx), (1, wx)):
+            for dy, fy in ((0, 1 - wy), (1, wy)):
+                q += fa * fx * fy * STRIKE_POSTURES[ia + da, ix + dx, iy + dy]
+    return q if family > 0 else q * _MIRROR
 
 
 # ---------------------------------------------------------------------------------------------------- skills
@@ -233,8 +297,19 @@ class HitSkill(Skill):
 
     def __init__(self, hit_speed: float = 1.2, approach_speed: float = 1.0, backoff: float = 0.10,
                  align_tolerance: float = 0.012, bank: bool = True, approach_patience: int = 30,
-                 max_time: float = 4.0) -> None:
+                 max_time: float = 4.0, posture_gain: float = 0.0, speed_fraction: float = 0.0,
+                 min_hit_speed: float = 0.8, posture_tolerance: float = 0.3) -> None:
         super().__init__()
+        #: null-space pull (1/s) toward the strike posture table (0: the controller's default pull toward q0)
+        self.posture_gain = posture_gain
+        self.family = 1.0
+        #: > 0: strike at min(hit_speed, speed_fraction * the EE speed along d that the posture allows), at least
+        #: min_hit_speed
+        self.speed_fraction = speed_fraction
+        self.min_hit_speed = min_hit_speed
+        #: with the posture pull on: the strike waits (up to approach_patience) until the arm is this close (rad)
+        self.posture_tolerance = posture_tolerance
+        self.strike_speed = hit_speed
         self.approach_patience = approach_patience
         self.hit_speed = hit_speed
         self.approach_speed = approach_speed
@@ -252,10 +327,23 @@ class HitSkill(Skill):
         self.phase_steps = 0
         pos, _ = ctx.puck.state()
         self.shot = plan_shot(pos, ctx.ee, ctx.opponent_ee, self.bank)
+        self.family = 1.0 if pos[1] >= 0.0 else -1.0
 
     @property
     def stroke_active(self) -> bool:
         return self.phase == "strike"
+
+    def _speed_limit(self, ctx: SkillContext, d: np.ndarray) -> float:
+        """EE speed along d (planar normal and z velocity 0) of the least-norm joint velocity at ATACOM's joint
+        velocity bound: a lower bound of what the posture allows."""
+        _, jac, _ = ctx.ctrl.rows.cartesian(ctx.q, ctx.dq)
+        dq = np.linalg.pinv(jac[0], rcond=1e-4) @ np.array([d[0], d[1], 0.0])
+        return float(1.0 / np.max(np.abs(dq) / ctx.ctrl.vel_bar))
+
+    def _posture(self, point: np.ndarray, d: np.ndarray) -> dict:
+        if self.posture_gain <= 0.0:
+            return {}
+        return {"posture": strike_posture(point, d, self.family), "posture_gain": self.posture_gain}
 
     def _direction(self, puck: np.ndarray) -> np.ndarray:
         kind = self.shot.kind if self.shot is not None else "direct"
@@ -294,23 +382,30 @@ class HitSkill(Skill):
             # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives
             closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
             late = self.phase_steps > self.approach_patience and lateral < 3 * self.align_tolerance
-            if behind > R_CONTACT + 0.01 and ((lateral < self.align_tolerance and slow) or closing or late):
+            ready = True
+            if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
+                ready = float(np.abs(strike_posture(pre, d, self.family) - ctx.q).max()) < self.posture_tolerance
+            if behind > R_CONTACT + 0.01 and ((lateral < self.align_tolerance and slow and ready) or closing or late):
                 self.phase, self.phase_steps = "strike", 0
-            return move(ctx, pre, gain=5.0, v_max=self.approach_speed)
+                self.strike_speed = self.hit_speed
+                if self.speed_fraction > 0.0:
+                    cap = self.speed_fraction * self._speed_limit(ctx, d)
+                    self.strike_speed = float(np.clip(cap, self.min_hit_speed, self.hit_speed))
+            return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(pre, d))
         if self.phase == "strike":
             dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
-            t_c = max(0.0, dist / self.hit_speed)
+            t_c = max(0.0, dist / self.strike_speed)
             p = ctx.puck.predict(min(t_c, 0.5)).position
             d = self._direction(p)
             # follow the line through the puck along d; pass through it by 5 cm
             through = p + d * 0.05
             rel = ee - p
             lateral = rel - d * float(rel @ d)
-            v = d * self.hit_speed - 8.0 * lateral
+            v = d * self.strike_speed - 8.0 * lateral
             moving_away = float(vel @ d) > 0.4
             if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > REACH[1] - 0.01:
                 self.phase, self.phase_steps = "follow", 0
-            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
+            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=ctx.q if self.posture_gain > 0 else None)
         # follow-through: brake and hold
         if self.phase_steps > 12:
             self._done = True

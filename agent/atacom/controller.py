@@ -330,12 +330,14 @@ class AtacomController:
             u_desired = (np.asarray(dq, dtype=float) + ddq_desired * self.dt) / self.vel_bar
         return self._project_u(q, dq, u_desired)
 
-    def project_ee_velocity(self, q: np.ndarray, dq: np.ndarray, v_xy_desired: np.ndarray) -> np.ndarray:
+    def project_ee_velocity(self, q: np.ndarray, dq: np.ndarray, v_xy_desired: np.ndarray,
+                            posture: np.ndarray | None = None, posture_gain: float | None = None) -> np.ndarray:
         """The action that best reaches a desired planar EE velocity (robot frame, m/s) at the table height.
 
-        Resolved-rate: dq_d = J^+ [v_x, v_y, k_h (h - z)] + (I - J^+ J) k_p (q0 - q) (posture term against elbow and
+        Resolved-rate: dq_d = J^+ [v_x, v_y, k_h (h - z)] + (I - J^+ J) k_p (q_p - q) (posture term against elbow and
         wrist drift), reached with the time constant ``ee_velocity_time_constant``, then projected like
-        :meth:`project_joint_acceleration`.
+        :meth:`project_joint_acceleration`. ``posture`` (default q0) is the null-space target q_p, ``posture_gain``
+        (default the config's ``posture_gain``) its gain k_p in 1/s.
         """
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
@@ -347,8 +349,10 @@ class AtacomController:
         J = jac[0]
         v = np.array([v_xy[0], v_xy[1], self.cfg.height_gain * (self.rows.height - pos[0, 2])])
         J_pinv = np.linalg.pinv(J, rcond=1e-4)
-        posture = (np.eye(self.n) - J_pinv @ J) @ (self.cfg.posture_gain * (self.spec.q0 - q))
-        dq_desired = J_pinv @ v + posture
+        q_p = self.spec.q0 if posture is None else np.asarray(posture, dtype=float).reshape(self.n)
+        k_p = self.cfg.posture_gain if posture_gain is None else float(posture_gain)
+        pull = (np.eye(self.n) - J_pinv @ J) @ (k_p * (q_p - q))
+        dq_desired = J_pinv @ v + pull
         if self.acceleration_level:
             return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar))
         return self._project_u(q, dq, dq_desired / self.vel_bar)

@@ -8,9 +8,23 @@ import pytest
 
 from agent.atacom import AtacomController, load_atacom_config
 from agent.puck_filter import Y_RIM, PuckFilter
-from arena.kinematics import RobotModel
+from arena.kinematics import RobotModel, inverse_kinematics
 from arena.world import AirHockeyWorld
-from policies.scripted import GOAL, R_CONTACT, DefendSkill, HitSkill, HomeSkill, PrepareSkill, bank_direction, plan_shot
+from policies.scripted import (
+    GOAL,
+    POSTURE_ANGLES,
+    POSTURE_XS,
+    POSTURE_YS,
+    R_CONTACT,
+    STRIKE_POSTURES,
+    DefendSkill,
+    HitSkill,
+    HomeSkill,
+    PrepareSkill,
+    bank_direction,
+    plan_shot,
+    strike_posture,
+)
 from policies.skill import LearnedSkill, Skill, SkillContext
 
 
@@ -144,3 +158,45 @@ def test_learned_skill_from_a_fresh_sac_checkpoint(tmp_path, ctrl):
         bad = SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8]}, buffer_size=10, device="cpu")
         bad.save(tmp_path / "bad.zip")
         LearnedSkill("hit", tmp_path / "bad.zip")
+
+
+def test_strike_posture_table_is_safe_faster_and_mirrors(ctrl):
+    """Every table posture puts the EE at its grid point, satisfies ATACOM's position rows (height band aside, it
+    is exact), and allows more EE speed along its direction than the q0 family (least-norm estimate)."""
+    kin = RobotModel("iiwa14", gravity=False)
+    for ia in range(len(POSTURE_ANGLES)):
+        for ix, x in enumerate(POSTURE_XS):
+            for iy, y in enumerate(POSTURE_YS):
+                q = STRIKE_POSTURES[ia, ix, iy]
+                assert np.allclose(kin.ee_position(q)[:2], [x, y], atol=2e-3)
+                assert ctrl.rows.evaluate(q, np.zeros(7)).inequality.k.max() <= 0.0
+    q = strike_posture(np.array([0.95, 0.2]), np.array([1.0, 0.1]))
+    m = strike_posture(np.array([0.95, -0.2]), np.array([1.0, -0.1]), family=-1.0)
+    assert np.allclose(m, q * np.array([-1, 1, -1, 1, -1, 1, -1]))
+    # least-norm EE speed along +x at (0.95, 0): table posture vs the q0 family
+    def speed(q: np.ndarray) -> float:
+        kin.set_state(q)
+        dq = np.linalg.pinv(kin.jacobian()[:3, :7]) @ np.array([1.0, 0.0, 0.0])
+        return float(1.0 / np.max(np.abs(dq) / ctrl.vel_bar))
+    q_std, ok = inverse_kinematics(kin, np.array([0.95, 0.0, ctrl.rows.height]), ctrl.spec.q0)
+    assert ok
+    assert speed(STRIKE_POSTURES[1, 1, 1]) > 1.3 * speed(q_std)
+
+
+def test_project_ee_velocity_posture_argument(ctrl):
+    """posture=None is the q0 pull (default behaviour unchanged); an explicit target changes only the null-space
+    part."""
+    q, dq = ctrl.spec.q0.copy(), np.zeros(7)
+    v = np.array([0.3, 0.1])
+    a0 = ctrl.project_ee_velocity(q, dq, v)
+    assert np.array_equal(a0, ctrl.project_ee_velocity(q, dq, v, posture=ctrl.spec.q0))
+    assert np.array_equal(a0, ctrl.project_ee_velocity(q, dq, v, posture_gain=ctrl.cfg.posture_gain))
+    a1 = ctrl.project_ee_velocity(q, dq, v, posture=STRIKE_POSTURES[1, 1, 1], posture_gain=3.0)
+    assert not np.allclose(a0, a1)
+
+
+def test_hit_skill_with_the_strike_posture_still_strikes_forward(ctrl):
+    skill = HitSkill(hit_speed=1.2, backoff=0.2, posture_gain=1.5, speed_fraction=0.75)
+    world, _ = _play(skill, ctrl, (-0.5, 0.0), steps=150)
+    _, vel = world.puck_state()
+    assert vel[0] > 0.5
