@@ -168,6 +168,8 @@ class HierarchicalAgent:
                 self.skills[state] = cls(**params["skills"].get(state, {}))
         #: state sequence of the episode (for traces and tests)
         self.trace: list[str] = []
+        #: the opponent's observed EE history (the hit skill times its shot against it)
+        self.opponent = scripted.OpponentTracker()
         self.reset()
 
     def reset(self) -> None:
@@ -179,6 +181,7 @@ class HierarchicalAgent:
         self.side_timer = 0.0
         self._side: int | None = None
         self.trace = []
+        self.opponent.reset()
 
     def _context(self, obs: np.ndarray) -> SkillContext:
         q, dq = self.ctrl.command_state
@@ -187,7 +190,8 @@ class HierarchicalAgent:
         ee_vel = (self.kin.jacobian()[:2, :7] @ dq)
         opp = np.asarray(obs[self.opp_ids[:2]], dtype=float) if self.opp_ids else None
         return SkillContext(obs=obs, puck=self.filter, ctrl=self.ctrl, q=q, dq=dq, ee=ee, ee_velocity=ee_vel,
-                            time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp)
+                            time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp,
+                            extra={"opponent": self.opponent})
 
     def draw_action(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -203,6 +207,7 @@ class HierarchicalAgent:
         else:
             self.side_timer += CONTROL_DT
         ctx = self._context(obs)
+        self.opponent.update(ctx.time, ctx.opponent_ee)
         previous = self.strategy.state
         state = self.strategy.update(pos, vel, self.side_timer, self.active.done, self.active.stroke_active)
         if state != previous or self.steps == 0:

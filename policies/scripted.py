@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.puck_filter import X_OPP_RIM, Y_RIM, predict_state
+from agent.puck_filter import X_OPP_RIM, Y_RIM, predict_state, time_to_line
 from arena.specs import MALLET, PUCK
 from policies.skill import Skill, SkillContext
 
@@ -52,6 +52,17 @@ def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, 
     return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain)
 
 
+def posture_pull(q: np.ndarray, target: np.ndarray, gain: float, rate: float) -> dict:
+    """``project_ee_velocity`` keyword arguments for a null-space pull toward ``target`` with ``gain`` (1/s), the
+    gain lowered so that the pull asks no joint for more than ``rate`` rad/s (0: no limit). A fast null-space motion
+    needs large joint accelerations, and the projection then loses the EE height (measured: 2-4 cm off the table
+    height when switching between the q0 family and the strike postures at full gain)."""
+    err = float(np.abs(np.asarray(target) - q).max())
+    if rate > 0.0 and gain * err > rate:
+        gain = rate / err
+    return {"posture": target, "posture_gain": gain}
+
+
 def bank_direction(start: np.ndarray, target: np.ndarray, side: float, e_n: float = 0.76,
                    e_t: float = 0.84) -> np.ndarray:
     """Direction to shoot from ``start`` so that, after one bounce on the long rim at y = side * Y_RIM, the puck
@@ -68,10 +79,98 @@ def bank_direction(start: np.ndarray, target: np.ndarray, side: float, e_n: floa
 
 @dataclass
 class Shot:
-    """A planned shot: unit direction from the puck and the kind ('direct', 'bank+', 'bank-')."""
+    """A planned shot: unit direction from the puck and the kind ('direct', 'bank+', 'bank-'); ``aim_y``: the point
+    of the goal mouth a direct shot aims at."""
 
     direction: np.ndarray
     kind: str
+    aim_y: float = 0.0
+
+
+class OpponentTracker:
+    """History of the opponent's observed EE (x, y) and a periodic fit of its y for a short look-ahead.
+
+    ``predict(dt)`` fits y(t) = c + a cos(w t) + b sin(w t) over the last ``window`` samples for w on a grid and
+    keeps the best fit; when the fit is poor (RMS residual > ``fit_tolerance``) or there is too little history, it
+    extrapolates the last velocity for at most 0.3 s. x is taken as the recent mean (an opponent guarding its goal).
+    """
+
+    OMEGAS = np.linspace(1.0, 6.0, 21)
+
+    def __init__(self, window: int = 40, fit_tolerance: float = 0.005) -> None:
+        self.window = window
+        self.fit_tolerance = fit_tolerance
+        self.reset()
+
+    def reset(self) -> None:
+        self.t: list[float] = []
+        self.xy: list[np.ndarray] = []
+        self._fit: tuple | None = None
+
+    def update(self, t: float, xy: np.ndarray | None) -> None:
+        if xy is None or not np.isfinite(xy).all():
+            return
+        self.t.append(float(t))
+        self.xy.append(np.asarray(xy, dtype=float)[:2].copy())
+        if len(self.t) > self.window:
+            del self.t[0], self.xy[0]
+        self._fit = None
+
+    @property
+    def known(self) -> bool:
+        return bool(self.t)
+
+    @property
+    def reliable(self) -> bool:
+        """The periodic fit explains the recent history (``predict`` is more than an extrapolation)."""
+        w, rms, _ = self._fit_y()
+        return w is not None and rms < self.fit_tolerance
+
+    def _fit_y(self) -> tuple:
+        if self._fit is not None:
+            return self._fit
+        t = np.asarray(self.t) - self.t[-1]
+        y = np.asarray(self.xy)[:, 1]
+        best: tuple = (None, np.inf, None)
+        if len(t) >= 20:
+            for w in self.OMEGAS:
+                A = np.stack([np.ones_like(t), np.cos(w * t), np.sin(w * t)], axis=1)
+                coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+                rms = float(np.sqrt(np.mean((A @ coef - y) ** 2)))
+                if rms < best[1]:
+                    best = (w, rms, coef)
+        self._fit = best
+        return best
+
+    def predict(self, dt: float) -> np.ndarray:
+        """Opponent (x, y) ``dt`` seconds after the last sample."""
+        xy = np.asarray(self.xy)
+        x = float(xy[-10:, 0].mean())
+        w, rms, coef = self._fit_y()
+        if w is not None and rms < self.fit_tolerance:
+            return np.array([x, coef[0] + coef[1] * math.cos(w * dt) + coef[2] * math.sin(w * dt)])
+        vy = 0.0
+        if len(self.t) >= 2:
+            vy = float((xy[-1, 1] - xy[-2, 1]) / max(self.t[-1] - self.t[-2], 1e-3))
+        return np.array([x, float(xy[-1, 1]) + vy * min(dt, 0.3)])
+
+
+def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: OpponentTracker, delay: float,
+                   min_speed: float = 0.15) -> float:
+    """Distance (m) by which a puck shot from ``puck`` along ``d`` at ``speed`` m/s, ``delay`` s from now, passes
+    the opponent's mallet (its predicted position) at the opponent's x, minus the contact distance (< 0: blocked).
+    -1 when the shot does not reach that line within 2.5 s or the goal line at ``min_speed`` (too slow)."""
+    opp_now = tracker.predict(0.0)
+    line = float(opp_now[0]) - R_CONTACT
+    pred = time_to_line(puck, d * speed, line, horizon=2.5)
+    if pred is None:
+        return -1.0
+    # a shot that dies before the goal line (long banks) is no shot either
+    end = time_to_line(puck, d * speed, X_OPP_RIM - 0.05, horizon=3.0)
+    if end is None or float(np.linalg.norm(end.velocity)) < min_speed:
+        return -1.0
+    opp = tracker.predict(delay + pred.t)
+    return abs(float(pred.position[1]) - float(opp[1])) - R_CONTACT
 
 
 def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
@@ -174,8 +273,11 @@ class HomeSkill(Skill):
 
     name = "home"
 
-    def __init__(self, x_home: float = 0.68, y_home: float = 0.0, speed: float = 0.8, tolerance: float = 0.03) -> None:
+    def __init__(self, x_home: float = 0.68, y_home: float = 0.0, speed: float = 0.8, tolerance: float = 0.03,
+                 posture_rate: float = 0.0) -> None:
         super().__init__()
+        #: > 0: the pull back toward q0 asks no joint for more than this (rad/s); 0: the controller's default pull
+        self.posture_rate = posture_rate
         self.target = np.array([x_home, y_home])
         self.speed = speed
         self.tolerance = tolerance
@@ -184,7 +286,10 @@ class HomeSkill(Skill):
         self.steps += 1
         if float(np.linalg.norm(ctx.ee[:2] - self.target)) < self.tolerance and np.linalg.norm(ctx.ee_velocity) < 0.1:
             self._done = True
-        return move(ctx, self.target, gain=4.0, v_max=self.speed)
+        pull = {}
+        if self.posture_rate > 0.0:
+            pull = posture_pull(ctx.q, ctx.ctrl.spec.q0, ctx.ctrl.cfg.posture_gain, self.posture_rate)
+        return move(ctx, self.target, gain=4.0, v_max=self.speed, **pull)
 
 
 class DefendSkill(Skill):
@@ -298,7 +403,9 @@ class HitSkill(Skill):
     def __init__(self, hit_speed: float = 1.2, approach_speed: float = 1.0, backoff: float = 0.10,
                  align_tolerance: float = 0.012, bank: bool = True, approach_patience: int = 30,
                  max_time: float = 4.0, posture_gain: float = 0.0, speed_fraction: float = 0.0,
-                 min_hit_speed: float = 0.8, posture_tolerance: float = 0.3) -> None:
+                 min_hit_speed: float = 0.8, posture_tolerance: float = 0.3, posture_rate: float = 0.6,
+                 timing: bool = False, shot_speed: float = 1.5, clearance: float = 0.015, max_wait: float = 2.5,
+                 aim_offset: float = 0.07, lateral_gain: float = 8.0, late_factor: float = 3.0) -> None:
         super().__init__()
         #: null-space pull (1/s) toward the strike posture table (0: the controller's default pull toward q0)
         self.posture_gain = posture_gain
@@ -309,7 +416,22 @@ class HitSkill(Skill):
         self.min_hit_speed = min_hit_speed
         #: with the posture pull on: the strike waits (up to approach_patience) until the arm is this close (rad)
         self.posture_tolerance = posture_tolerance
+        #: the posture pull asks no joint for more than this (rad/s; 0: no limit)
+        self.posture_rate = posture_rate
         self.strike_speed = hit_speed
+        #: time the shot against the opponent's predicted mallet (ctx.extra["opponent"], an OpponentTracker):
+        #: pick among direct shots at the goal centre / +-aim_offset and the two banks the one that passes the
+        #: mallet widest, and hold the strike (up to max_wait s) until the chosen shot clears it by ``clearance``;
+        #: ``shot_speed``: the puck speed assumed after the strike
+        self.timing = timing
+        self.shot_speed = shot_speed
+        self.clearance = clearance
+        self.max_wait = max_wait
+        self.aim_offset = aim_offset
+        #: strike: lateral correction gain (1/s) toward the shot line through the puck
+        self.lateral_gain = lateral_gain
+        #: after approach_patience steps the strike starts within late_factor * align_tolerance of the line
+        self.late_factor = late_factor
         self.approach_patience = approach_patience
         self.hit_speed = hit_speed
         self.approach_speed = approach_speed
@@ -340,16 +462,42 @@ class HitSkill(Skill):
         dq = np.linalg.pinv(jac[0], rcond=1e-4) @ np.array([d[0], d[1], 0.0])
         return float(1.0 / np.max(np.abs(dq) / ctx.ctrl.vel_bar))
 
-    def _posture(self, point: np.ndarray, d: np.ndarray) -> dict:
+    def _posture(self, ctx: SkillContext, point: np.ndarray, d: np.ndarray) -> dict:
         if self.posture_gain <= 0.0:
             return {}
-        return {"posture": strike_posture(point, d, self.family), "posture_gain": self.posture_gain}
+        return posture_pull(ctx.q, strike_posture(point, d, self.family), self.posture_gain, self.posture_rate)
 
-    def _direction(self, puck: np.ndarray) -> np.ndarray:
-        kind = self.shot.kind if self.shot is not None else "direct"
+    def _direction(self, puck: np.ndarray, shot: Shot | None = None) -> np.ndarray:
+        shot = shot if shot is not None else self.shot
+        kind = shot.kind if shot is not None else "direct"
         if kind == "direct":
-            return unit(GOAL - puck)
+            return unit(GOAL + np.array([0.0, shot.aim_y if shot is not None else 0.0]) - puck)
         return bank_direction(puck, GOAL, 1.0 if kind == "bank+" else -1.0)
+
+    def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker) -> tuple[Shot, float]:
+        """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
+        (kept unless another one is clearly better), and the clearance of the one returned."""
+        ee = ctx.ee[:2]
+        candidates = [Shot(np.zeros(2), "direct", a) for a in (0.0, -self.aim_offset, self.aim_offset)]
+        if self.bank:
+            candidates += [Shot(np.zeros(2), "bank+"), Shot(np.zeros(2), "bank-")]
+        best, best_score, current = None, -math.inf, None
+        for shot in candidates:
+            d = self._direction(p, shot)
+            pre = p - d * (R_CONTACT + self.backoff)
+            delay = float(np.linalg.norm(pre - ee)) / self.approach_speed + self.backoff / self.strike_speed + 0.1
+            clear = shot_clearance(p, d, self.shot_speed, tracker, delay)
+            score = min(clear, 0.05) - (0.0 if shot.kind == "direct" else 0.01)
+            score -= 0.02 * (1.0 - float(unit(p - ee) @ d))
+            if not in_reach(pre, tol=0.02):
+                score -= 1.0
+            if self.shot is not None and shot.kind == self.shot.kind and shot.aim_y == self.shot.aim_y:
+                current = (shot, clear, score)
+            if score > best_score:
+                best, best_score = (shot, clear), score
+        if current is not None and current[2] > best_score - 0.02:
+            return current[0], current[1]
+        return best
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
@@ -370,6 +518,16 @@ class HitSkill(Skill):
                 self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank)
                 d = self._direction(p)
                 pre = p - d * (R_CONTACT + self.backoff)
+            tracker = ctx.extra.get("opponent")
+            clear_ok = True
+            if self.timing and isinstance(tracker, OpponentTracker) and tracker.known:
+                # without a reliable fit of the opponent's motion yet, wait for one (up to max_wait)
+                clear_ok = self.elapsed > self.max_wait
+                if tracker.reliable:
+                    self.shot, clear = self._timed_shot(ctx, p, tracker)
+                    d = self._direction(p)
+                    pre = p - d * (R_CONTACT + self.backoff)
+                    clear_ok = clear_ok or clear >= self.clearance
             # do not run through the puck on the way: pass it on the side of the pre-hit point
             rel = ee - p
             if float(rel @ d) > -R_CONTACT * 0.5 and float(np.linalg.norm(rel)) < R_CONTACT + 0.08:
@@ -381,17 +539,18 @@ class HitSkill(Skill):
             slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
             # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives
             closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
-            late = self.phase_steps > self.approach_patience and lateral < 3 * self.align_tolerance
+            late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
             if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
                 ready = float(np.abs(strike_posture(pre, d, self.family) - ctx.q).max()) < self.posture_tolerance
-            if behind > R_CONTACT + 0.01 and ((lateral < self.align_tolerance and slow and ready) or closing or late):
+            aligned = lateral < self.align_tolerance and slow and ready and clear_ok
+            if behind > R_CONTACT + 0.01 and (aligned or closing or (late and clear_ok)):
                 self.phase, self.phase_steps = "strike", 0
                 self.strike_speed = self.hit_speed
                 if self.speed_fraction > 0.0:
                     cap = self.speed_fraction * self._speed_limit(ctx, d)
                     self.strike_speed = float(np.clip(cap, self.min_hit_speed, self.hit_speed))
-            return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(pre, d))
+            return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(ctx, pre, d))
         if self.phase == "strike":
             dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
             t_c = max(0.0, dist / self.strike_speed)
@@ -401,7 +560,7 @@ class HitSkill(Skill):
             through = p + d * 0.05
             rel = ee - p
             lateral = rel - d * float(rel @ d)
-            v = d * self.strike_speed - 8.0 * lateral
+            v = d * self.strike_speed - self.lateral_gain * lateral
             moving_away = float(vel @ d) > 0.4
             if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > REACH[1] - 0.01:
                 self.phase, self.phase_steps = "follow", 0
