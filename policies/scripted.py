@@ -133,12 +133,14 @@ class OpponentTracker:
         y = np.asarray(self.xy)[:, 1]
         best: tuple = (None, np.inf, None)
         if len(t) >= 20:
-            for w in self.OMEGAS:
-                A = np.stack([np.ones_like(t), np.cos(w * t), np.sin(w * t)], axis=1)
-                coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-                rms = float(np.sqrt(np.mean((A @ coef - y) ** 2)))
-                if rms < best[1]:
-                    best = (w, rms, coef)
+            # all frequencies at once: normal equations of the (n, 3) designs [1, cos wt, sin wt], lightly damped
+            wt = self.OMEGAS[:, None] * t[None, :]
+            A = np.stack([np.ones_like(wt), np.cos(wt), np.sin(wt)], axis=2)  # (k, n, 3)
+            AtA = np.einsum("kni,knj->kij", A, A) + 1e-9 * np.eye(3)
+            coef = np.linalg.solve(AtA, np.einsum("kni,n->ki", A, y)[..., None])[..., 0]
+            rms = np.sqrt(np.mean((np.einsum("kni,ki->kn", A, coef) - y) ** 2, axis=1))
+            k = int(np.argmin(rms))
+            best = (float(self.OMEGAS[k]), float(rms[k]), coef[k])
         self._fit = best
         return best
 
@@ -420,7 +422,8 @@ class HitSkill(Skill):
         self.posture_rate = posture_rate
         self.strike_speed = hit_speed
         #: time the shot against the opponent's predicted mallet (ctx.extra["opponent"], an OpponentTracker):
-        #: pick among direct shots at the goal centre / +-aim_offset and the two banks the one that passes the
+        #: pick among direct shots at the goal centre / +-aim_offset / +-2 aim_offset (at most 0.095 m) and the two
+        #: banks the one that passes the
         #: mallet widest, and hold the strike (up to max_wait s) until the chosen shot clears it by ``clearance``;
         #: ``shot_speed``: the puck speed assumed after the strike
         self.timing = timing
@@ -478,7 +481,9 @@ class HitSkill(Skill):
         """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
         (kept unless another one is clearly better), and the clearance of the one returned."""
         ee = ctx.ee[:2]
-        candidates = [Shot(np.zeros(2), "direct", a) for a in (0.0, -self.aim_offset, self.aim_offset)]
+        wide = min(2.0 * self.aim_offset, 0.095)
+        aims = (0.0, -self.aim_offset, self.aim_offset, -wide, wide)
+        candidates = [Shot(np.zeros(2), "direct", a) for a in aims]
         if self.bank:
             candidates += [Shot(np.zeros(2), "bank+"), Shot(np.zeros(2), "bank-")]
         best, best_score, current = None, -math.inf, None
@@ -487,7 +492,9 @@ class HitSkill(Skill):
             pre = p - d * (R_CONTACT + self.backoff)
             delay = float(np.linalg.norm(pre - ee)) / self.approach_speed + self.backoff / self.strike_speed + 0.1
             clear = shot_clearance(p, d, self.shot_speed, tracker, delay)
-            score = min(clear, 0.05) - (0.0 if shot.kind == "direct" else 0.01)
+            score = min(clear, 0.05) - (0.15 * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
+            if abs(shot.aim_y) > self.aim_offset:
+                score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
             score -= 0.02 * (1.0 - float(unit(p - ee) @ d))
             if not in_reach(pre, tol=0.02):
                 score -= 1.0

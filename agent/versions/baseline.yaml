@@ -36,7 +36,8 @@ params:
     home: {x_home: 0.68, speed: 0.8}
     defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
-    hit: {hit_speed: 0.8, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.012, bank: true}
+    hit: {hit_speed: 0.8, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.006, bank: true, late_factor: 1.5,
+          lateral_gain: 10.0, timing: true, shot_speed: 1.1, aim_offset: 0.05, clearance: 0.005}   # timing: shot against the opponent tracker
     prepare: {target_x: 1.0, push_speed: 0.45, launch_speed: 0.7, min_oblique: 0.0}
   learned: {}
   atacom_config: null

@@ -200,3 +200,31 @@ def test_hit_skill_with_the_strike_posture_still_strikes_forward(ctrl):
     world, _ = _play(skill, ctrl, (-0.5, 0.0), steps=150)
     _, vel = world.puck_state()
     assert vel[0] > 0.5
+
+
+def test_opponent_tracker_predicts_a_periodic_sweep():
+    from policies.scripted import OpponentTracker
+
+    tr = OpponentTracker()
+    assert not tr.known
+    for i in range(50):
+        tr.update(i * 0.02, np.array([2.37, 0.16 * np.cos(3.0 * i * 0.02)]))
+    assert tr.reliable
+    t_last = 49 * 0.02
+    for dt in (0.3, 0.8, 1.2):
+        assert abs(tr.predict(dt)[1] - 0.16 * np.cos(3.0 * (t_last + dt))) < 0.01
+    tr.reset()
+    assert not tr.known
+
+
+def test_shot_clearance_sees_the_blocking_mallet():
+    from policies.scripted import OpponentTracker, shot_clearance
+
+    tr = OpponentTracker()
+    for i in range(30):
+        tr.update(i * 0.02, np.array([2.37, 0.0]))
+    puck = np.array([1.0, 0.0])
+    assert shot_clearance(puck, np.array([1.0, 0.0]), 1.1, tr, 0.2) < 0.0  # straight at a still mallet
+    d = (GOAL + np.array([0.0, 0.1]) - puck) / np.linalg.norm(GOAL + np.array([0.0, 0.1]) - puck)
+    assert shot_clearance(puck, d, 1.1, tr, 0.2) > 0.0
+    assert shot_clearance(puck, d, 0.2, tr, 0.2) == -1.0  # too slow to get there
