@@ -138,6 +138,21 @@ def interpolate(action: np.ndarray, order: int | None, start: SegmentState) -> t
     return samples[:SUBSTEPS], samples[SUBSTEPS:2 * SUBSTEPS], samples[2 * SUBSTEPS:]
 
 
+_LIMITER_BOUNDS: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _limiter_bounds(spec: RobotSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the limiter cannot act: at least v_lim / k inside the limits the velocity window is the full
+    [-v_lim, v_lim], so a sample there is untouched if its velocity and its rate from the previous one are within
+    v_lim. Returns (centre, half width of that inner box, per-millisecond rate limit); cached per robot kind."""
+    if spec.kind not in _LIMITER_BOUNDS:
+        low, high = spec.joint_pos_limit
+        vlim = spec.joint_vel_limit[1]
+        _LIMITER_BOUNDS[spec.kind] = (0.5 * (low + high), 0.5 * (high - low) - vlim / SAFETY_LIMITER_GAIN,
+                                      vlim * SIM_DT)
+    return _LIMITER_BOUNDS[spec.kind]
+
+
 def apply_safety_limiter(pos: np.ndarray, vel: np.ndarray, prev_cmd: np.ndarray, spec: RobotSpec
                          ) -> tuple[np.ndarray, np.ndarray]:
     """ROS-style position/velocity limiter over the 20 samples; returns the commanded (q_c, dq_c).
@@ -149,15 +164,12 @@ def apply_safety_limiter(pos: np.ndarray, vel: np.ndarray, prev_cmd: np.ndarray,
     low, high = spec.joint_pos_limit
     vlim = spec.joint_vel_limit[1]
     k = SAFETY_LIMITER_GAIN
-    # At least v_lim / k inside the limits, the velocity window is the full [-v_lim, v_lim]; there a sample is
-    # untouched if its velocity and its rate from the previous sample are within v_lim.
-    centre = 0.5 * (low + high)
-    inner_half_width = 0.5 * (high - low) - vlim / k
+    centre, inner_half_width, rate_limit = _limiter_bounds(spec)
     q_prev = np.empty_like(pos)
     q_prev[0] = prev_cmd
     q_prev[1:] = pos[:-1]
-    if (np.abs(q_prev - centre) <= inner_half_width).all() and (
-            np.maximum(np.abs(vel), np.abs(pos - q_prev) * (1.0 / SIM_DT)) <= vlim).all():
+    if ((np.abs(q_prev - centre) <= inner_half_width).all() and (np.abs(vel) <= vlim).all()
+            and (np.abs(pos - q_prev) <= rate_limit).all()):
         return pos, vel
     q_c = np.empty_like(pos)
     dq_c = np.empty_like(vel)

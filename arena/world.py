@@ -245,7 +245,11 @@ class AirHockeyWorld:
                 raise InvalidAction(r.id, str(exc)) from None
             plans.append((r, a))
         d = self.data
-        base = np.hstack([r.controller.plan(a, d.qpos[r.qpos_idx], r.dq_filtered) for r, a in plans])
+        if len(plans) == 1:
+            r, a = plans[0]
+            base = r.controller.plan(a, d.qpos[r.qpos_idx], r.dq_filtered)
+        else:
+            base = np.hstack([r.controller.plan(a, d.qpos[r.qpos_idx], r.dq_filtered) for r, a in plans])
         self._update_level_targets()
         self._run_substeps(base)
         self.steps += 1
@@ -272,12 +276,17 @@ class AirHockeyWorld:
         """Index tables for the fast mode: motor ids, history time offsets, velocity-history gather indices."""
         m = self.model
         ns = CTRL_HISTORY_SAMPLES
-        self._motor_ids = list(range(self._n_arm))  # arm motors are the first actuators (arena.mjcf)
         # Sample k (k = -20..19) is stamped half a millisecond before the time at which the delayed motor reads it,
         # so zero-order hold returns exactly base[k] during sub-step k (k < 0: padding that appends may evict).
         k = np.arange(ns) - (ns - SUBSTEPS)
         self._timeline_offsets = -CTRL_DELAY + (k - 0.5) * m.opt.timestep
         self._timeline = np.zeros((self._n_arm, ns))
+        # Actuator history block = [user slot, cursor, times (ns), values (ns)], as mj_initCtrlHistory leaves it
+        # (cursor = ns - 1, oldest first); written for all arm motors in one vectorised assignment.
+        motor_adr = m.actuator_historyadr[: self._n_arm]
+        self._ctrl_cursor_idx = motor_adr + 1
+        self._ctrl_time_idx = motor_adr[:, None] + 2 + np.arange(ns)[None, :]
+        self._ctrl_value_idx = self._ctrl_time_idx + ns
         # Velocity sensors: history block = [user slot, cursor, times (20), values (20)].
         adr = m.sensor_historyadr[: self._n_arm]
         self._vel_hist_idx = adr[:, None] + 2 + SUBSTEPS + np.arange(SUBSTEPS)[None, :]
@@ -301,12 +310,13 @@ class AirHockeyWorld:
     def _run_fast(self, base: np.ndarray) -> None:
         """Write the 20 commands of each arm motor into its ctrl history, then 20 MuJoCo steps in one call."""
         m, d = self.model, self.data
-        times = self._timeline_offsets + d.time
         tl = self._timeline
         tl[:, : CTRL_HISTORY_SAMPLES - SUBSTEPS] = base[0][:, None]
         tl[:, CTRL_HISTORY_SAMPLES - SUBSTEPS:] = base.T
-        for k in self._motor_ids:
-            mujoco.mj_initCtrlHistory(m, d, k, times, tl[k][:, None])
+        history = d.history
+        history[self._ctrl_cursor_idx] = CTRL_HISTORY_SAMPLES - 1
+        history[self._ctrl_time_idx] = self._timeline_offsets + d.time
+        history[self._ctrl_value_idx] = tl
         mujoco.mj_step(m, d, SUBSTEPS)
         self._touched = (d.history[self._contact_hist_idx] > 0).any(axis=1)
         # dq_f <- b^20 dq_f + sum_i a b^(20-i) v(t0 + i ms), i = 1..20, exactly the 1 kHz filter.

@@ -132,3 +132,23 @@ def test_safety_limiter_rate_limits_and_keeps_joint_limits():
     inside = np.tile(IIWA14.q0, (20, 1))
     q_c, dq_c = apply_safety_limiter(inside, np.zeros((20, 7)), IIWA14.q0, IIWA14)
     np.testing.assert_array_equal(q_c, inside)
+
+
+def test_fast_mode_timeline_matches_mujocos_own_history_writer():
+    """The vectorised write into the actuator history moves the arm exactly as mj_initCtrlHistory would."""
+    import mujoco
+
+    from arena.mjcf import CTRL_HISTORY_SAMPLES
+
+    base = IIWA14.kp * IIWA14.q0 + np.random.default_rng(0).normal(scale=5.0, size=(20, 7))
+    ours = AirHockeyWorld("iiwa14", 1)
+    ours._run_fast(base)  # noqa: SLF001 - the write under test
+    ref = AirHockeyWorld("iiwa14", 1)
+    m, d = ref.model, ref.data
+    times = ref._timeline_offsets + d.time  # noqa: SLF001
+    for k in range(7):
+        values = np.r_[np.full(CTRL_HISTORY_SAMPLES - 20, base[0, k]), base[:, k]][:, None]
+        mujoco.mj_initCtrlHistory(m, d, k, times, values)
+    mujoco.mj_step(m, d, 20)
+    np.testing.assert_array_equal(ours.data.qpos, ref.data.qpos)
+    assert np.abs(ours.joint_state(1)[0] - IIWA14.q0).max() > 1e-5  # the commands did move the arm
