@@ -52,9 +52,10 @@ def _fmt(v: np.ndarray | list[float]) -> str:
     return " ".join(f"{float(x):.10g}" for x in v)
 
 
-#: sample slots of each arm motor's ctrl history in the "fast" controller mode: 20 future samples written per
-#: control step plus 20 older ones that MuJoCo's per-step appends may evict
-CTRL_HISTORY_SAMPLES = 40
+#: sample slots of each arm motor's ctrl history in the "fast" controller mode: the 20 samples written per control
+#: step plus one older slot for MuJoCo's per-step append to evict first (measured: the same trajectory as 40 slots;
+#: fewer slots make the per-millisecond history lookup cheaper)
+CTRL_HISTORY_SAMPLES = 21
 #: delay of the arm motors in the "fast" mode: at sim time t a motor applies the history value stamped t - delay
 CTRL_DELAY = 0.02
 

@@ -276,8 +276,9 @@ class AirHockeyWorld:
         """Index tables for the fast mode: motor ids, history time offsets, velocity-history gather indices."""
         m = self.model
         ns = CTRL_HISTORY_SAMPLES
-        # Sample k (k = -20..19) is stamped half a millisecond before the time at which the delayed motor reads it,
-        # so zero-order hold returns exactly base[k] during sub-step k (k < 0: padding that appends may evict).
+        # Sample k (k < 20, counted back from the last) is stamped half a millisecond before the time at which the
+        # delayed motor reads it, so zero-order hold returns exactly base[k] during sub-step k (k < 0: padding that
+        # MuJoCo's per-step appends evict first).
         k = np.arange(ns) - (ns - SUBSTEPS)
         self._timeline_offsets = -CTRL_DELAY + (k - 0.5) * m.opt.timestep
         self._timeline = np.zeros((self._n_arm, ns))
