@@ -58,10 +58,6 @@ class AgentVersion:
     checkpoints: tuple[Checkpoint, ...] = ()
     source: str = ""
 
-    @property
-    def label(self) -> str:
-        return f"{self.name}@v{self.version}" if ":" not in self.name else self.name
-
     def verify_checkpoints(self) -> None:
         """Raise AgentVersionError if a checkpoint is missing or its sha256 differs from the version file's."""
         for ckpt in self.checkpoints:

@@ -198,7 +198,6 @@ class JointController:
         n = spec.n_joints
         self.segment = SegmentState(np.zeros(n), np.zeros(n), np.zeros(n))
         self.prev_cmd = np.zeros(n)
-        self.last_q_c = np.zeros(n)
 
     def reset(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
         """Restart the segment and the limiter from the true state."""
@@ -215,7 +214,6 @@ class JointController:
         self.segment = SegmentState(pos[-1].copy(), vel[-1].copy(), acc[-1].copy())
         q_c, dq_c = apply_safety_limiter(pos, vel, self.prev_cmd, self.spec)
         self.prev_cmd = q_c[-1].copy()
-        self.last_q_c = self.prev_cmd
         self.dynamics.set_state(q, dq)
         mass, bias = self.dynamics.dynamics_terms()
         # rows: Kp q_c + Kd dq_c + M acc + c (M is symmetric, so acc_i^T M = (M acc_i)^T)

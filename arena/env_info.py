@@ -32,10 +32,9 @@ class RLInfo:
     horizon: int = 500
 
 
-def observation_bounds(kind: str, n_joints: int, with_opponent: bool, spec_limits: tuple[np.ndarray, np.ndarray]
-                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Declared observation bounds (spec §3): puck x [0, 3.02], y +-1, yaw +-pi, v +-20, omega +-100, joint limits."""
-    q_lim, v_lim = spec_limits
+def observation_bounds(q_lim: np.ndarray, v_lim: np.ndarray, with_opponent: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Declared observation bounds (spec §3): puck x [0, 3.02], y +-1, yaw +-pi, v +-20, omega +-100, then the
+    given (2, n) joint position and velocity bounds, and the opponent's EE box."""
     low = [0.0, -1.0, -np.pi, -20.0, -20.0, -100.0, *q_lim[0], *v_lim[0]]
     high = [3.02, 1.0, np.pi, 20.0, 20.0, 100.0, *q_lim[1], *v_lim[1]]
     if with_opponent:
@@ -53,7 +52,7 @@ def build_env_info(world: AirHockeyWorld, robot_id: int = 1) -> dict:
     spec = world.spec
     n = spec.n_joints
     with_opponent = world.n_robots == 2 and spec.kind == "iiwa14"
-    low, high = observation_bounds(spec.kind, n, with_opponent, (spec.joint_pos_limit, spec.joint_vel_limit))
+    low, high = observation_bounds(spec.joint_pos_limit, spec.joint_vel_limit, with_opponent)
     robot = world.robots[robot_id - 1]
     model = load_robot_model(spec.kind)
     action_shape = (2, n) if robot.controller.order in (3, 4, -1) else None

@@ -58,21 +58,11 @@ class RobotModel:
         """z of the constraint links' frames (iiwa: elbow = link 4, wrist = link 7) for the current state."""
         return self.data.xpos[self.link_ids, 2].copy()
 
-    def body_position(self, body_id: int) -> np.ndarray:
-        return self.data.xpos[body_id].copy()
-
     def jacobian(self, body_id: int | None = None) -> np.ndarray:
         """3 x n position Jacobian of a body origin (default: the end-effector) at the current state."""
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_jacBody(self.model, self.data, self._jacp, self._jacr, self.ee_id if body_id is None else body_id)
         return self._jacp.copy()
-
-    def mass_matrix(self) -> np.ndarray:
-        """Joint-space inertia matrix M(q) at the current state."""
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_crb(self.model, self.data)
-        mujoco.mj_fullM(self.model, self.data, self._mass)
-        return self._mass.copy()
 
     def dynamics_terms(self) -> tuple[np.ndarray, np.ndarray]:
         """M(q) and the bias c(q, dq) (+ g(q) if the model has gravity) in one pass; internal buffers, read-only."""
@@ -83,14 +73,6 @@ class RobotModel:
         mujoco.mj_comVel(m, d)
         mujoco.mj_rne(m, d, 0, self._bias)
         return self._mass, self._bias
-
-    def bias(self) -> np.ndarray:
-        """Velocity- and gravity-dependent joint torques c(q, dq) + g(q) (gravity only if the model has it)."""
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_comVel(self.model, self.data)
-        out = np.zeros(self.model.nv)
-        mujoco.mj_rne(self.model, self.data, 0, out)
-        return out
 
 
 def inverse_kinematics(model: RobotModel, target: np.ndarray, q_init: np.ndarray, iterations: int = 50,

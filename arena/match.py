@@ -17,7 +17,6 @@ opponent (a draw if both failed), and the score stays as it was; how a league sc
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -144,10 +143,9 @@ class Referee:
         return None
 
     def next_serve_side(self, event: RefereeEvent, current: int) -> int:
-        """Who serves after an event: the conceding side after a goal, the other side after a fault."""
-        if event.kind == "goal":
-            return 2 if event.side == 1 else 1
-        if event.kind in ("fault", "fault_point"):
+        """Who serves after an event: after a goal the conceding side, after a fault the side that did not fault
+        (both: the side other than ``event.side``); after a stuck or lost puck the same side again."""
+        if event.kind in ("goal", "fault", "fault_point"):
             return 2 if event.side == 1 else 1
         return current
 
@@ -190,8 +188,7 @@ class MatchResult:
 
 def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS, seed: int = 0,
                realism: str | RealismProfile = "ideal", record: bool = False,
-               interpolation_orders: tuple[int | None, int | None] = (3, 3),
-               on_step: Callable[[int], None] | None = None) -> MatchResult:
+               interpolation_orders: tuple[int | None, int | None] = (3, 3)) -> MatchResult:
     """Play one game of ``steps`` control steps between two players (agent 1 at -x, agent 2 at +x)."""
     if steps <= 0:
         raise ValueError(f"steps must be positive, got {steps}")
@@ -250,8 +247,6 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                     _close_block(accounts[i], i + 1, step, events)
             if recorder is not None:
                 recorder.capture(world.data)
-            if on_step is not None:
-                on_step(step)
             pos, vel = world.puck_state()
             event = referee.observe(pos, vel)
             if event is not None:

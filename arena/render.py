@@ -29,7 +29,8 @@ class Recorder:
         np.save(path, self.as_array())
 
 
-def _camera(model: mujoco.MjModel, name: str) -> mujoco.MjvCamera | str:
+def _camera(name: str) -> str:
+    """The scene's named cameras (arena.mjcf): 'top' and 'side'."""
     if name in ("top", "side"):
         return name
     raise ValueError(f"unknown camera {name!r}; choose 'top' or 'side'")
@@ -39,7 +40,7 @@ def render_frame(model: mujoco.MjModel, data: mujoco.MjData, camera: str = "side
                  height: int = 360) -> np.ndarray:
     """One RGB frame (height, width, 3) of the current state."""
     with mujoco.Renderer(model, height=height, width=width) as renderer:
-        renderer.update_scene(data, camera=_camera(model, camera))
+        renderer.update_scene(data, camera=_camera(camera))
         return renderer.render().copy()
 
 
@@ -52,7 +53,7 @@ def render_states(model: mujoco.MjModel, states: Iterable[np.ndarray], camera: s
         for qpos in states:
             data.qpos[:] = qpos
             mujoco.mj_forward(model, data)
-            renderer.update_scene(data, camera=_camera(model, camera))
+            renderer.update_scene(data, camera=_camera(camera))
             frames.append(renderer.render().copy())
     return frames
 

@@ -78,10 +78,10 @@ class RobotSpec:
 
     @property
     def joint_acc_limit(self) -> np.ndarray:
-        factor = 10.0 if self.kind == "iiwa14" else 1.0
+        """The reference's (informational) acceleration limits: iiwa 10 x the velocity limits, planar fixed."""
         if self.kind == "planar3":
-            return np.array([[-2 * np.pi, -2 * np.pi, -8 * np.pi / 3], [2 * np.pi, 2 * np.pi, 8 * np.pi / 3]])
-        return factor * self.joint_vel_limit
+            return _sym([2 * np.pi, 2 * np.pi, 8 * np.pi / 3])
+        return 10.0 * self.joint_vel_limit
 
     def prefix(self, robot_id: int) -> str:
         return f"{self.prefix_stem}_{robot_id}/"

@@ -93,7 +93,6 @@ class _Robot:
         self.constraints = ConstraintList(spec, self.kinematics)
         self.dq_filtered = np.zeros(spec.n_joints)
         self.ee_body = m.body(prefix + spec.ee_body).id
-        self.link_body_ids = [m.body(prefix + b).id for b in spec.link_bodies]
         if spec.kind == "iiwa14":
             self.level_qpos = np.array([m.jnt_qposadr[m.joint(f"{prefix}striker_joint_{j}").id] for j in (1, 2)])
             self.level_ctrl = np.array([m.actuator(f"{prefix}striker_level_{j}").id for j in (1, 2)])
@@ -400,7 +399,7 @@ class AirHockeyWorld:
         vx, vy, omega = d.qvel[self.puck_dof]
         obs[0] = sign * x + BASE_X  # robot 1: x + 1.51; robot 2: 1.51 - x
         obs[1] = sign * y
-        obs[2] = wrap_angle(yaw if sign > 0 else yaw + math.pi)
+        obs[2] = r.frame.yaw_to_robot(yaw)
         obs[3], obs[4], obs[5] = sign * vx, sign * vy, omega
         obs[6:6 + n] = d.qpos[r.qpos_idx]
         obs[6 + n:6 + 2 * n] = r.dq_filtered

@@ -29,7 +29,7 @@ def challenge_space(spec: RobotSpec, with_opponent: bool) -> gym.spaces.Box:
     """Declared puck bounds (spec §3) and joint bounds wider than the limits (the measured state may overshoot)."""
     q_lim = spec.joint_pos_limit + np.array([[-0.5], [0.5]])
     v_lim = 3.0 * spec.joint_vel_limit
-    low, high = observation_bounds(spec.kind, spec.n_joints, with_opponent, (q_lim, v_lim))
+    low, high = observation_bounds(q_lim, v_lim, with_opponent)
     low[3:6], high[3:6] = [-100.0, -100.0, -1000.0], [100.0, 100.0, 1000.0]
     return gym.spaces.Box(low, high, dtype=np.float64)
 
