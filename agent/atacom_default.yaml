@@ -16,7 +16,6 @@ slack_type: exp              # linear | exp | soft_corner
 slack_beta: 3.0
 slack_vs: 2.0
 slack_tol: 1.0e-6
-joint_slack_floor: 1.0      # floor of the slack gain on joint position/velocity rows
 error_gain: 25.0             # lambda, 1/s (lambda * dt <= 1)
 drift_compensation: vanilla  # vanilla | enforced
 drift_clipping: true

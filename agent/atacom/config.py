@@ -56,8 +56,6 @@ class AtacomConfig:
     #: scale of the 'exp' slack: alpha = v_s (exp(beta mu) - 1)
     slack_vs: float = 2.0
     slack_tol: float = 1e-6
-    #: lower bound of the slack gain of the joint position and velocity rows (0 = only slack_tol)
-    joint_slack_floor: float = 1.0
     #: [1/s] error correction gain lambda; lambda * dt <= 1
     error_gain: float = 25.0
     #: 'vanilla' (one least-squares solve) or 'enforced' (drift cancelled through the joints first)
@@ -107,7 +105,6 @@ _RULES: dict[str, tuple[tuple[type, ...], Any, str]] = {
     "slack_beta": ((float, int), lambda v: 0 < v <= 100, "in (0, 100]"),
     "slack_vs": ((float, int), lambda v: 0 < v <= 1000, "in (0, 1000]"),
     "slack_tol": ((float, int), lambda v: 0 < v <= 1e-2, "in (0, 1e-2]"),
-    "joint_slack_floor": ((float, int), lambda v: 0 <= v <= 100, "in [0, 100]"),
     "error_gain": ((float, int), lambda v: 0 <= v * CONTROL_DT <= 1,
                    f"in [0, {1 / CONTROL_DT:g}] 1/s (lambda dt <= 1)"),
     "drift_compensation": ((str,), lambda v: v in DRIFT_COMPENSATION_TYPES, f"one of {DRIFT_COMPENSATION_TYPES}"),

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
+from scipy.optimize import lsq_linear
 
 from agent.atacom.config import AtacomConfig, load_atacom_config
 from agent.atacom.rows import ConstraintRows, RowSet
@@ -19,6 +21,10 @@ from arena.specs import CONTROL_DT, robot_spec
 
 #: exponent cap for the exp / soft_corner slack (exp(50) is far beyond 1/tol for any sane tol)
 _MAX_EXPONENT = 50.0
+#: re-solves that bind again released rows the final command approaches (two suffice in the spec tests)
+_MAX_RELEASE_ROUNDS = 3
+#: rows whose slack gain is below this are "sticky" and may be released; farther rows move freely anyway
+_STICKY_GAIN = 1.0
 
 
 @dataclass
@@ -58,14 +64,14 @@ def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
     return np.clip(alpha, tol, 1.0 / tol)
 
 
-def tangent_scale(u_aux: np.ndarray, u_tan: np.ndarray) -> float:
-    """Largest s in [0, 1] with u_aux + s u_tan inside [-1, 1]^m (0 when u_aux alone is outside)."""
+def tangent_scale(u_aux: np.ndarray, u_tan: np.ndarray, low: np.ndarray, high: np.ndarray) -> float:
+    """Largest s in [0, 1] with u_aux + s u_tan inside the box [low, high] (0 when u_aux alone is outside)."""
     moving = np.abs(u_tan) > 1e-12
     if not moving.any():
         return 1.0
     ua, ut = u_aux[moving], u_tan[moving]
-    s = np.maximum((1.0 - ua) / ut, (-1.0 - ua) / ut)
-    return float(np.clip(s.min(), 0.0, 1.0))
+    s = np.maximum((high[moving] - ua) / ut, (low[moving] - ua) / ut)
+    return float(min(max(s.min(), 0.0), 1.0))
 
 
 class AtacomController:
@@ -98,19 +104,16 @@ class AtacomController:
         self._T0 = self._reference_basis(width)
         self._J_u = np.zeros((self.n_slack + self.n_equality, width))
         self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
-        # Joint position and velocity rows get a floor on their slack gain: a joint pinned at a limit can still be
-        # moved away by the least-norm solve when the Cartesian rows need it (several pinned joints otherwise leave
-        # too few free ones and the solve saturates); the price is a bounded overshoot that the margin absorbs.
-        floor = np.full(self.n_slack, self.cfg.slack_tol)
-        floor[: self.n] = self.cfg.joint_slack_floor
-        floor[self.rows.n_inequality:] = self.cfg.joint_slack_floor
-        self._slack_floor = floor
+        # bounds of the box-constrained fallback solve: joint commands in the safety box, slack rates free
+        self._free = np.full(self.n_slack, np.inf)
+        # a small ridge makes the fallback's least-squares solution unique (least norm among the best fits)
+        self._ridge = 1e-3 * np.eye(width)
         self._joint_rows = np.zeros(self.n_slack, dtype=bool)
         self._joint_rows[: self.n] = True
         self._joint_rows[self.rows.n_inequality:] = True
         self.warnings: dict[str, int] = {"nonfinite_action": 0, "clipped_action": 0, "nonfinite_observation": 0,
-                                         "resync": 0, "tangent_scaled": 0, "rank_deficient": 0,
-                                         "nonfinite_command": 0}
+                                         "resync": 0, "tangent_scaled": 0, "box_solve": 0,
+                                         "rank_deficient": 0, "nonfinite_command": 0}
         self._q = self.spec.q0.copy()
         self._dq = np.zeros(self.n)
         self._a_f = np.zeros(self.action_dim)
@@ -167,7 +170,9 @@ class AtacomController:
             self.warnings["resync"] += 1
         rho = self.cfg.action_smoothing
         self._a_f = (1.0 - rho) * self._a_f + rho * a
-        info = self.solve(self._q, self._dq, self._a_f)
+        # the previous step's basis (continuous between steps) predicts the joint command of this action best
+        intended = None if self.last_info is None else self.last_info.B[: self.n] @ self._a_f
+        info = self.solve(self._q, self._dq, self._a_f, intended_u=intended)
         q_next, dq_next = self._integrate(self._q, self._dq, info.command)
         if not (np.isfinite(q_next).all() and np.isfinite(dq_next).all()):
             # never hand NaN to the physics: hold the last command at rest
@@ -213,7 +218,7 @@ class AtacomController:
         residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
         satisfied = residual[:n_ineq] == 0.0
         drift = psi[:n_ineq].copy()  # unclipped: the true rate of k_tilde at u = 0
-        alpha = np.maximum(slack_gain(mu, cfg), self._slack_floor)
+        alpha = slack_gain(mu, cfg)
         if cfg.drift_clipping:
             psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
         released = np.zeros(n_ineq, dtype=bool)
@@ -224,23 +229,34 @@ class AtacomController:
             if intended_u is None:
                 intended_u = np.zeros(self.n)
                 intended_u[: self.action_dim] = action
-            released = satisfied & (drift + JG[:n_ineq] @ intended_u < 0.0)
-        info = self._solve_rows(q, dq, action, JG, released, alpha, psi, residual)
-        if cfg.release_receding_rows and (info.scale < 1.0 or (residual > 0.0).any()):
-            # A correction is under way or the box is tight: the correction itself may need to move away from a
-            # satisfied joint row (brake a joint at its velocity limit); release those rows too and solve once more.
-            # Only joint rows: a released Cartesian row (the narrow height band) would let the tangent part bounce
-            # the EE into it.
-            receding = JG[:n_ineq] @ info.u < -drift
-            more = released | (self._joint_rows & satisfied & receding)
-            if (more != released).any():
-                info = self._solve_rows(q, dq, action, JG, more, alpha, psi, residual)
+            released = satisfied & (alpha < _STICKY_GAIN) & (drift + JG[:n_ineq] @ intended_u < 0.0)
+        box = self._command_box(q, dq)
+        info = self._solve_rows(action, JG, released, alpha, psi, residual, box)
+        for _ in range(_MAX_RELEASE_ROUNDS if cfg.release_receding_rows else 0):
+            # The intended command is only a guess of the final one (the tangent basis is not T0): a released row
+            # that the final command would push across its boundary within the step is bound again. While a
+            # correction is under way or the box is tight, joint rows that the final command recedes from are
+            # released too (braking a joint at its velocity limit); a released Cartesian row (the narrow height
+            # band) would let the tangent part bounce into it.
+            rate = drift + JG[:n_ineq] @ info.u
+            update = released & ~(rate * self.dt > mu)
+            if info.scale < 1.0 or (residual > 0.0).any():
+                update |= self._joint_rows & satisfied & (alpha < _STICKY_GAIN) & (rate < 0.0)
+            if (update == released).all():
+                break
+            released = update
+            info = self._solve_rows(action, JG, released, alpha, psi, residual, box)
         info.c_tilde, info.mu = c_tilde, mu
         return info
 
-    def _solve_rows(self, q: np.ndarray, dq: np.ndarray, action: np.ndarray, JG: np.ndarray, released: np.ndarray,
-                    alpha: np.ndarray, psi: np.ndarray, residual: np.ndarray) -> StepInfo:
-        """One least-norm solve, null-space basis, tangent scaling and safety bounds for given released rows."""
+    def _solve_rows(self, action: np.ndarray, JG: np.ndarray, released: np.ndarray, alpha: np.ndarray,
+                    psi: np.ndarray, residual: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> StepInfo:
+        """One least-norm solve, null-space basis and tangent scaling inside the command box, for given released rows.
+
+        The box is the action box intersected with the safety bounds (see :meth:`_command_box`), so that the safety
+        net never clips the solve's command: a clipped command breaks the rows' linear prediction (spec test 3 with
+        constant actions failed by up to 8 cm that way).
+        """
         cfg = self.cfg
         J_u = self._J_u
         J_u[:, : self.n] = JG
@@ -256,12 +272,19 @@ class AtacomController:
         w, N, rank = self._least_norm_and_null_space(J_u, rhs)
         B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
         u_aux = w[: self.n] + u_drift
+        low, high = box
+        if (u_aux < low).any() or (u_aux > high).any():
+            # the least-norm correction leaves the box: the best correction inside it (box-constrained least squares)
+            self.warnings["box_solve"] += 1
+            fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
+                             bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
+            u_aux = np.clip(fit.x[: self.n], low, high)
         u_tan = B[: self.n] @ action
-        scale = tangent_scale(u_aux, u_tan)
+        scale = tangent_scale(u_aux, u_tan, low, high)
         if scale < 1.0:
             self.warnings["tangent_scaled"] += 1
-        u = np.clip(u_aux + scale * u_tan, -1.0, 1.0)
-        command = self._safety_bounds(q, dq, self.gain * u)
+        u = np.clip(u_aux + scale * u_tan, low, high)
+        command = self.gain * u
         return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank)
 
     def _stack_rows(self, rs: RowSet, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
@@ -288,13 +311,18 @@ class AtacomController:
 
     def _least_norm_and_null_space(self, J_u: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
         """Least-norm solution of J_u w = rhs and an orthonormal null-space basis, from one full QR of J_u^T."""
-        rows = J_u.shape[0]
-        Q, R = np.linalg.qr(J_u.T, mode="complete")
+        rows, width = J_u.shape
+        # LAPACK directly: numpy's wrappers cost more than the factorisation at this size (29 x 22)
+        factors, tau, _, _ = lapack.dgeqrf(J_u.T)
+        R = np.triu(factors[:rows])
+        padded = np.zeros((width, width))
+        padded[:, :rows] = factors
+        Q = lapack.dorgqr(padded, tau)[0]
         diag = np.abs(np.diag(R))
         rank = int(np.sum(diag > np.abs(J_u).max() * np.finfo(float).eps * max(J_u.shape)))
         if rank == rows:
             # J_u^T = Q1 R1  =>  w = Q1 R1^-T rhs is the least-norm solution
-            w = Q[:, :rows] @ np.linalg.solve(R[:rows].T, rhs)
+            w = Q[:, :rows] @ lapack.dtrtrs(R, rhs, trans=1)[0]
             return w, Q[:, rows:], rank
         # rank loss (only possible through equality rows): SVD least squares, and the whole null space
         self.warnings["rank_deficient"] += 1
@@ -305,20 +333,24 @@ class AtacomController:
 
     def _align(self, N: np.ndarray) -> np.ndarray:
         """Procrustes step: the orthonormal basis of span(N) closest to T0 = [I; 0] (continuous in N)."""
-        U, _, Vt = np.linalg.svd(N.T @ self._T0, full_matrices=False)
+        U, _, Vt, _ = lapack.dgesdd(N.T @ self._T0, full_matrices=False)
         return N @ (U @ Vt)
 
-    def _safety_bounds(self, q: np.ndarray, dq: np.ndarray, command: np.ndarray) -> np.ndarray:
-        """Last net: per-joint bounds from soft joint limits (ROS scheme); ATACOM keeps them inactive normally."""
+    def _command_box(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-joint bounds on the normalised command u: the action box [-1, 1] intersected with the safety bounds.
+
+        The safety bounds are the last net (ROS soft-limit scheme): a velocity bound toward each joint limit
+        (gain ``safety_kp``) and, at acceleration level, an acceleration bound that tracks it (gain ``safety_kv``).
+        """
         kp = self.cfg.safety_kp
         v_lo = np.clip(-kp * (q - self.q_low), -self.vel_bar, self.vel_bar)
         v_hi = np.clip(-kp * (q - self.q_high), -self.vel_bar, self.vel_bar)
         if not self.acceleration_level:
-            return np.clip(command, v_lo, v_hi)
+            return v_lo / self.vel_bar, v_hi / self.vel_bar
         kv = self.cfg.safety_kv
         a_lo = np.clip(-kv * (dq - v_lo), -self.acc_bar, self.acc_bar)
         a_hi = np.clip(-kv * (dq - v_hi), -self.acc_bar, self.acc_bar)
-        return np.clip(command, a_lo, a_hi)
+        return a_lo / self.acc_bar, a_hi / self.acc_bar
 
     # ------------------------------------------------------------------------------------------ skills
     def project_joint_acceleration(self, q: np.ndarray, dq: np.ndarray, ddq_desired: np.ndarray) -> np.ndarray:

@@ -168,15 +168,10 @@ def test_2_tangent_invariance() -> None:
     assert worst < 1e-4, worst
 
 
-CONSTANT_XFAIL = pytest.mark.xfail(
-    strict=True, reason="known open issue: constant +-1 actions drive 5-6 joints onto their position limits at once; "
-    "the remaining joints cannot hold the EE rows and the Cartesian rows are exceeded by up to ~8 cm")
-
-
-@pytest.mark.parametrize("kind", ["random", pytest.param("constant", marks=CONSTANT_XFAIL), "bang_bang"])
+@pytest.mark.parametrize("kind", ["random", "constant", "bang_bang"])
 def test_3_forward_invariance(ctrl: AtacomController, kind: str) -> None:
     rng = np.random.default_rng({"random": 3, "constant": 4, "bang_bang": 5}[kind])
-    episodes, steps = (20, 300) if kind == "random" else (8, 300)
+    episodes, steps = (50, 300) if kind == "random" else (16, 300)
     constraints = ConstraintList(IIWA14, ctrl.kin)
     worst_row = worst_vel = -np.inf
     worst_eval = -np.inf
