@@ -26,7 +26,6 @@ import yaml
 from agent.atacom import AtacomController, load_atacom_config
 from agent.puck_filter import X_CENTER, PuckFilter, PuckModel
 from agent.strategy import Strategy, validate_strategy_params
-from arena.kinematics import RobotModel
 from arena.specs import CONTROL_DT
 from policies import scripted
 from policies.skill import LearnedSkill, Skill, SkillContext
@@ -153,7 +152,6 @@ class HierarchicalAgent:
         self.dq_ids = list(env_info["joint_vel_ids"])
         self.opp_ids = list(env_info.get("opponent_ee_ids") or [])
         self.ctrl = AtacomController("iiwa14", load_atacom_config(params.get("atacom_config")))
-        self.kin = RobotModel("iiwa14", gravity=False)
         f = dict(params["filter"])
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))
@@ -185,9 +183,10 @@ class HierarchicalAgent:
 
     def _context(self, obs: np.ndarray) -> SkillContext:
         q, dq = self.ctrl.command_state
-        self.kin.set_state(q)
-        ee = self.kin.ee_position()
-        ee_vel = (self.kin.jacobian()[:2, :7] @ dq)
+        # the controller's row kinematics at its command state: the skill's projection reuses them
+        pos, jac, _ = self.ctrl.rows.cartesian(q, dq)
+        ee = pos[0].copy()
+        ee_vel = jac[0][:2] @ dq
         opp = np.asarray(obs[self.opp_ids[:2]], dtype=float) if self.opp_ids else None
         return SkillContext(obs=obs, puck=self.filter, ctrl=self.ctrl, q=q, dq=dq, ee=ee, ee_velocity=ee_vel,
                             time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp,

@@ -8,7 +8,7 @@ for the arena's cubic interpolation (order 3). See docs/atacom.md and /work/shar
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg import lapack
@@ -23,6 +23,9 @@ from arena.specs import CONTROL_DT, robot_spec
 _MAX_EXPONENT = 50.0
 #: re-solves that bind again released rows the final command approaches (two suffice in the spec tests)
 _MAX_RELEASE_ROUNDS = 3
+#: damping (m^2) of the EE Jacobian's pseudo-inverse and ridge of the skills' action least squares
+_PINV_DAMPING = 1e-8
+_PROJECTION_RIDGE = 1e-6
 #: rows whose slack gain is below this are "sticky" and may be released; farther rows move freely anyway
 _STICKY_GAIN = 1.0
 
@@ -48,6 +51,22 @@ class StepInfo:
     #: joint acceleration (acceleration level) or joint velocity (velocity level) after the safety bounds
     command: np.ndarray
     rank: int
+    #: the per-joint command box [low, high] the solve worked in (action box and safety bounds)
+    low: np.ndarray
+    high: np.ndarray
+    #: rows decoupled from u for this solve (release_receding_rows), the rows' J_G = dc/du (none zeroed) and the
+    #: unclipped drift of the inequality rows: what a later action in the same basis is checked against
+    released: np.ndarray
+    JG: np.ndarray
+    drift: np.ndarray
+
+
+_EYE3 = np.eye(3)
+
+
+def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> np.ndarray:
+    """np.clip without its dispatch overhead (several microseconds per call on these 7- to 22-vectors)."""
+    return np.minimum(np.maximum(x, low), high)
 
 
 def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
@@ -61,7 +80,7 @@ def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
             alpha = cfg.slack_vs * (e - 1.0)
         else:  # soft_corner: 1 / max(exp(-beta mu), tol) - 1
             alpha = np.minimum(e, 1.0 / tol) - 1.0
-    return np.clip(alpha, tol, 1.0 / tol)
+    return _clip(alpha, tol, 1.0 / tol)
 
 
 def tangent_scale(u_aux: np.ndarray, u_tan: np.ndarray, low: np.ndarray, high: np.ndarray) -> float:
@@ -119,6 +138,8 @@ class AtacomController:
         self._a_f = np.zeros(self.action_dim)
         self._started = False
         self.last_info: StepInfo | None = None
+        #: (q, dq, solve) of the last project_* call, reused by the next step when it starts from that state
+        self._pending: tuple[np.ndarray, np.ndarray, StepInfo] | None = None
 
     def _reference_basis(self, width: int) -> np.ndarray:
         """T0: the fixed frame the tangent basis is aligned to, one joint axis per action entry.
@@ -145,6 +166,7 @@ class AtacomController:
             raise ValueError("reset needs a finite joint state")
         self._q, self._dq = q.copy(), dq.copy()
         self._a_f = np.zeros(self.action_dim)
+        self._pending = None
         self._started = True
 
     @property
@@ -170,9 +192,11 @@ class AtacomController:
             self.warnings["resync"] += 1
         rho = self.cfg.action_smoothing
         self._a_f = (1.0 - rho) * self._a_f + rho * a
-        # the previous step's basis (continuous between steps) predicts the joint command of this action best
-        intended = None if self.last_info is None else self.last_info.B[: self.n] @ self._a_f
-        info = self.solve(self._q, self._dq, self._a_f, intended_u=intended)
+        info = self._reuse_projection(self._a_f)
+        if info is None:
+            # the previous step's basis (continuous between steps) predicts the joint command of this action best
+            intended = None if self.last_info is None else self.last_info.B[: self.n] @ self._a_f
+            info = self.solve(self._q, self._dq, self._a_f, intended_u=intended)
         q_next, dq_next = self._integrate(self._q, self._dq, info.command)
         if not (np.isfinite(q_next).all() and np.isfinite(dq_next).all()):
             # never hand NaN to the physics: hold the last command at rest
@@ -181,6 +205,31 @@ class AtacomController:
         self._q, self._dq = q_next, dq_next
         self.last_info = info
         return np.stack([q_next, dq_next])
+
+    def _reuse_projection(self, action: np.ndarray) -> StepInfo | None:
+        """The step's solve from the last ``project_*`` call when that was at the state the step starts from.
+
+        A skill projects at ``command_state`` and then steps with the projected action, so both would factorise the
+        same rows; the projection's solve (rows released for the command the skill meant) is reused unless the
+        action would push a released row across its boundary within the step, which needs a fresh solve.
+        """
+        pending, self._pending = self._pending, None
+        if pending is None:
+            return None
+        q, dq, info = pending
+        if not (np.array_equal(q, self._q) and np.array_equal(dq, self._dq)):
+            return None
+        u_tan = info.B[: self.n] @ action
+        scale = tangent_scale(info.u_aux, u_tan, info.low, info.high)
+        u = _clip(info.u_aux + scale * u_tan, info.low, info.high)
+        released = info.released
+        if released.any():
+            rate = info.drift[released] + info.JG[: self.n_slack][released] @ u
+            if (rate * self.dt > info.mu[released]).any():
+                return None
+        if scale < 1.0:
+            self.warnings["tangent_scaled"] += 1
+        return replace(info, u_tan=u_tan, scale=scale, u=u, command=self.gain * u)
 
     def _sanitize_action(self, action: np.ndarray) -> np.ndarray:
         try:
@@ -246,7 +295,7 @@ class AtacomController:
                 break
             released = update
             info = self._solve_rows(action, JG, released, alpha, psi, residual, box)
-        info.c_tilde, info.mu = c_tilde, mu
+        info.c_tilde, info.mu, info.drift = c_tilde, mu, drift
         return info
 
     def _solve_rows(self, action: np.ndarray, JG: np.ndarray, released: np.ndarray, alpha: np.ndarray,
@@ -278,14 +327,15 @@ class AtacomController:
             self.warnings["box_solve"] += 1
             fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
                              bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
-            u_aux = np.clip(fit.x[: self.n], low, high)
+            u_aux = _clip(fit.x[: self.n], low, high)
         u_tan = B[: self.n] @ action
         scale = tangent_scale(u_aux, u_tan, low, high)
         if scale < 1.0:
             self.warnings["tangent_scaled"] += 1
-        u = np.clip(u_aux + scale * u_tan, low, high)
+        u = _clip(u_aux + scale * u_tan, low, high)
         command = self.gain * u
-        return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank)
+        return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank,
+                        low, high, released, JG, psi)
 
     def _stack_rows(self, rs: RowSet, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """Constraint values c_tilde, drift psi and J_G = dc/du of all rows (inequalities first)."""
@@ -343,13 +393,13 @@ class AtacomController:
         (gain ``safety_kp``) and, at acceleration level, an acceleration bound that tracks it (gain ``safety_kv``).
         """
         kp = self.cfg.safety_kp
-        v_lo = np.clip(-kp * (q - self.q_low), -self.vel_bar, self.vel_bar)
-        v_hi = np.clip(-kp * (q - self.q_high), -self.vel_bar, self.vel_bar)
+        v_lo = _clip(-kp * (q - self.q_low), -self.vel_bar, self.vel_bar)
+        v_hi = _clip(-kp * (q - self.q_high), -self.vel_bar, self.vel_bar)
         if not self.acceleration_level:
             return v_lo / self.vel_bar, v_hi / self.vel_bar
         kv = self.cfg.safety_kv
-        a_lo = np.clip(-kv * (dq - v_lo), -self.acc_bar, self.acc_bar)
-        a_hi = np.clip(-kv * (dq - v_hi), -self.acc_bar, self.acc_bar)
+        a_lo = _clip(-kv * (dq - v_lo), -self.acc_bar, self.acc_bar)
+        a_hi = _clip(-kv * (dq - v_hi), -self.acc_bar, self.acc_bar)
         return a_lo / self.acc_bar, a_hi / self.acc_bar
 
     # ------------------------------------------------------------------------------------------ skills
@@ -380,10 +430,12 @@ class AtacomController:
         pos, jac, _ = self.rows.cartesian(q, dq)
         J = jac[0]
         v = np.array([v_xy[0], v_xy[1], self.cfg.height_gain * (self.rows.height - pos[0, 2])])
-        J_pinv = np.linalg.pinv(J, rcond=1e-4)
+        # right pseudo-inverse J^T (J J^T + eps I)^-1 (3 x 3 solve; the damping only matters at a singularity)
+        J_pinv = J.T @ np.linalg.inv(J @ J.T + _PINV_DAMPING * _EYE3)
         q_p = self.spec.q0 if posture is None else np.asarray(posture, dtype=float).reshape(self.n)
         k_p = self.cfg.posture_gain if posture_gain is None else float(posture_gain)
-        pull = (np.eye(self.n) - J_pinv @ J) @ (k_p * (q_p - q))
+        error = k_p * (q_p - q)
+        pull = error - J_pinv @ (J @ error)
         dq_desired = J_pinv @ v + pull
         if self.acceleration_level:
             return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar))
@@ -395,7 +447,12 @@ class AtacomController:
         if not (np.isfinite(u_desired).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
             self.warnings["nonfinite_action"] += 1
             return np.zeros(self.action_dim)
-        info = self.solve(q, dq, np.zeros(self.action_dim), intended_u=np.clip(u_desired, -1.0, 1.0))
+        info = self.solve(q, dq, np.zeros(self.action_dim), intended_u=_clip(u_desired, -1.0, 1.0))
+        self._pending = (q.copy(), dq.copy(), info)
         B_u = info.B[: self.n]
-        action = np.linalg.lstsq(B_u, u_desired - info.u_aux, rcond=None)[0]
-        return np.clip(action, -1.0, 1.0)
+        # least squares through the (7 x 7) normal equations; the ridge bounds the coordinate of a direction that
+        # barely moves the joints (the pinned height direction), which the clip would cut anyway
+        gram = B_u.T @ B_u
+        gram[np.diag_indices_from(gram)] += _PROJECTION_RIDGE
+        action = np.linalg.solve(gram, B_u.T @ (u_desired - info.u_aux))
+        return _clip(action, -1.0, 1.0)

@@ -82,6 +82,18 @@ class ConstraintRows:
         zeta += [cfg.zeta_link] * self.n_links
         self.zeta = np.array(zeta)
         self.zeta_eq = np.array([cfg.zeta_height] * len(self.equality_names))
+        # each Cartesian row is sign * (EE coordinate along axis) + offset
+        rows = [(-1.0, 0, self.x_lower)]
+        if cfg.ee_x_upper is not None:
+            rows.append((1.0, 0, -cfg.ee_x_upper))
+        rows += [(-1.0, 1, -self.y_bound), (1.0, 1, -self.y_bound)]
+        if cfg.height_mode == "band":
+            rows += [(-1.0, 2, self.height - cfg.height_band), (1.0, 2, -self.height - cfg.height_band)]
+        self._cart_sign = np.array([r[0] for r in rows])
+        self._cart_axis = np.array([r[1] for r in rows])
+        self._cart_offset = np.array([r[2] for r in rows])
+        self._cartesian_key: tuple[bytes, bytes] | None = None
+        self._cartesian: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0), np.zeros(0))
 
     @property
     def n_inequality(self) -> int:
@@ -92,7 +104,14 @@ class ConstraintRows:
         return self.n if self.cfg.level == "acceleration" else 0
 
     def cartesian(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Positions (B, 3), position Jacobians (B, 3, n) and bias accelerations J_dot dq (B, 3) of the bodies."""
+        """Positions (B, 3), position Jacobians (B, 3, n) and bias accelerations J_dot dq (B, 3) of the bodies.
+
+        The last state's result is kept (read-only arrays): a skill's projection and the controller's step ask for
+        the same state one after the other.
+        """
+        key = (np.asarray(q, dtype=float).tobytes(), np.asarray(dq, dtype=float).tobytes())
+        if key == self._cartesian_key:
+            return self._cartesian
         m, d = self.kin.model, self.kin.data
         d.qpos[:] = q
         d.qvel[:] = dq
@@ -110,6 +129,9 @@ class ConstraintRows:
             mujoco.mj_jacDot(m, d, self._jac_dot, None, pos[i], body)
             jac[i] = self._jac[:, : self.n]
             acc[i] = self._jac_dot[:, : self.n] @ dq
+        for array in (pos, jac, acc):
+            array.flags.writeable = False
+        self._cartesian_key, self._cartesian = key, (pos, jac, acc)
         return pos, jac, acc
 
     def evaluate(self, q: np.ndarray, dq: np.ndarray) -> RowSet:
@@ -121,17 +143,8 @@ class ConstraintRows:
         J = [np.diag(2.0 * x / self.q_half)]
         b = [2.0 * (dq / self.q_half) ** 2]
         p, Jp, ap = pos[0], jac[0], acc[0]
-        # each Cartesian row is sign * (coordinate) + offset
-        rows = [(-1.0, 0, self.x_lower)]
-        if self.cfg.ee_x_upper is not None:
-            rows.append((1.0, 0, -self.cfg.ee_x_upper))
-        rows += [(-1.0, 1, -self.y_bound), (1.0, 1, -self.y_bound)]
-        if self.cfg.height_mode == "band":
-            rows += [(-1.0, 2, self.height - self.cfg.height_band), (1.0, 2, -self.height - self.cfg.height_band)]
-        sign = np.array([r[0] for r in rows])
-        axis = [r[1] for r in rows]
-        offset = np.array([r[2] for r in rows])
-        k.append(sign * p[axis] + offset)
+        sign, axis = self._cart_sign, self._cart_axis
+        k.append(sign * p[axis] + self._cart_offset)
         J.append(sign[:, None] * Jp[axis])
         b.append(sign * ap[axis])
         if self.n_links:
