@@ -136,6 +136,42 @@ def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, hori
         bounces += 1
 
 
+def rollout_many(position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,
+                 model: PuckModel = PuckModel()) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled paths of many pucks at once (planning over candidate shots): positions and velocities (T, M, 2) at
+    t = dt, 2 dt, ..., horizon for M start states (M, 2). Exact decay per sample; a rim crossed inside a sample is
+    mirrored (position and velocity, with the restitutions), which is accurate to a few millimetres at dt = 0.04 s.
+    Pucks entering a goal mouth keep going (planners test for it)."""
+    p = np.array(position, dtype=float).reshape(-1, 2)
+    v = np.array(velocity, dtype=float).reshape(-1, 2)
+    c = model.damping
+    decay = math.exp(-c * dt)
+    travel = (1.0 - decay) / c
+    steps = max(1, int(round(horizon / dt)))
+    ps = np.empty((steps, len(p), 2))
+    vs = np.empty((steps, len(p), 2))
+    e_n, e_t = model.restitution_normal, model.restitution_tangent
+    for k in range(steps):
+        p = p + v * travel
+        v = v * decay
+        y = p[:, 1]
+        hit_y = np.abs(y) > model.y_rim
+        if hit_y.any():
+            wall = np.copysign(model.y_rim, y[hit_y])
+            p[hit_y, 1] = 2.0 * wall - y[hit_y]
+            v[hit_y, 1] *= -e_n
+            v[hit_y, 0] *= e_t
+        x = p[:, 0]
+        hit_x = ((x < model.x_own_rim) | (x > model.x_opp_rim)) & (np.abs(p[:, 1]) > GOAL_HALF)
+        if hit_x.any():
+            wall = np.where(x[hit_x] < model.x_own_rim, model.x_own_rim, model.x_opp_rim)
+            p[hit_x, 0] = 2.0 * wall - x[hit_x]
+            v[hit_x, 0] *= -e_n
+            v[hit_x, 1] *= e_t
+        ps[k], vs[k] = p, v
+    return ps, vs
+
+
 class PuckFilter:
     """Kalman filter on [x, y, vx, vy] (robot frame) fed with the observed puck position every control step.
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.puck_filter import X_OPP_RIM, Y_RIM, predict_state, time_to_line
+from agent.puck_filter import GOAL_HALF, X_CENTER, X_OPP_RIM, X_OWN_RIM, Y_RIM, rollout_many, time_to_line
 from arena.specs import MALLET, PUCK
 from policies.skill import Skill, SkillContext
 
@@ -579,24 +579,37 @@ class HitSkill(Skill):
 
 
 class PrepareSkill(Skill):
-    """Get a puck stuck at a side rim or in a corner back into the hit zone: push it toward ``target`` directly
-    or off the side rim, the end rim, or both (mirror images of the target), whichever contact point is reachable;
-    then back off out of its way."""
+    """Get a puck stuck at a side rim or in a corner back into the hit zone, slow: choose a push (direction and
+    puck speed) whose predicted path ends slow inside the zone, robustly; approach, push, then back off.
+
+    The planner rolls the puck model (bounces included, :func:`agent.puck_filter.rollout_many`) for every candidate
+    push under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2}, direction +-``angle_spread``) and keeps the
+    push that succeeds under most of them. A path succeeds when, within ``horizon`` s, it never leaves our half or
+    enters our goal, and either crosses the table's long axis (y = 0) inside the zone moving toward the centre line
+    at less than ``max_vx`` m/s, or ends inside the zone slower than ``settle_speed``. Zone (robot frame): 0.2 to
+    0.8 m from the centre line, |y| < 0.391 m, shrunk by ``zone_margin``. The mallet pushes at the puck speed
+    divided by ``push_ratio`` (puck speed after a push / mallet speed, measured ~1.3)."""
 
     name = "prepare"
 
-    def __init__(self, target_x: float = 1.0, push_speed: float = 0.45, backoff: float = 0.06,
-                 launch_speed: float = 0.7, settle_speed: float = 0.2, min_oblique: float = 0.0,
-                 vx_cost: float = 0.0, max_time: float = 6.0) -> None:
+    #: candidate puck speeds (m/s) and directions of the planner
+    SPEEDS = (0.25, 0.4, 0.55, 0.75, 0.95)
+    ANGLES = 40
+
+    def __init__(self, push_ratio: float = 1.3, backoff: float = 0.06, settle_speed: float = 0.15,
+                 max_vx: float = 0.07, zone_margin: float = 0.04, horizon: float = 4.0, speed_spread: float = 1.3,
+                 angle_spread: float = 0.08, max_time: float = 6.0) -> None:
         super().__init__()
-        self.min_oblique = min_oblique
-        self.vx_cost = vx_cost
-        self.settle_speed = settle_speed
-        self.launch_speed = launch_speed
-        self.target = np.array([target_x, 0.0])
-        self.push_speed = push_speed
+        self.push_ratio = push_ratio
         self.backoff = backoff
+        self.settle_speed = settle_speed
+        self.max_vx = max_vx
+        self.zone_margin = zone_margin
+        self.horizon = horizon
+        self.speed_spread = speed_spread
+        self.angle_spread = angle_spread
         self.max_time = max_time
+        self.push_speed = 0.4
         self.phase = "approach"
         self.phase_steps = 0
         self.direction = np.array([0.0, 1.0])
@@ -605,39 +618,64 @@ class PrepareSkill(Skill):
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.phase, self.phase_steps = "approach", 0
-        self.direction = self.plan(ctx.puck.state()[0])
+        self.direction, speed = self.plan(ctx.puck.state()[0])
+        self.push_speed = float(np.clip(speed / self.push_ratio, 0.12, 0.8))
 
     @property
     def stroke_active(self) -> bool:
         return self.phase in ("push", "retreat") and not self._done
 
-    def plan(self, puck: np.ndarray) -> np.ndarray:
-        """Push direction: over a fan of directions with a reachable contact point, the one whose predicted puck
-        path (rim bounces included, ``predict_state``) ends nearest the target, slow and clear of the rims."""
-        best, best_cost = unit(self.target - puck), math.inf
-        fallback, fallback_excess = best, math.inf
-        for angle in np.linspace(-math.pi, math.pi, 48, endpoint=False):
-            d = np.array([math.cos(angle), math.sin(angle)])
-            contact = puck - d * (R_CONTACT + self.backoff)
-            excess = float(np.linalg.norm(contact - clamp_reach(contact)))
-            if excess < fallback_excess:
-                fallback, fallback_excess = d, excess
-            if abs(d[0]) < self.min_oblique and d[1] * puck[1] > 0:
-                # a push square into the side rim leaves the puck stuck on it (rim friction): go oblique
-                continue
-            if excess > 1e-6:
-                continue
-            end = predict_state(puck, d * self.launch_speed, 2.5)
-            # end near the target, not still running toward the centre line (the task wants vx < 0.1)
-            cost = float(np.linalg.norm(end.position - self.target)) + self.vx_cost * max(0.0, float(end.velocity[0]))
-            cost += 0.3 * max(0.0, -d[0])  # pushing into the own end rim costs reach (EE x >= 0.6)
-            if end.in_goal:
-                cost += 10.0
-            if cost < best_cost:
-                best, best_cost = d, cost
-        if best_cost == math.inf:
-            return fallback
-        return best
+    def _successes(self, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
+        """Which sampled paths (T, M, 2) succeed (see the class docstring); (M,) booleans."""
+        m = self.zone_margin
+        x_lo, x_hi = X_CENTER - 0.8 + m, X_CENTER - 0.2 - m
+        x, y = ps[..., 0], ps[..., 1]
+        in_x = (x > x_lo) & (x < x_hi)
+        # leaving our half, or coming near our goal mouth (a near miss there is a conceded goal in reality)
+        lost = (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06))
+        # first sample after the path crosses y = 0
+        crossed = np.signbit(y) != np.signbit(y[:1])
+        T = len(ps)
+        first_cross = np.where(crossed.any(axis=0), crossed.argmax(axis=0), T)
+        first_lost = np.where(lost.any(axis=0), lost.argmax(axis=0), T)
+        cols = np.arange(ps.shape[1])
+        k = np.minimum(first_cross, T - 1)
+        cross_ok = (first_cross < T) & in_x[k, cols] & (vs[k, cols, 0] < self.max_vx)
+        end_ok = (in_x[-1] & (np.abs(y[-1]) < 0.391 - m) & (np.linalg.norm(vs[-1], axis=1) < self.settle_speed))
+        return np.where(first_cross < T, cross_ok & (first_lost > first_cross), end_ok & (first_lost == T))
+
+    def plan(self, puck: np.ndarray) -> tuple[np.ndarray, float]:
+        """The push (unit direction, puck speed after the push) that succeeds under most perturbed outcomes, among
+        those whose contact point the mallet can reach; ties go to the slower push."""
+        angles = np.linspace(-math.pi, math.pi, self.ANGLES, endpoint=False)
+        dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        contacts = puck[None, :] - dirs * (R_CONTACT + 0.02)
+        lo = np.array([REACH[0], -REACH[2]])
+        hi = np.array([REACH[1], REACH[2]])
+        excess = np.linalg.norm(contacts - np.clip(contacts, lo, hi), axis=1)
+        reachable = excess < 1e-6
+        if not reachable.any():
+            d = dirs[int(np.argmin(excess))]
+            return d, 0.5
+        dirs, angles = dirs[reachable], angles[reachable]
+        speeds = np.array(self.SPEEDS)
+        offsets = np.array([-self.angle_spread, 0.0, self.angle_spread])
+        # the puck leaves a push faster rather than slower than planned (the mallet follows it for a moment)
+        factors = np.array([1.0 / self.speed_spread, 1.0, self.speed_spread, self.speed_spread**2])
+        # candidates (direction, speed) x perturbations (offset, factor)
+        a = angles[:, None, None, None] + offsets[None, None, :, None]
+        v = speeds[None, :, None, None] * factors[None, None, None, :]
+        a, v = np.broadcast_arrays(a, v)
+        vel = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2)
+        ps, vs = rollout_many(np.repeat(puck[None, :], len(vel), axis=0), vel, self.horizon)
+        ok = self._successes(ps, vs).reshape(len(dirs), len(speeds), -1)
+        # most robust first; then ends near the middle of the zone's x range (the puck travels farther than
+        # planned more often than not), then slower
+        end_x = ps[-1, :, 0].reshape(len(dirs), len(speeds), -1).mean(axis=2)
+        score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
+                 - 0.01 * np.arange(len(speeds))[None, :] / len(speeds))
+        i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+        return dirs[i], float(speeds[j])
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
@@ -652,13 +690,13 @@ class PrepareSkill(Skill):
             if float(np.linalg.norm(vel)) > 0.3:
                 self._done = True  # something else moved it
             err = float(np.linalg.norm(clamp_reach(pre) - ee))
-            if err < 0.02 or (self.phase_steps > 100 and err < 0.05):
+            if err < 0.015 or (self.phase_steps > 100 and err < 0.05):
                 self.phase, self.phase_steps = "push", 0
             return move(ctx, pre, gain=5.0, v_max=0.8)
         if self.phase == "push":
             rel = ee - pos
             lateral = rel - d * float(rel @ d)
-            if float(vel @ d) > 0.15 or self.phase_steps > 30 or not in_reach(ee + d * 0.02, tol=0.0):
+            if float(vel @ d) > 0.1 or self.phase_steps > 40 or not in_reach(ee + d * 0.02, tol=0.0):
                 self.phase, self.phase_steps = "retreat", 0
                 self.retreat_to = clamp_reach(ee - d * 0.15)
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)

@@ -38,7 +38,7 @@ params:
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
     hit: {hit_speed: 0.8, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.006, bank: true, late_factor: 1.5,
           lateral_gain: 10.0, timing: true, shot_speed: 1.1, aim_offset: 0.05, clearance: 0.005}   # timing: shot against the opponent tracker
-    prepare: {target_x: 1.0, push_speed: 0.45, launch_speed: 0.7, min_oblique: 0.0}
+    prepare: {push_ratio: 1.3, settle_speed: 0.15, max_vx: 0.07, zone_margin: 0.04}
   learned: {}
   atacom_config: null
   only_tactic: null         # null = full machine; a state name restricts play to home + it

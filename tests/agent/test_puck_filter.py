@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from agent.puck_filter import Y_RIM, PuckFilter, PuckModel, predict_state, time_to_line
+from agent.puck_filter import Y_RIM, PuckFilter, PuckModel, predict_state, rollout_many, time_to_line
 from arena.world import AirHockeyWorld
 
 
@@ -107,3 +107,18 @@ def test_non_finite_measurement_is_skipped():
     f.update(np.array([1.0, 0.0]))
     f.update(np.array([np.nan, 0.0]))
     assert np.isfinite(f.position).all()
+
+
+def test_rollout_many_agrees_with_the_closed_form_prediction():
+    rng = np.random.default_rng(5)
+    starts = np.column_stack([rng.uniform(0.7, 1.3, 30), rng.uniform(-0.4, 0.4, 30)])
+    velocities = rng.uniform(-1.2, 1.2, (30, 2))
+    ps, vs = rollout_many(starts, velocities, horizon=2.0, dt=0.04)
+    assert ps.shape == (50, 30, 2) and vs.shape == (50, 30, 2)
+    for i in range(30):
+        exact = predict_state(starts[i], velocities[i], 2.0)
+        if exact.in_goal:
+            continue
+        # a bounce inside a sample is mirrored: a few millimetres at most
+        assert np.linalg.norm(ps[-1, i] - exact.position) < 0.01, i
+        assert np.linalg.norm(vs[-1, i] - exact.velocity) < 0.01, i
