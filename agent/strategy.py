@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from transitions import Machine
 
-from agent.puck_filter import X_CENTER, PuckModel, time_to_line
+from agent.puck_filter import X_CENTER, PuckModel, predict_state, time_to_line
 
 STATES = ["home", "defend", "counter_attack", "hit", "prepare"]
 
@@ -109,6 +109,10 @@ class PuckFeatures:
     cross_t: float | None
     cross_y: float | None
     side_timer: float
+    #: where the puck comes to rest (3 s ahead, rim bounces included): a slow puck rolling into the hit zone
+    #: needs no preparing
+    rest_x: float = 0.0
+    rest_y: float = 0.0
 
 
 #: the guard of each playing state, its transitions' documentation (for describe / mermaid)
@@ -169,9 +173,14 @@ class Strategy:
         if vx < 0 and x > p["defend_line_x"]:
             cross = time_to_line(np.array([x, y]), np.array([vx, vy]), p["defend_line_x"],
                                  p["max_prediction_time"], self.model)
-        return PuckFeatures(x, y, vx, vy, float(np.hypot(vx, vy)), x < X_CENTER - p["own_side_margin"],
+        speed = float(np.hypot(vx, vy))
+        rest_x, rest_y = x, y
+        if 0.0 < speed < p["prepare_max_speed"] + p["speed_hysteresis"]:
+            rest = predict_state(np.array([x, y]), np.array([vx, vy]), 3.0, self.model)
+            rest_x, rest_y = float(rest.position[0]), float(rest.position[1])
+        return PuckFeatures(x, y, vx, vy, speed, x < X_CENTER - p["own_side_margin"],
                             None if cross is None else cross.t, None if cross is None else float(cross.position[1]),
-                            float(side_timer))
+                            float(side_timer), rest_x, rest_y)
 
     def update(self, position: np.ndarray, velocity: np.ndarray, side_timer: float = 0.0,
                skill_done: bool = False, stroke_active: bool = False) -> str:
@@ -227,10 +236,11 @@ class Strategy:
                 and f.cross_t >= p["counter_min_time"] * (1 - r)
                 and abs(f.cross_y) <= p["counter_width"] + r * p["zone_hysteresis"])
 
-    def _in_hit_zone(self, relax: float) -> bool:
+    def _in_hit_zone(self, relax: float, at_rest: bool = False) -> bool:
         f, p = self.f, self.p
         z = relax * p["zone_hysteresis"]
-        return p["hit_x_min"] - z <= f.x <= p["hit_x_max"] + z and abs(f.y) <= p["hit_y_max"] + z
+        x, y = (f.rest_x, f.rest_y) if at_rest else (f.x, f.y)
+        return p["hit_x_min"] - z <= x <= p["hit_x_max"] + z and abs(y) <= p["hit_y_max"] + z
 
     def want_hit(self) -> bool:
         f, p = self.f, self.p
@@ -249,7 +259,8 @@ class Strategy:
             return False
         r = self._relax("prepare")
         # leaving prepare needs the puck clearly inside the hit zone (the zone shrinks by the hysteresis)
-        return f.speed < p["prepare_max_speed"] + r * p["speed_hysteresis"] and not self._in_hit_zone(-r)
+        return (f.speed < p["prepare_max_speed"] + r * p["speed_hysteresis"] and not self._in_hit_zone(-r)
+                and not self._in_hit_zone(-r, at_rest=True))
 
 
 def _transitions_table(params: dict[str, Any] | None = None) -> list[tuple[str, str, str]]:

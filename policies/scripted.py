@@ -598,8 +598,10 @@ class PrepareSkill(Skill):
 
     def __init__(self, push_ratio: float = 1.3, backoff: float = 0.06, settle_speed: float = 0.15,
                  max_vx: float = 0.07, zone_margin: float = 0.04, horizon: float = 4.0, speed_spread: float = 1.3,
-                 angle_spread: float = 0.08, max_time: float = 6.0) -> None:
+                 angle_spread: float = 0.08, rest_speed: float = 0.05, max_time: float = 6.0) -> None:
         super().__init__()
+        #: the retreat hands over once the puck is slower than this
+        self.rest_speed = rest_speed
         self.push_ratio = push_ratio
         self.backoff = backoff
         self.settle_speed = settle_speed
@@ -614,6 +616,7 @@ class PrepareSkill(Skill):
         self.phase_steps = 0
         self.direction = np.array([0.0, 1.0])
         self.retreat_to = np.array(REACH[:2])
+        self.path = np.zeros((1, 2))
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
@@ -675,7 +678,25 @@ class PrepareSkill(Skill):
         score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
                  - 0.01 * np.arange(len(speeds))[None, :] / len(speeds))
         i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+        # the nominal path (no perturbation) of the chosen push: the retreat keeps clear of it
+        nominal = (i * len(speeds) + j) * len(offsets) * len(factors) + len(factors) + 1
+        self.path = ps[:, nominal]
         return dirs[i], float(speeds[j])
+
+    def _retreat_target(self, ee: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Where to back off to after the push: the reachable point (back along -d or sideways, 0.15 or 0.25 m)
+        that stays farthest from the puck's predicted path (a rebound off a rim comes back toward the mallet)."""
+        side = np.array([-d[1], d[0]])
+        best, best_gap = clamp_reach(ee - d * 0.15), -math.inf
+        for direction in (-d, side, -side, unit(side - d), unit(-side - d)):
+            for length in (0.15, 0.25):
+                target = clamp_reach(ee + direction * length)
+                # the mallet moves there along a straight line: check a few points of the way
+                way = ee[None, :] + np.linspace(0.3, 1.0, 4)[:, None] * (target - ee)[None, :]
+                gap = float(np.min(np.linalg.norm(self.path[:, None, :] - way[None, :, :], axis=2)))
+                if gap > best_gap + 0.01:
+                    best, best_gap = target, gap
+        return best
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
@@ -698,9 +719,10 @@ class PrepareSkill(Skill):
             lateral = rel - d * float(rel @ d)
             if float(vel @ d) > 0.1 or self.phase_steps > 40 or not in_reach(ee + d * 0.02, tol=0.0):
                 self.phase, self.phase_steps = "retreat", 0
-                self.retreat_to = clamp_reach(ee - d * 0.15)
+                self.retreat_to = self._retreat_target(ee, d)
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
-        # retreat: back away along -d, out of the rebound's path, and let the puck settle before handing over
-        if self.phase_steps > 100 or (self.phase_steps > 20 and float(np.linalg.norm(vel)) < self.settle_speed):
+        # retreat: back away, out of the rebound's path, and let the puck come to rest before handing over (a plan
+        # for a puck still rolling would run into it)
+        if self.phase_steps > 150 or (self.phase_steps > 20 and float(np.linalg.norm(vel)) < self.rest_speed):
             self._done = True
         return move(ctx, self.retreat_to, gain=4.0, v_max=0.6)
