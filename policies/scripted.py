@@ -291,7 +291,26 @@ class HomeSkill(Skill):
         pull = {}
         if self.posture_rate > 0.0:
             pull = posture_pull(ctx.q, ctx.ctrl.spec.q0, ctx.ctrl.cfg.posture_gain, self.posture_rate)
-        return move(ctx, self.target, gain=4.0, v_max=self.speed, **pull)
+        return move(ctx, self._clear_target(ctx), gain=4.0, v_max=self.speed, **pull)
+
+    def _clear_target(self, ctx: SkillContext) -> np.ndarray:
+        """The home target, unless a slow puck lies on the way there: then hold (or step back from a puck that is
+        too close) instead of sweeping it along, e.g. a puck just prepared and still rolling."""
+        pos, vel = ctx.puck.state()
+        ee = ctx.ee[:2]
+        if float(np.linalg.norm(vel)) > 1.0:
+            return self.target
+        path = self.target - ee
+        length = float(np.linalg.norm(path))
+        if length < 1e-6:
+            return self.target
+        along = float(np.clip((pos - ee) @ path / (length * length), 0.0, 1.0))
+        if float(np.linalg.norm(ee + along * path - pos)) > R_CONTACT + 0.05:
+            return self.target
+        away = ee - pos
+        if float(np.linalg.norm(away)) < R_CONTACT + 0.04:
+            return ee + unit(away) * 0.05
+        return ee
 
 
 class DefendSkill(Skill):

@@ -26,8 +26,6 @@ _MAX_RELEASE_ROUNDS = 3
 #: damping (m^2) of the EE Jacobian's pseudo-inverse and ridge of the skills' action least squares
 _PINV_DAMPING = 1e-8
 _PROJECTION_RIDGE = 1e-6
-#: rows whose slack gain is below this are "sticky" and may be released; farther rows move freely anyway
-_STICKY_GAIN = 1.0
 
 
 @dataclass
@@ -167,6 +165,7 @@ class AtacomController:
         self._q, self._dq = q.copy(), dq.copy()
         self._a_f = np.zeros(self.action_dim)
         self._pending = None
+        self.last_info = None  # the next step's release guess must not come from the last episode
         self._started = True
 
     @property
@@ -278,7 +277,7 @@ class AtacomController:
             if intended_u is None:
                 intended_u = np.zeros(self.n)
                 intended_u[: self.action_dim] = action
-            released = satisfied & (alpha < _STICKY_GAIN) & (drift + JG[:n_ineq] @ intended_u < 0.0)
+            released = satisfied & (drift + JG[:n_ineq] @ intended_u < 0.0)
         box = self._command_box(q, dq)
         info = self._solve_rows(action, JG, released, alpha, psi, residual, box)
         for _ in range(_MAX_RELEASE_ROUNDS if cfg.release_receding_rows else 0):
@@ -290,7 +289,7 @@ class AtacomController:
             rate = drift + JG[:n_ineq] @ info.u
             update = released & ~(rate * self.dt > mu)
             if info.scale < 1.0 or (residual > 0.0).any():
-                update |= self._joint_rows & satisfied & (alpha < _STICKY_GAIN) & (rate < 0.0)
+                update |= self._joint_rows & satisfied & (rate < 0.0)
             if (update == released).all():
                 break
             released = update

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from agent.atacom import AtacomController, load_atacom_config
-from agent.puck_filter import Y_RIM, PuckFilter
+from agent.puck_filter import Y_RIM, PuckFilter, rollout_many
 from arena.kinematics import RobotModel, inverse_kinematics
 from arena.world import AirHockeyWorld
 from policies.scripted import (
@@ -22,6 +22,7 @@ from policies.scripted import (
     HomeSkill,
     PrepareSkill,
     bank_direction,
+    in_reach,
     plan_shot,
     strike_posture,
 )
@@ -105,18 +106,10 @@ def test_defend_skill_slows_the_puck(ctrl):
 
 
 def test_prepare_skill_gets_the_puck_off_the_rim(ctrl):
-    # with an oblique push (a square push into the rim can leave the puck stuck on it: rim friction)
-    skill = PrepareSkill(min_oblique=0.4)
+    skill = PrepareSkill()
     world, _ = _play(skill, ctrl, (-0.45, 0.45), steps=250)
     pos, _ = world.puck_state()
-    assert abs(pos[1]) < 0.45
-
-
-def test_prepare_plan_contact_is_reachable():
-    skill = PrepareSkill()
-    d = skill.plan(np.array([0.62, 0.3]))
-    contact = np.array([0.62, 0.3]) - d * (R_CONTACT + skill.backoff)
-    assert contact[0] >= 0.62 - 1e-6 and abs(contact[1]) <= 0.44 + 1e-6
+    assert abs(pos[1]) < 0.391  # inside the hit zone's |y| bound
 
 
 def test_learned_skill_from_a_fresh_sac_checkpoint(tmp_path, ctrl):
@@ -228,3 +221,25 @@ def test_shot_clearance_sees_the_blocking_mallet():
     d = (GOAL + np.array([0.0, 0.1]) - puck) / np.linalg.norm(GOAL + np.array([0.0, 0.1]) - puck)
     assert shot_clearance(puck, d, 1.1, tr, 0.2) > 0.0
     assert shot_clearance(puck, d, 0.2, tr, 0.2) == -1.0  # too slow to get there
+
+
+@pytest.mark.parametrize("puck", [(1.0, 0.45), (1.1, -0.42), (0.62, 0.3), (0.6, -0.2), (1.2, 0.40)])
+def test_prepare_plan_is_reachable_and_ends_in_the_zone(puck: tuple[float, float]) -> None:
+    skill = PrepareSkill()
+    p = np.array(puck)
+    d, speed = skill.plan(p)
+    assert abs(float(np.linalg.norm(d)) - 1.0) < 1e-9 and speed in PrepareSkill.SPEEDS
+    assert in_reach(p - d * (R_CONTACT + 0.02))
+    # the nominal outcome of the chosen push succeeds on the model
+    ps, vs = rollout_many(p[None], (d * speed)[None], skill.horizon)
+    assert skill._successes(ps, vs)[0]
+
+
+def test_prepare_success_test_rejects_fast_crossings_and_lost_pucks() -> None:
+    skill = PrepareSkill()
+    starts = np.array([[1.0, 0.3], [1.0, 0.3], [1.0, 0.3], [1.0, 0.2]])
+    velocities = np.array([[0.0, -0.5], [0.4, -0.5], [0.0, -0.01], [1.5, 0.0]])
+    ps, vs = rollout_many(starts, velocities, 4.0)
+    # straight across y = 0: success; crossing while moving to the centre line at 0.3 m/s: no; almost at rest
+    # inside the zone: success; shot over the centre line: no
+    assert skill._successes(ps, vs).tolist() == [True, False, True, False]
