@@ -122,7 +122,8 @@ GUARD_TEXT = {
     "counter_attack": "approaching: counter_min_speed <= speed <= counter_max_speed, crosses the defence line "
                       "with t >= counter_min_time at |y| <= counter_width",
     "hit": "own side, speed < hit_max_speed, hit_x_min <= x <= hit_x_max, |y| <= hit_y_max",
-    "prepare": "own side, speed < prepare_max_speed, outside the hit zone (|y| > hit_y_max or x < hit_x_min)",
+    "prepare": "own side, speed < prepare_max_speed, outside the hit zone (|y| > hit_y_max or x < hit_x_min), "
+               "and not coming to rest inside it",
     "home": "none of the above (puck on the opponent's side, moving away, or unreachable)",
 }
 FAULT_TEXT = "fault: puck on our side for side_timer >= fault_time (referee: 15 s) -> play it, ignoring dwell/stroke"
@@ -304,7 +305,7 @@ def mermaid(params: dict[str, Any] | None = None) -> str:
         "counter_attack": (f"{p['counter_min_speed']} <= speed <= {p['counter_max_speed']}, "
                            f"t >= {p['counter_min_time']}"),
         "hit": f"own side, speed < {p['hit_max_speed']}, in hit zone",
-        "prepare": f"own side, speed < {p['prepare_max_speed']}, at a rim",
+        "prepare": f"own side, speed < {p['prepare_max_speed']}, at a rim, not rolling into the hit zone",
     }
     for src in STATES:
         for dst in ("defend", "counter_attack", "hit", "prepare"):

@@ -177,3 +177,11 @@ def test_describe_and_mermaid_list_states_and_guards():
     diagram = mermaid({"hit_max_speed": 0.7})
     assert diagram.startswith("stateDiagram-v2")
     assert "speed < 0.7" in diagram
+
+
+def test_a_puck_rolling_into_the_hit_zone_is_not_prepared():
+    # just outside the zone's x_min, slow, rolling in: it comes to rest inside, so the strategy stays home
+    x = P["hit_x_min"] - 0.03
+    assert run("home", (x, 0.2), (0.15, 0.0)) == "home"
+    # the same puck rolling away from the zone is prepared
+    assert run("home", (x, 0.2), (-0.15, 0.0)) == "prepare"
