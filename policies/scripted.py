@@ -16,7 +16,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.puck_filter import GOAL_HALF, X_CENTER, X_OPP_RIM, X_OWN_RIM, Y_RIM, rollout_many, time_to_line
+from agent.puck_filter import (
+    GOAL_HALF,
+    X_CENTER,
+    X_OPP_RIM,
+    X_OWN_RIM,
+    Y_RIM,
+    predict_state,
+    rollout_many,
+    time_to_line,
+)
 from arena.specs import MALLET, PUCK
 from policies.skill import Skill, SkillContext
 
@@ -160,8 +169,10 @@ class OpponentTracker:
 def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: OpponentTracker, delay: float,
                    min_speed: float = 0.15) -> float:
     """Distance (m) by which a puck shot from ``puck`` along ``d`` at ``speed`` m/s, ``delay`` s from now, passes
-    the opponent's mallet (its predicted position) at the opponent's x, minus the contact distance (< 0: blocked).
-    -1 when the shot does not reach that line within 2.5 s or the goal line at ``min_speed`` (too slow)."""
+    the opponent's mallet (its predicted position), minus the contact distance (< 0: blocked). The passage is
+    checked at several points from 0.15 m before the mallet's x to the goal line: a slow puck (about 0.5 m/s
+    there) takes 0.3-0.4 s over that stretch, time enough for the mallet to come across. -1 when the shot does
+    not reach the mallet's x within 2.5 s or the goal line at ``min_speed`` (too slow)."""
     opp_now = tracker.predict(0.0)
     line = float(opp_now[0]) - R_CONTACT
     pred = time_to_line(puck, d * speed, line, horizon=2.5)
@@ -171,8 +182,14 @@ def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: Oppon
     end = time_to_line(puck, d * speed, X_OPP_RIM - 0.05, horizon=3.0)
     if end is None or float(np.linalg.norm(end.velocity)) < min_speed:
         return -1.0
-    opp = tracker.predict(delay + pred.t)
-    return abs(float(pred.position[1]) - float(opp[1])) - R_CONTACT
+    start = time_to_line(puck, d * speed, line - 0.15, horizon=2.5)
+    t0 = pred.t if start is None else start.t
+    gap = math.inf
+    for t in np.linspace(t0, end.t, 6):
+        p = predict_state(puck, d * speed, float(t)).position
+        opp = tracker.predict(delay + float(t))
+        gap = min(gap, float(np.linalg.norm(p - opp)))
+    return gap - R_CONTACT
 
 
 def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
@@ -563,14 +580,15 @@ class HitSkill(Skill):
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
             slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
-            # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives
+            # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives, if the
+            # shot is clear (a blocked shot is worse than letting the puck run into the waiting mallet)
             closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
             if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
                 ready = float(np.abs(strike_posture(pre, d, self.family) - ctx.q).max()) < self.posture_tolerance
             aligned = lateral < self.align_tolerance and slow and ready and clear_ok
-            if behind > R_CONTACT + 0.01 and (aligned or closing or (late and clear_ok)):
+            if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
                 self.phase, self.phase_steps = "strike", 0
                 self.strike_speed = self.hit_speed
                 if self.speed_fraction > 0.0:

@@ -37,7 +37,8 @@ params:
     defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
     hit: {hit_speed: 0.8, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.006, bank: true, late_factor: 1.5,
-          lateral_gain: 10.0, timing: true, shot_speed: 1.1, aim_offset: 0.05, clearance: 0.005}   # timing: shot against the opponent tracker
+          lateral_gain: 10.0, timing: true, shot_speed: 1.1, aim_offset: 0.05, clearance: 0.05, max_wait: 4.0,
+          max_time: 6.0}   # timing: shot against the opponent tracker, clear of its mallet by 5 cm
     prepare: {push_ratio: 1.3, settle_speed: 0.15, max_vx: 0.07, zone_margin: 0.04}
   learned: {}
   atacom_config: null
