@@ -243,3 +243,29 @@ def test_prepare_success_test_rejects_fast_crossings_and_lost_pucks() -> None:
     # straight across y = 0: success; crossing while moving to the centre line at 0.3 m/s: no; almost at rest
     # inside the zone: success; shot over the centre line: no
     assert skill._successes(ps, vs).tolist() == [True, False, True, False]
+
+
+def test_shot_clearance_covers_the_passage_to_the_goal_line():
+    # the hit task's opponent sweeps y = 0.16 cos 3t: for some strike delays the mallet is clear when a slow puck
+    # reaches the contact line in front of it (the old, one-instant check) but comes across before the puck is past;
+    # the passage check sees that
+    from agent.puck_filter import time_to_line
+    from policies.scripted import OpponentTracker, shot_clearance
+
+    tr = OpponentTracker()
+    for i in range(50):
+        t = i * 0.02
+        tr.update(t, np.array([2.37, 0.16 * np.cos(3.0 * t)]))
+    puck, d = np.array([1.0, 0.0]), np.array([1.0, 0.0])
+    opp_x = float(tr.predict(0.0)[0])
+    contact_line = time_to_line(puck, d * 1.1, opp_x - R_CONTACT, horizon=2.5)
+    beside = time_to_line(puck, d * 1.1, opp_x, horizon=2.5)
+    one_instant, alongside, passage = [], [], []
+    for delay in np.linspace(0.0, 2.0, 41):
+        one_instant.append(abs(float(contact_line.position[1] - tr.predict(delay + contact_line.t)[1])) - R_CONTACT)
+        alongside.append(abs(float(beside.position[1] - tr.predict(delay + beside.t)[1])) - R_CONTACT)
+        passage.append(shot_clearance(puck, d, 1.1, tr, float(delay)))
+    one_instant, alongside, passage = map(np.array, (one_instant, alongside, passage))
+    # never clearer than when the puck is alongside the mallet (up to the 6-sample resolution)
+    assert (passage <= alongside + 0.02).all()
+    assert ((one_instant > 0.02) & (passage < 0.0)).any()
