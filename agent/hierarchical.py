@@ -110,7 +110,7 @@ def validate_params(params: dict[str, Any]) -> dict[str, Any]:
                 if not isinstance(v, bool):
                     raise ValueError(f"parameter {name!r} must be a bool, got {v!r}")
             else:
-                _check_number(name, v, float, -10.0, 10.0)
+                _check_number(name, v, float, -10.0, 60.0)  # speeds, distances, gains and times (s)
                 if v < 0 and k not in ("y_home",):
                     raise ValueError(f"parameter {name!r} must be >= 0, got {v!r}")
         out["skills"][state] = dict(kwargs)

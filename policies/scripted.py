@@ -443,8 +443,11 @@ class HitSkill(Skill):
                  max_time: float = 4.0, posture_gain: float = 0.0, speed_fraction: float = 0.0,
                  min_hit_speed: float = 0.8, posture_tolerance: float = 0.3, posture_rate: float = 0.6,
                  timing: bool = False, shot_speed: float = 1.5, clearance: float = 0.015, max_wait: float = 2.5,
-                 aim_offset: float = 0.07, lateral_gain: float = 8.0, late_factor: float = 3.0) -> None:
+                 aim_offset: float = 0.07, lateral_gain: float = 8.0, late_factor: float = 3.0,
+                 fault_deadline: float = 12.5) -> None:
         super().__init__()
+        #: [s] on our side this long, the timed shot stops waiting for clearance (the referee faults at 15 s)
+        self.fault_deadline = fault_deadline
         #: null-space pull (1/s) toward the strike posture table (0: the controller's default pull toward q0)
         self.posture_gain = posture_gain
         self.family = 1.0
@@ -542,6 +545,18 @@ class HitSkill(Skill):
             return current[0], current[1]
         return best
 
+    def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``max_wait`` s of
+        approach, less when that is out of reach (a puck near a side rim: the clamped point lies off the line and
+        the strike would never start; the shorter run-up makes a weaker shot, so only as a fallback)."""
+        if self.elapsed <= self.max_wait:
+            return p - d * (R_CONTACT + self.backoff)
+        for backoff in np.linspace(self.backoff, 0.03, 8):
+            pre = p - d * (R_CONTACT + backoff)
+            if in_reach(pre):
+                return pre
+        return p - d * (R_CONTACT + self.backoff)
+
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
         self.phase_steps += 1
@@ -555,21 +570,22 @@ class HitSkill(Skill):
             lead = min(1.0, float(np.linalg.norm(ee - pos)) / self.approach_speed + 0.1)
             p = ctx.puck.predict(lead).position
             d = self._direction(p)
-            pre = p - d * (R_CONTACT + self.backoff)
+            pre = self._pre_hit(p, d)
             if not in_reach(pre, tol=0.03) and self.phase_steps > 5:
                 # the shot line starts out of reach (puck moved): re-plan
                 self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank)
                 d = self._direction(p)
-                pre = p - d * (R_CONTACT + self.backoff)
+                pre = self._pre_hit(p, d)
             tracker = ctx.extra.get("opponent")
             clear_ok = True
             if self.timing and isinstance(tracker, OpponentTracker) and tracker.known:
-                # without a reliable fit of the opponent's motion yet, wait for one (up to max_wait)
-                clear_ok = self.elapsed > self.max_wait
+                # without a reliable fit of the opponent's motion yet, wait for one (up to max_wait); and never wait
+                # into the referee's 15 s fault (against a still mallet in front of the goal a clear shot is rare)
+                clear_ok = self.elapsed > self.max_wait or ctx.side_timer > self.fault_deadline
                 if tracker.reliable:
                     self.shot, clear = self._timed_shot(ctx, p, tracker)
                     d = self._direction(p)
-                    pre = p - d * (R_CONTACT + self.backoff)
+                    pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance
             # do not run through the puck on the way: pass it on the side of the pre-hit point
             rel = ee - p
