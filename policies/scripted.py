@@ -712,6 +712,7 @@ class PrepareSkill(Skill):
         reachable = excess < 1e-6
         if not reachable.any():
             d = dirs[int(np.argmin(excess))]
+            self.path = puck[None, :].copy()
             return d, 0.5
         dirs, angles = dirs[reachable], angles[reachable]
         speeds = np.array(self.SPEEDS)
@@ -731,9 +732,8 @@ class PrepareSkill(Skill):
         score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
                  - 0.01 * np.arange(len(speeds))[None, :] / len(speeds))
         i, j = np.unravel_index(int(np.argmax(score)), score.shape)
-        # the nominal path (no perturbation) of the chosen push: the retreat keeps clear of it
-        nominal = (i * len(speeds) + j) * len(offsets) * len(factors) + len(factors) + 1
-        self.path = ps[:, nominal]
+        # the nominal path (offset 0, factor 1) of the chosen push: the retreat keeps clear of it
+        self.path = ps.reshape(len(ps), len(dirs), len(speeds), len(offsets), len(factors), 2)[:, i, j, 1, 1]
         return dirs[i], float(speeds[j])
 
     def _retreat_target(self, ee: np.ndarray, d: np.ndarray) -> np.ndarray:

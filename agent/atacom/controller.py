@@ -218,9 +218,7 @@ class AtacomController:
         q, dq, info = pending
         if not (np.array_equal(q, self._q) and np.array_equal(dq, self._dq)):
             return None
-        u_tan = info.B[: self.n] @ action
-        scale = tangent_scale(info.u_aux, u_tan, info.low, info.high)
-        u = _clip(info.u_aux + scale * u_tan, info.low, info.high)
+        u_tan, scale, u = self._tangent_command(info.u_aux, info.B, action, info.low, info.high)
         released = info.released
         if released.any():
             rate = info.drift[released] + info.JG[: self.n_slack][released] @ u
@@ -327,14 +325,19 @@ class AtacomController:
             fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
                              bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
             u_aux = _clip(fit.x[: self.n], low, high)
-        u_tan = B[: self.n] @ action
-        scale = tangent_scale(u_aux, u_tan, low, high)
+        u_tan, scale, u = self._tangent_command(u_aux, B, action, low, high)
         if scale < 1.0:
             self.warnings["tangent_scaled"] += 1
-        u = _clip(u_aux + scale * u_tan, low, high)
         command = self.gain * u
         return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank,
                         low, high, released, JG, psi)
+
+    def _tangent_command(self, u_aux: np.ndarray, B: np.ndarray, action: np.ndarray, low: np.ndarray,
+                         high: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        """(u_tan, scale, u): the action's tangent part, scaled so that u = u_aux + scale u_tan stays in the box."""
+        u_tan = B[: self.n] @ action
+        scale = tangent_scale(u_aux, u_tan, low, high)
+        return u_tan, scale, _clip(u_aux + scale * u_tan, low, high)
 
     def _stack_rows(self, rs: RowSet, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """Constraint values c_tilde, drift psi and J_G = dc/du of all rows (inequalities first)."""

@@ -1,0 +1,99 @@
+"""Why hits fail: outcome counts of a hit-skill agent on the hit task (iiwa14, with the moving opponent).
+
+    python benchmarks/hit_outcomes.py [--factory agent.hierarchical:build_agent] [--episodes 200] [--seed 0]
+                                      [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--json PATH]
+
+Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
+reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
+(the puck came back into our half). Also prints the median puck speed 3 steps after our first contact. ``--hit``
+overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import sys
+import time
+from pathlib import Path
+
+# benchmarks/arena.py would shadow the arena package: put the project root first on the path.
+sys.path[0] = str(Path(__file__).resolve().parents[1])
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import arena.tasks  # noqa: E402,F401  (registers the task ids)
+from arena.agents import load_factory  # noqa: E402
+from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
+
+
+def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict) -> tuple[collections.Counter, list]:
+    env = gym.make(TASK_NAMES["hit"], robot="iiwa14", action_interface="joint", observation="challenge",
+                   realism=realism).unwrapped
+    agent = load_factory(factory)(env.env_info(), **({"skills": {"hit": hit}} if hit else {}))
+    outcomes: collections.Counter = collections.Counter()
+    speeds = []
+    for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
+        env.reset(seed=seed + i, options={"initial_state": state})
+        obs = env.last_raw_observation
+        agent.reset()
+        hit_step, blocked, steps = None, False, 0
+        while True:
+            action = agent.draw_action(obs.copy())
+            _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
+            obs = env.last_raw_observation
+            steps += 1
+            if info["hit"]:
+                hit_step = steps
+            if hit_step is not None and steps == hit_step + 3:
+                speeds.append(float(np.linalg.norm(env.world.puck_state()[1][:2])))
+            blocked |= hit_step is not None and env.world.puck_mallet_contact(2)
+            if terminated or truncated:
+                break
+        if info["success"]:
+            kind = "scored"
+        elif hit_step is None:
+            kind = "no_hit"
+        elif blocked:
+            kind = "blocked"
+        elif env._far_end_miss is not None:
+            kind = "wide"
+        elif truncated:
+            kind = "timeout"
+        else:
+            kind = "other"
+        outcomes[kind] += 1
+    return outcomes, speeds
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--factory", default="agent.hierarchical:build_agent")
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--realism", default="ideal")
+    parser.add_argument("--hit", default="{}", help="JSON mapping of hit-skill parameter overrides")
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args()
+    try:
+        hit = json.loads(args.hit)
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"--hit is not JSON: {exc}") from None
+    if not isinstance(hit, dict):
+        raise SystemExit("--hit must be a JSON mapping")
+    start = time.perf_counter()
+    outcomes, speeds = classify(args.factory, args.episodes, args.seed, args.realism, hit)
+    shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
+    median = round(float(np.median(speeds)), 2) if speeds else None
+    print(f"hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
+          f"puck speed after our hit, median {median} m/s; {time.perf_counter() - start:.0f} s")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
+                       "outcomes": dict(outcomes), "puck_speed_median": median}, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
