@@ -105,6 +105,58 @@ def predict_state(position: np.ndarray, velocity: np.ndarray, t: float, model: P
     return PuckPrediction(float(t) - left, np.array([x, y]), np.array([vx, vy]), bounces)
 
 
+def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndarray, model: PuckModel = PuckModel(),
+                      max_bounces: int = 6) -> np.ndarray:
+    """Positions (k, 2) at each of ``times`` (non-decreasing, s ahead), the same as ``predict_state(..., t).position``
+    for each t but walking the bounces once: a path sampled at several times costs about one ``predict_state``."""
+    times = np.asarray(times, dtype=float)
+    out = np.empty((len(times), 2))
+    x, y = float(position[0]), float(position[1])
+    vx, vy = float(velocity[0]), float(velocity[1])
+    c = model.damping
+    now, bounces, i, n = 0.0, 0, 0, len(times)
+    while i < n:
+        tb, axis = math.inf, ""
+        if bounces <= max_bounces:
+            if vy != 0.0:
+                ty = _time_to_reach(y, vy, c, math.copysign(model.y_rim, vy))
+                if ty is not None:
+                    tb, axis = ty, "y"
+            if vx != 0.0:
+                tx = _time_to_reach(x, vx, c, model.x_opp_rim if vx > 0 else model.x_own_rim)
+                if tx is not None and tx < tb:
+                    tb, axis = tx, "x"
+        else:
+            tb = 0.0  # bounce budget spent: predict_state stops advancing here
+        # every sample before the next bounce lies on this free-flight segment
+        j = i
+        while j < n and max(0.0, times[j]) - now < tb:
+            j += 1
+        if j > i:
+            dt = np.maximum(times[i:j], 0.0) - now
+            d = np.exp(-c * dt)
+            out[i:j, 0] = x + vx * (1.0 - d) / c
+            out[i:j, 1] = y + vy * (1.0 - d) / c
+            i = j
+        if i >= n:
+            break
+        if tb == 0.0 and bounces > max_bounces:
+            out[i:] = (x, y)
+            break
+        x, vx = _free_flight(x, vx, c, tb)
+        y, vy = _free_flight(y, vy, c, tb)
+        now += tb
+        bounces += 1
+        if axis == "y":
+            vy, vx = -model.restitution_normal * vy, model.restitution_tangent * vx
+        else:
+            if abs(y) < GOAL_HALF:
+                out[i:] = (x, y)  # into the goal: predict_state stops at the mouth
+                break
+            vx, vy = -model.restitution_normal * vx, model.restitution_tangent * vy
+    return out
+
+
 def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, horizon: float = 2.0,
                  model: PuckModel = PuckModel(), max_bounces: int = 4) -> PuckPrediction | None:
     """When and where the puck centre first reaches x = line_x (side-rim bounces included), within ``horizon``.

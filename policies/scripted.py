@@ -22,7 +22,7 @@ from agent.puck_filter import (
     X_OPP_RIM,
     X_OWN_RIM,
     Y_RIM,
-    predict_state,
+    predict_positions,
     rollout_many,
     time_to_line,
 )
@@ -115,6 +115,7 @@ class OpponentTracker:
         self.t: list[float] = []
         self.xy: list[np.ndarray] = []
         self._fit: tuple | None = None
+        self._recent: tuple | None = None
 
     def update(self, t: float, xy: np.ndarray | None) -> None:
         if xy is None or not np.isfinite(xy).all():
@@ -124,6 +125,7 @@ class OpponentTracker:
         if len(self.t) > self.window:
             del self.t[0], self.xy[0]
         self._fit = None
+        self._recent = None
 
     @property
     def known(self) -> bool:
@@ -153,17 +155,32 @@ class OpponentTracker:
         self._fit = best
         return best
 
+    def _recent_motion(self) -> tuple:
+        """(mean x of the last 10 samples, last y, last y velocity), cached until the next sample."""
+        if self._recent is None:
+            xy = np.asarray(self.xy)
+            vy = 0.0
+            if len(self.t) >= 2:
+                vy = float((xy[-1, 1] - xy[-2, 1]) / max(self.t[-1] - self.t[-2], 1e-3))
+            self._recent = (float(xy[-10:, 0].mean()), float(xy[-1, 1]), vy)
+        return self._recent
+
     def predict(self, dt: float) -> np.ndarray:
         """Opponent (x, y) ``dt`` seconds after the last sample."""
-        xy = np.asarray(self.xy)
-        x = float(xy[-10:, 0].mean())
+        return self.predict_many(np.array([dt]))[0]
+
+    def predict_many(self, dts: np.ndarray) -> np.ndarray:
+        """Opponent (x, y) at each of ``dts`` (s after the last sample), shape (k, 2)."""
+        dts = np.asarray(dts, dtype=float)
+        x, y_last, vy = self._recent_motion()
         w, rms, coef = self._fit_y()
+        out = np.empty((len(dts), 2))
+        out[:, 0] = x
         if w is not None and rms < self.fit_tolerance:
-            return np.array([x, coef[0] + coef[1] * math.cos(w * dt) + coef[2] * math.sin(w * dt)])
-        vy = 0.0
-        if len(self.t) >= 2:
-            vy = float((xy[-1, 1] - xy[-2, 1]) / max(self.t[-1] - self.t[-2], 1e-3))
-        return np.array([x, float(xy[-1, 1]) + vy * min(dt, 0.3)])
+            out[:, 1] = coef[0] + coef[1] * np.cos(w * dts) + coef[2] * np.sin(w * dts)
+        else:
+            out[:, 1] = y_last + vy * np.minimum(dts, 0.3)
+        return out
 
 
 def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: OpponentTracker, delay: float,
@@ -184,12 +201,9 @@ def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: Oppon
         return -1.0
     start = time_to_line(puck, d * speed, line - 0.15, horizon=2.5)
     t0 = pred.t if start is None else start.t
-    gap = math.inf
-    for t in np.linspace(t0, end.t, 6):
-        p = predict_state(puck, d * speed, float(t)).position
-        opp = tracker.predict(delay + float(t))
-        gap = min(gap, float(np.linalg.norm(p - opp)))
-    return gap - R_CONTACT
+    times = np.sort(np.linspace(t0, end.t, 6))
+    gaps = predict_positions(puck, d * speed, times) - tracker.predict_many(delay + times)
+    return float(np.sqrt((gaps**2).sum(axis=1)).min()) - R_CONTACT
 
 
 def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
