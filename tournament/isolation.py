@@ -2,8 +2,10 @@
 
 The child (multiprocessing 'spawn', one pipe) imports the agent factory ``"module:function"``, builds its own
 ``env_info`` (MuJoCo objects do not pickle) and answers ``reset`` and ``draw_action`` requests, timing each
-``draw_action`` itself so the parent's pipe overhead is not charged to the agent. Every failure reaches the parent as
-an :class:`AgentFault` whose ``kind`` is one of :data:`FAULT_KINDS`:
+``draw_action`` itself so the parent's pipe overhead is not charged to the agent. The per-step ``draw_action`` round
+trip skips pickle: the observation goes as its raw float64 bytes and the answer as a small header (compute seconds,
+shape) and the action's raw float64 bytes; every other message (build, reset, close, faults) is pickled. Every
+failure reaches the parent as an :class:`AgentFault` whose ``kind`` is one of :data:`FAULT_KINDS`:
 
 - ``build``: the factory could not be imported or raised, or the build exceeded ``build_timeout_s``;
 - ``exception``: ``reset``/``draw_action`` raised (the child's traceback is in the message);
@@ -18,9 +20,13 @@ After any fault the child is gone (killed if needed), and :meth:`AgentProcess.cl
 from __future__ import annotations
 
 import contextlib
+import math
 import multiprocessing as mp
 import os
+import pickle
+import select
 import signal
+import struct
 import threading
 import time
 import traceback
@@ -32,6 +38,13 @@ import numpy as np
 from arena.agents import load_factory
 
 FAULT_KINDS = ("build", "exception", "timeout", "died", "invalid_action")
+
+#: first byte of the raw messages of the draw_action round trip (a pickled message starts with b"\x80")
+_ACT = b"A"
+_ACTION = b"O"
+#: raw answer header: compute seconds and the action's number of dimensions, then one int64 per dimension
+_ANSWER_HEAD = struct.Struct("<dq")
+_DIMS = [struct.Struct(f"<{k}q") for k in range(8)]
 
 
 class AgentFault(RuntimeError):  # noqa: N818 - the name the tournament spec uses
@@ -74,9 +87,18 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
     conn.send(("ok", info))
     while True:
         try:
-            op, payload = conn.recv()
+            message = conn.recv_bytes()
         except (EOFError, OSError):
             return
+        fast = message[:1] == _ACT
+        try:
+            if fast:
+                op, payload = "act", np.frombuffer(message, dtype=float, offset=1).copy()
+            else:
+                op, payload = pickle.loads(message)
+        except BaseException:
+            conn.send(("exception", traceback.format_exc()))
+            continue
         if op == "close":
             return
         try:
@@ -92,11 +114,27 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
                 except (TypeError, ValueError) as exc:
                     conn.send(("invalid", f"action is not a float array: {exc}"))
                     continue
-                conn.send(("ok", (arr, dt)))
+                if fast and arr.ndim < len(_DIMS):
+                    head = _ANSWER_HEAD.pack(dt, arr.ndim) + _DIMS[arr.ndim].pack(*arr.shape)
+                    conn.send_bytes(b"".join((_ACTION, head, arr.tobytes())))
+                else:
+                    conn.send(("ok", (arr, dt)))
             else:
                 conn.send(("exception", f"unknown request {op!r}"))
         except BaseException:
             conn.send(("exception", traceback.format_exc()))
+
+
+def _decode_answer(message: bytes) -> tuple[str, Any]:
+    """A child's answer: the raw draw_action answer as ("ok", (action, seconds)), anything else unpickled."""
+    if message[:1] != _ACTION:
+        return pickle.loads(message)
+    seconds, ndim = _ANSWER_HEAD.unpack_from(message, 1)
+    offset = 1 + _ANSWER_HEAD.size
+    shape = _DIMS[ndim].unpack_from(message, offset)
+    offset += _DIMS[ndim].size
+    action = np.frombuffer(message, dtype=float, offset=offset).reshape(shape).copy()
+    return "ok", (action, seconds)
 
 
 class AgentProcess:
@@ -117,6 +155,7 @@ class AgentProcess:
         self.expected_shape: tuple[int, ...] | None = None if shape is None else tuple(int(s) for s in shape)
         self._proc: Any = None
         self._conn: Connection | None = None
+        self._poller: Any = None
         self.info: dict[str, Any] = {}
 
     # ------------------------------------------------------------------------------------------ lifecycle
@@ -134,6 +173,8 @@ class AgentProcess:
         finally:
             child_conn.close()
         self._conn = parent_conn
+        self._poller = select.poll()
+        self._poller.register(parent_conn.fileno(), select.POLLIN)
         return self.wait_ready() if wait else self
 
     def wait_ready(self) -> AgentProcess:
@@ -151,7 +192,7 @@ class AgentProcess:
     def close(self) -> None:
         """Stop the child (politely, then by force) and reap it; safe to call more than once."""
         proc, conn = self._proc, self._conn
-        self._proc = self._conn = None
+        self._proc = self._conn = self._poller = None
         if conn is not None:
             with contextlib.suppress(OSError, ValueError):
                 if proc is not None and proc.is_alive():
@@ -190,7 +231,16 @@ class AgentProcess:
 
     def request_action(self, obs: np.ndarray) -> None:
         """Send ``obs`` without waiting, so that two agents can think at the same time (see collect_action)."""
-        self._send("act", np.asarray(obs, dtype=float))
+        obs = np.asarray(obs, dtype=float)
+        if obs.ndim != 1:
+            self._send("act", obs)
+            return
+        if self._conn is None:
+            raise AgentFault("died", f"agent {self.factory} is not running")
+        try:
+            self._conn.send_bytes(_ACT + obs.tobytes())
+        except (OSError, ValueError):
+            self._fail("died", self._death_note())
 
     def collect_action(self) -> tuple[np.ndarray, float]:
         """The answer to the last :meth:`request_action`: (action, compute seconds), validated."""
@@ -226,17 +276,22 @@ class AgentProcess:
     def _receive(self, timeout_s: float, during: str, fault_kind: str) -> tuple[str, Any]:
         assert self._conn is not None
         try:
-            if not self._conn.poll(timeout_s):
+            if not self._wait_readable(timeout_s):
                 if self._proc is not None and not self._proc.is_alive():
                     self._fail("died", self._death_note())
                 self._fail(fault_kind, f"no answer to {during} within {timeout_s:g} s (killed)")
-            return self._conn.recv()
+            return _decode_answer(self._conn.recv_bytes())
         except (EOFError, OSError):
             self._fail("died", self._death_note())
         except BaseException:
             # KeyboardInterrupt and friends: do not leave the child behind.
             self.close()
             raise
+
+    def _wait_readable(self, timeout_s: float) -> bool:
+        """True once the child's answer (or its end: the pipe closes) can be read, False after ``timeout_s``."""
+        # one persistent poll object: Connection.poll builds a selector per call, which costs more than the pipe
+        return bool(self._poller.poll(max(0, math.ceil(timeout_s * 1e3))))
 
     def _death_note(self) -> str:
         proc = self._proc

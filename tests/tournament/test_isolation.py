@@ -95,7 +95,7 @@ def test_keyboard_interrupt_cleans_up(monkeypatch: pytest.MonkeyPatch) -> None:
     def interrupted(timeout: float) -> bool:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(agent._conn, "poll", interrupted)
+    monkeypatch.setattr(agent, "_wait_readable", interrupted)
     with pytest.raises(KeyboardInterrupt):
         agent.draw_action(OBS)
     assert agent.pid is None and _gone(pid)
