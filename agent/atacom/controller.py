@@ -8,7 +8,7 @@ for the arena's cubic interpolation (order 3). See docs/atacom.md and /work/shar
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
@@ -125,6 +125,14 @@ class AtacomController:
         self._free = np.full(self.n_slack, np.inf)
         # a small ridge makes the fallback's least-squares solution unique (least norm among the best fits)
         self._ridge = 1e-3 * np.eye(width)
+        # the structured solve (see _structured_solve): no equality rows, aligned basis
+        self._structured = self.n_equality == 0 and self.cfg.basis_smoothing
+        self._fused_rows = self.n_equality == 0 and self.acceleration_level
+        self._M = np.zeros((width, self.n), order="F")
+        self._M[: self.n] = np.eye(self.n)
+        self._upper = np.triu(np.ones((self.n, self.n)))
+        self._rank_eps = np.finfo(float).eps * max(self._J_u.shape)
+        self._proj_diag = np.arange(self.action_dim) * (self.action_dim + 1)
         self._joint_rows = np.zeros(self.n_slack, dtype=bool)
         self._joint_rows[: self.n] = True
         self._joint_rows[self.rows.n_inequality:] = True
@@ -216,7 +224,7 @@ class AtacomController:
         if pending is None:
             return None
         q, dq, info = pending
-        if not (np.array_equal(q, self._q) and np.array_equal(dq, self._dq)):
+        if not ((q == self._q).all() and (dq == self._dq).all()):
             return None
         u_tan, scale, u = self._tangent_command(info.u_aux, info.B, action, info.low, info.high)
         released = info.released
@@ -226,7 +234,8 @@ class AtacomController:
                 return None
         if scale < 1.0:
             self.warnings["tangent_scaled"] += 1
-        return replace(info, u_tan=u_tan, scale=scale, u=u, command=self.gain * u)
+        return StepInfo(info.c_tilde, info.mu, info.residual, info.psi, info.J_u, info.B, info.u_aux, u_tan, scale, u,
+                        self.gain * u, info.rank, info.low, info.high, info.released, info.JG, info.drift)
 
     def _sanitize_action(self, action: np.ndarray) -> np.ndarray:
         try:
@@ -256,8 +265,11 @@ class AtacomController:
         ``intended_u``: the normalised joint command the caller means (default: the action itself, as the tangent
         basis is aligned to T0 = [I; 0]); it decides which rows are receding (see ``release_receding_rows``).
         """
-        rs = self.rows.evaluate(q, dq)
-        c_tilde, psi, JG, n_ineq = self._stack_rows(rs, dq)
+        if self._fused_rows:
+            c_tilde, psi, JG = self.rows.stacked(q, dq, self.gain)
+            n_ineq = self.n_slack
+        else:
+            c_tilde, psi, JG, n_ineq = self._stack_rows(self.rows.evaluate(q, dq), dq)
         cfg = self.cfg
         mu = np.maximum(-c_tilde[:n_ineq], cfg.slack_tol)
         residual = c_tilde.copy()
@@ -315,9 +327,14 @@ class AtacomController:
             # cancel the drift through the joints alone, then let the slack-augmented solve contract the residual
             u_drift = np.linalg.lstsq(JG_used, -psi, rcond=None)[0]
             rhs = -cfg.error_gain * residual - (psi + JG_used @ u_drift)
-        w, N, rank = self._least_norm_and_null_space(J_u, rhs)
-        B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
-        u_aux = w[: self.n] + u_drift
+        if self._structured and alpha.min() > 2.0 * self._rank_eps * np.abs(J_u).max():
+            w_u, B = self._structured_solve(JG_used, alpha, rhs)
+            rank = J_u.shape[0]
+        else:
+            w, N, rank = self._least_norm_and_null_space(J_u, rhs)
+            B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
+            w_u = w[: self.n]
+        u_aux = w_u + u_drift
         low, high = box
         if (u_aux < low).any() or (u_aux > high).any():
             # the least-norm correction leaves the box: the best correction inside it (box-constrained least squares)
@@ -360,6 +377,31 @@ class AtacomController:
                 parts_JG.append(np.diag(rs.vel_grad * self.gain))
         n_ineq = self.n_slack
         return np.concatenate(parts_c), np.concatenate(parts_psi), np.vstack(parts_JG), n_ineq
+
+    def _structured_solve(self, A: np.ndarray, alpha: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The joint part of the least-norm solution of J_u w = rhs and the aligned tangent basis B, for
+        J_u = [A | diag(alpha)] (every row has its own slack, alpha > 0: full row rank).
+
+        The same quantities as :meth:`_least_norm_and_null_space` and :meth:`_align`, from one thin QR of the
+        (n + K) x n matrix M = [I; C] with C = diag(alpha)^-1 A instead of a full QR of J_u^T:
+
+        - J_u w = rhs  <=>  s = r - C x (r = rhs / alpha), so the least-norm w minimises |x|^2 + |r - C x|^2: the least
+          squares solution of M x = [0; r], x = R^-1 Q^T [0; r] with M = Q R;
+        - the null space is {(x, -C x)}, spanned by Q_N = diag(I, -I) Q, and Q_N^T T0 = Q[:n]^T = R^-T; with
+          R = U S V^T the Procrustes rotation is U V^T, so B = Q_N U V^T.
+        """
+        n = self.n
+        M = self._M
+        M[n:] = A / alpha[:, None]
+        r = rhs / alpha
+        factors, tau, _, _ = lapack.dgeqrf(M)
+        R = factors[:n] * self._upper
+        Q = lapack.dorgqr(factors, tau)[0]
+        x = lapack.dtrtrs(R, Q[n:].T @ r)[0]
+        U, _, Vt, _ = lapack.dgesdd(R)
+        B = Q @ (U @ Vt)
+        B[n:] *= -1.0
+        return x, B
 
     def _least_norm_and_null_space(self, J_u: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
         """Least-norm solution of J_u w = rhs and an orthonormal null-space basis, from one full QR of J_u^T."""
@@ -432,21 +474,28 @@ class AtacomController:
         pos, jac, _ = self.rows.cartesian(q, dq)
         J = jac[0]
         v = np.array([v_xy[0], v_xy[1], self.cfg.height_gain * (self.rows.height - pos[0, 2])])
-        # right pseudo-inverse J^T (J J^T + eps I)^-1 (3 x 3 solve; the damping only matters at a singularity)
-        J_pinv = J.T @ np.linalg.inv(J @ J.T + _PINV_DAMPING * _EYE3)
+        # right pseudo-inverse J^+ = J^T (J J^T + eps I)^-1 (the damping only matters at a singularity), applied to
+        # v and to J error through one 3 x 3 Cholesky solve with two right-hand sides
         q_p = self.spec.q0 if posture is None else np.asarray(posture, dtype=float).reshape(self.n)
         k_p = self.cfg.posture_gain if posture_gain is None else float(posture_gain)
         error = k_p * (q_p - q)
-        pull = error - J_pinv @ (J @ error)
-        dq_desired = J_pinv @ v + pull
+        rhs = np.empty((3, 2))
+        rhs[:, 0] = v
+        rhs[:, 1] = J @ error
+        z, info = lapack.dposv(J @ J.T + _PINV_DAMPING * _EYE3, rhs)[1:]
+        if info != 0:  # not positive definite (cannot happen with the damping): the general inverse
+            z = np.linalg.solve(J @ J.T + _PINV_DAMPING * _EYE3, rhs)
+        # dq_d = J^+ v + (I - J^+ J) error
+        dq_desired = J.T @ (z[:, 0] - z[:, 1]) + error
         if self.acceleration_level:
-            return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar))
-        return self._project_u(q, dq, dq_desired / self.vel_bar)
+            return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar),
+                                   checked=True)
+        return self._project_u(q, dq, dq_desired / self.vel_bar, checked=True)
 
-    def _project_u(self, q: np.ndarray, dq: np.ndarray, u_desired: np.ndarray) -> np.ndarray:
+    def _project_u(self, q: np.ndarray, dq: np.ndarray, u_desired: np.ndarray, checked: bool = False) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
-        if not (np.isfinite(u_desired).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
+        if not (np.isfinite(u_desired).all() and (checked or (np.isfinite(q).all() and np.isfinite(dq).all()))):
             self.warnings["nonfinite_action"] += 1
             return np.zeros(self.action_dim)
         info = self.solve(q, dq, np.zeros(self.action_dim), intended_u=_clip(u_desired, -1.0, 1.0))
@@ -455,6 +504,9 @@ class AtacomController:
         # least squares through the (7 x 7) normal equations; the ridge bounds the coordinate of a direction that
         # barely moves the joints (the pinned height direction), which the clip would cut anyway
         gram = B_u.T @ B_u
-        gram[np.diag_indices_from(gram)] += _PROJECTION_RIDGE
-        action = np.linalg.solve(gram, B_u.T @ (u_desired - info.u_aux))
+        gram.ravel()[self._proj_diag] += _PROJECTION_RIDGE
+        rhs = B_u.T @ (u_desired - info.u_aux)
+        action, ok = lapack.dposv(gram, rhs)[1:]
+        if ok != 0:  # not positive definite (cannot happen with the ridge): the general solve
+            action = np.linalg.solve(gram, rhs)
         return _clip(action, -1.0, 1.0)

@@ -92,6 +92,12 @@ class ConstraintRows:
         self._cart_sign = np.array([r[0] for r in rows])
         self._cart_axis = np.array([r[1] for r in rows])
         self._cart_offset = np.array([r[2] for r in rows])
+        # the Cartesian and link rows as (sign, flat index into the (B, 3) body arrays, offset), for stacked()
+        self._cl_sign = np.r_[self._cart_sign, -np.ones(self.n_links)]
+        self._cl_index = np.r_[self._cart_axis, 3 * np.arange(1, self.n_links + 1) + 2].astype(np.intp)
+        self._cl_offset = np.r_[self._cart_offset, np.full(self.n_links, self.link_min)]
+        self._cl_zeta = self.zeta[self.n:]
+        self._diag = np.arange(self.n) * (self.n + 1)
         self._cartesian_key: tuple[bytes, bytes] | None = None
         self._cartesian: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0), np.zeros(0))
 
@@ -133,6 +139,41 @@ class ConstraintRows:
             array.flags.writeable = False
         self._cartesian_key, self._cartesian = key, (pos, jac, acc)
         return pos, jac, acc
+
+    def stacked(self, q: np.ndarray, dq: np.ndarray, gain: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """c_tilde, psi and J_G of the acceleration-level rows without equality rows, in one pass.
+
+        The same numbers as ``AtacomController._stack_rows(evaluate(q, dq), dq)`` (position rows as viability rows,
+        then the joint velocity rows), with fewer array operations: the per-step path of the controller.
+        """
+        n = self.n
+        ni = len(self.inequality_names)
+        pos, jac, acc = self.cartesian(q, dq)
+        c = np.empty(ni + n)
+        psi = np.empty(ni + n)
+        JG = np.zeros((ni + n, n))
+        # joint position rows ((q - c) / delta)^2 - 1: diagonal J
+        x = (q - self.q_center) / self.q_half
+        jd = 2.0 * x / self.q_half
+        jdq = jd * dq
+        zj = self.zeta[:n]
+        c[:n] = zj * (x * x - 1.0) + jdq
+        psi[:n] = zj * jdq + 2.0 * (dq / self.q_half) ** 2
+        JG.ravel()[self._diag] = jd * gain
+        # Cartesian and link rows: sign * coordinate + offset
+        sign, index = self._cl_sign, self._cl_index
+        J = sign[:, None] * jac.reshape(-1, n)[index]
+        Jdq = J @ dq
+        zc = self._cl_zeta
+        c[n:ni] = zc * (sign * pos.ravel()[index] + self._cl_offset) + Jdq
+        psi[n:ni] = zc * Jdq + sign * acc.ravel()[index]
+        JG[n:ni] = J * gain
+        # joint velocity rows (relative degree 1)
+        vel = dq / self.v_bar
+        c[ni:] = vel * vel - 1.0
+        psi[ni:] = 0.0
+        JG[ni:].ravel()[self._diag] = 2.0 * vel / self.v_bar * gain
+        return c, psi, JG
 
     def evaluate(self, q: np.ndarray, dq: np.ndarray) -> RowSet:
         """All rows at (q, dq)."""
