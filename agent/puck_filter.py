@@ -229,6 +229,11 @@ class PuckFilter:
 
     ``latency_steps``: observation delay to compensate (the ``noisy`` profile delays by one step): the reported
     state is the estimate rolled that many steps forward.
+
+    The motion model, the noise and the measurement do not couple the x and y axes (F, Q, H, R and every covariance
+    reset are block diagonal in (x, vx) and (y, vy), and a rim bounce only adds to the velocity variances), so the
+    4 x 4 covariance stays block diagonal: the filter runs as two 2 x 2 filters in plain floats, the same arithmetic
+    as the 4 x 4 matrix products without their zero terms. ``P`` gives the 4 x 4 matrix.
     """
 
     def __init__(self, position_std: float = 0.002, accel_std: float = 2.0, latency_steps: int = 0,
@@ -249,68 +254,110 @@ class PuckFilter:
         self.Q[np.ix_([0, 2], [0, 2])] = block
         self.Q[np.ix_([1, 3], [1, 3])] = block
         self.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+        self._a, self._d = float(a), float(d)
+        self._q = tuple(float(v) for v in block.ravel())
+        self._r = (float(self.R[0, 0]), float(self.R[1, 1]))
+        self._gate2 = gate_sigma**2
         self.x = np.zeros(4)
-        self.P = np.eye(4)
+        #: per axis (x, y) the covariance block of (position, velocity) as (p00, p01, p10, p11)
+        self._cov = [(1.0, 0.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0)]
         self.initialised = False
         self.jumps = 0
         self._prev_meas: np.ndarray | None = None
+
+    @property
+    def P(self) -> np.ndarray:  # noqa: N802 - the Kalman filter's name for it
+        """The 4 x 4 state covariance."""
+        P = np.zeros((4, 4))
+        for axis, (p00, p01, p10, p11) in enumerate(self._cov):
+            P[axis, axis], P[axis, axis + 2], P[axis + 2, axis], P[axis + 2, axis + 2] = p00, p01, p10, p11
+        return P
+
+    @P.setter
+    def P(self, value: np.ndarray) -> None:  # noqa: N802
+        P = np.asarray(value, dtype=float)
+        self._cov = [(float(P[i, i]), float(P[i, i + 2]), float(P[i + 2, i]), float(P[i + 2, i + 2])) for i in (0, 1)]
+
+    def _reset_cov(self, velocity_var: float) -> None:
+        self._cov = [(self._r[0], 0.0, 0.0, velocity_var), (self._r[1], 0.0, 0.0, velocity_var)]
 
     def reset(self) -> None:
         """Forget the track (a new episode or a re-serve)."""
         self.initialised = False
         self._prev_meas = None
 
-    def _predict(self) -> None:
-        x = self.F @ self.x
-        P = self.F @ self.P @ self.F.T + self.Q
+    def _predict_values(self) -> tuple[float, float, float, float]:
+        """One motion-model step of the state and the covariance (F x, F P F^T + Q, rim bounces); returns the state."""
+        a, d = self._a, self._d
+        q00, q01, q10, q11 = self._q
+        x0, x1, x2, x3 = self.x.tolist()
+        x, y, vx, vy = x0 + a * x2, x1 + a * x3, d * x2, d * x3
+        cov = []
+        for p00, p01, p10, p11 in self._cov:
+            # A = F P, then A F^T, per axis with F = [[1, a], [0, d]]
+            a00, a01, a10, a11 = p00 + a * p10, p01 + a * p11, d * p10, d * p11
+            cov.append([a00 + a * a01 + q00, d * a01 + q01, a10 + a * a11 + q10, d * a11 + q11])
         m = self.model
         # a rim crossed inside the step: mirror the position and apply the impact map (with extra uncertainty)
-        if abs(x[1]) > m.y_rim:
-            s = math.copysign(1.0, x[1])
-            x[1] = 2 * s * m.y_rim - x[1]
-            if x[3] * s > 0:
-                x[3], x[2] = -m.restitution_normal * x[3], m.restitution_tangent * x[2]
-            P[2:, 2:] += np.eye(2) * 0.05
+        if abs(y) > m.y_rim:
+            s = math.copysign(1.0, y)
+            y = 2 * s * m.y_rim - y
+            if vy * s > 0:
+                vy, vx = -m.restitution_normal * vy, m.restitution_tangent * vx
+            cov[0][3] += 0.05
+            cov[1][3] += 0.05
         for rim in (m.x_own_rim, m.x_opp_rim):
             s = 1.0 if rim > X_CENTER else -1.0
-            if (x[0] - rim) * s > 0 and abs(x[1]) > GOAL_HALF:
-                x[0] = 2 * rim - x[0]
-                if x[2] * s > 0:
-                    x[2], x[3] = -m.restitution_normal * x[2], m.restitution_tangent * x[3]
-                P[2:, 2:] += np.eye(2) * 0.05
-        self.x, self.P = x, P
+            if (x - rim) * s > 0 and abs(y) > GOAL_HALF:
+                x = 2 * rim - x
+                if vx * s > 0:
+                    vx, vy = -m.restitution_normal * vx, m.restitution_tangent * vy
+                cov[0][3] += 0.05
+                cov[1][3] += 0.05
+        self._cov = [tuple(c) for c in cov]
+        return x, y, vx, vy
+
+    def _predict(self) -> None:
+        self.x = np.array(self._predict_values())
 
     def update(self, measured_xy: np.ndarray) -> None:
         """One control step: predict, then correct with the measured position (non-finite input is skipped)."""
         z = np.asarray(measured_xy, dtype=float)[:2]
-        if not np.isfinite(z).all():
+        zx, zy = z.tolist()
+        if not (math.isfinite(zx) and math.isfinite(zy)):
             if self.initialised:
                 self._predict()
             return
         if not self.initialised:
-            self.x = np.array([z[0], z[1], 0.0, 0.0])
-            self.P = np.diag([self.R[0, 0], self.R[1, 1], 1.0, 1.0])
+            self.x = np.array([zx, zy, 0.0, 0.0])
+            self._reset_cov(1.0)
             self.initialised = True
             self._prev_meas = z
             return
-        self._predict()
-        innov = z - self.H @ self.x
-        S = self.H @ self.P @ self.H.T + self.R
-        d2 = float(innov @ np.linalg.solve(S, innov))
-        if d2 > self.gate_sigma**2:
+        x, y, vx, vy = self._predict_values()
+        ix, iy = zx - x, zy - y
+        (px, cx, dx, wx), (py, cy, dy, wy) = self._cov
+        sx, sy = px + self._r[0], py + self._r[1]
+        d2 = ix * (ix / sx) + iy * (iy / sy)
+        if d2 > self._gate2:
             # a velocity jump (mallet hit, teleport): re-open the velocity uncertainty and restart from the
             # finite difference of the last two measurements
             self.jumps += 1
-            if float(np.linalg.norm(innov)) > 0.2:
-                self.x = np.array([z[0], z[1], 0.0, 0.0])
+            if math.hypot(ix, iy) > 0.2:
+                self.x = np.array([zx, zy, 0.0, 0.0])
             elif self._prev_meas is not None:
                 self.x = np.concatenate([z, (z - self._prev_meas) / self.dt])
-            self.P = np.diag([self.R[0, 0], self.R[1, 1], 4.0, 4.0])
+            else:
+                self.x = np.array([x, y, vx, vy])
+            self._reset_cov(4.0)
             self._prev_meas = z
             return
-        K = self.P @ self.H.T @ np.linalg.inv(S)
-        self.x = self.x + K @ innov
-        self.P = (np.eye(4) - K @ self.H) @ self.P
+        # gain K = P H^T S^-1 (S diagonal), state and covariance correction (I - K H) P, per axis
+        inv_x, inv_y = 1.0 / sx, 1.0 / sy
+        kx0, kx1, ky0, ky1 = px * inv_x, dx * inv_x, py * inv_y, dy * inv_y
+        self.x = np.array([x + kx0 * ix, y + ky0 * iy, vx + kx1 * ix, vy + ky1 * iy])
+        self._cov = [((1.0 - kx0) * px, (1.0 - kx0) * cx, dx - kx1 * px, wx - kx1 * cx),
+                     ((1.0 - ky0) * py, (1.0 - ky0) * cy, dy - ky1 * py, wy - ky1 * cy)]
         self._prev_meas = z
 
     # ------------------------------------------------------------------------------------------------ queries

@@ -190,7 +190,10 @@ class Strategy:
         self.skill_done = skill_done
         self.stroke_active = stroke_active
         self.steps_in_state += 1
-        self.tick()
+        # Every transition needs fault_imminent or may_leave, and the guards have no side effects: when neither
+        # holds (mid-stroke, or within the dwell) the trigger cannot fire, so it is not evaluated.
+        if self.may_leave() or self.fault_imminent():
+            self.tick()
         return self.state
 
     # ------------------------------------------------------------------------------------------------ guards
