@@ -151,6 +151,10 @@ class HierarchicalAgent:
         self.q_ids = list(env_info["joint_pos_ids"])
         self.dq_ids = list(env_info["joint_vel_ids"])
         self.opp_ids = list(env_info.get("opponent_ee_ids") or [])
+        # index arrays: fancy indexing with a list converts the list on every call
+        self._q_index = np.array(self.q_ids, dtype=np.intp)
+        self._dq_index = np.array(self.dq_ids, dtype=np.intp)
+        self._opp_index = np.array(self.opp_ids[:2], dtype=np.intp)
         self.ctrl = AtacomController("iiwa14", load_atacom_config(params.get("atacom_config")))
         f = dict(params["filter"])
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
@@ -187,14 +191,14 @@ class HierarchicalAgent:
         pos, jac, _ = self.ctrl.rows.cartesian(q, dq)
         ee = pos[0].copy()
         ee_vel = jac[0][:2] @ dq
-        opp = np.asarray(obs[self.opp_ids[:2]], dtype=float) if self.opp_ids else None
+        opp = obs[self._opp_index] if self.opp_ids else None
         return SkillContext(obs=obs, puck=self.filter, ctrl=self.ctrl, q=q, dq=dq, ee=ee, ee_velocity=ee_vel,
                             time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp,
                             extra={"opponent": self.opponent})
 
     def draw_action(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
-        q_obs, dq_obs = obs[self.q_ids], obs[self.dq_ids]
+        q_obs, dq_obs = obs[self._q_index], obs[self._dq_index]
         if self._fresh:
             self.ctrl.reset(q_obs, dq_obs)
             self._fresh = False

@@ -110,6 +110,7 @@ def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndar
     """Positions (k, 2) at each of ``times`` (non-decreasing, s ahead), the same as ``predict_state(..., t).position``
     for each t but walking the bounces once: a path sampled at several times costs about one ``predict_state``."""
     times = np.asarray(times, dtype=float)
+    ahead = times.tolist()  # the segment search in floats (numpy scalars are slow in a Python loop)
     out = np.empty((len(times), 2))
     x, y = float(position[0]), float(position[1])
     vx, vy = float(velocity[0]), float(velocity[1])
@@ -130,7 +131,7 @@ def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndar
             tb = 0.0  # bounce budget spent: predict_state stops advancing here
         # every sample before the next bounce lies on this free-flight segment
         j = i
-        while j < n and max(0.0, times[j]) - now < tb:
+        while j < n and max(0.0, ahead[j]) - now < tb:
             j += 1
         if j > i:
             dt = np.maximum(times[i:j], 0.0) - now
@@ -172,20 +173,22 @@ def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, hori
         return None
     # side bounces only change vy (and scale vx): walk them until the line is reached
     elapsed, bounces = 0.0, 0
+    y_rim = model.y_rim
     while True:
-        tx = _time_to_reach(x, vx, c, line_x)
+        # tx: time from here to the line (None: never)
         if tx is None or elapsed + tx > horizon:
             return None
-        ty = _time_to_reach(y, vy, c, math.copysign(model.y_rim, vy)) if vy != 0.0 else None
+        ty = _time_to_reach(y, vy, c, math.copysign(y_rim, vy)) if vy != 0.0 else None
         if ty is None or ty >= tx or bounces >= max_bounces:
-            x, vx = _free_flight(x, vx, c, tx)
             y, vy = _free_flight(y, vy, c, tx)
-            return PuckPrediction(elapsed + tx, np.array([line_x, y]), np.array([vx, vy]), bounces)
+            return PuckPrediction(elapsed + tx, np.array([line_x, y]), np.array([vx * math.exp(-c * tx), vy]),
+                                  bounces)
         x, vx = _free_flight(x, vx, c, ty)
         y, vy = _free_flight(y, vy, c, ty)
         vy, vx = -model.restitution_normal * vy, model.restitution_tangent * vx
         elapsed += ty
         bounces += 1
+        tx = _time_to_reach(x, vx, c, line_x)
 
 
 def rollout_many(position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,

@@ -190,11 +190,23 @@ class Strategy:
         self.skill_done = skill_done
         self.stroke_active = stroke_active
         self.steps_in_state += 1
-        # Every transition needs fault_imminent or may_leave, and the guards have no side effects: when neither
-        # holds (mid-stroke, or within the dwell) the trigger cannot fire, so it is not evaluated.
-        if self.may_leave() or self.fault_imminent():
+        # Most steps change nothing: the trigger (whose bookkeeping costs several times the guards) is fired only
+        # when one of its transitions will pass; the guards have no side effects, so this is the same machine.
+        if self._tick_would_fire():
             self.tick()
         return self.state
+
+    def _tick_would_fire(self) -> bool:
+        """Whether some ``tick`` transition from the current state passes all its conditions, checked in the
+        machine's own order with the machine's own conditions (``predicate() == target``, first failure stops)."""
+        for transition in self.machine.events["tick"].transitions.get(self.state, ()):
+            for cond in transition.conditions:
+                predicate = cond.func if callable(cond.func) else getattr(self, cond.func)
+                if predicate() != cond.target:
+                    break
+            else:
+                return True
+        return False
 
     # ------------------------------------------------------------------------------------------------ guards
     def _relax(self, state: str) -> float:

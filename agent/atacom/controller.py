@@ -121,6 +121,7 @@ class AtacomController:
         self._T0 = self._reference_basis(width)
         self._J_u = np.zeros((self.n_slack + self.n_equality, width))
         self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
+        self._slack_flat = np.ravel_multi_index(self._slack_diag, self._J_u.shape)
         # bounds of the box-constrained fallback solve: joint commands in the safety box, slack rates free
         self._free = np.full(self.n_slack, np.inf)
         # a small ridge makes the fallback's least-squares solution unique (least norm among the best fits)
@@ -193,7 +194,7 @@ class AtacomController:
             if not observed_ok:
                 raise ValueError("the first step needs a finite observation (or call reset first)")
             self.reset(q_obs, dq_obs)
-        elif observed_ok and np.max(np.abs(self._q - q_obs)) > self.cfg.resync_threshold:
+        elif observed_ok and np.abs(self._q - q_obs).max() > self.cfg.resync_threshold:
             # the arm does not follow the integrated command (contact, saturation): restart from what it does
             self._q, self._dq = q_obs.copy(), dq_obs.copy()
             self.warnings["resync"] += 1
@@ -211,7 +212,10 @@ class AtacomController:
             q_next, dq_next = self._q.copy(), np.zeros(self.n)
         self._q, self._dq = q_next, dq_next
         self.last_info = info
-        return np.stack([q_next, dq_next])
+        out = np.empty((2, self.n))
+        out[0] = q_next
+        out[1] = dq_next
+        return out
 
     def _reuse_projection(self, action: np.ndarray) -> StepInfo | None:
         """The step's solve from the last ``project_*`` call when that was at the state the step starts from.
@@ -245,7 +249,7 @@ class AtacomController:
         if not np.isfinite(a).all():
             self.warnings["nonfinite_action"] += 1
             return np.zeros(self.action_dim)
-        if np.abs(a).max(initial=0.0) > 1.0:
+        if a.size and np.abs(a).max() > 1.0:
             self.warnings["clipped_action"] += 1
             a = np.clip(a, -1.0, 1.0)
         return a
@@ -272,13 +276,16 @@ class AtacomController:
             c_tilde, psi, JG, n_ineq = self._stack_rows(self.rows.evaluate(q, dq), dq)
         cfg = self.cfg
         mu = np.maximum(-c_tilde[:n_ineq], cfg.slack_tol)
-        residual = c_tilde.copy()
-        residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
+        if n_ineq == len(c_tilde):  # no equality rows
+            residual = c_tilde + mu
+        else:
+            residual = c_tilde.copy()
+            residual[:n_ineq] += mu  # = max(k_tilde + tol, 0): nonzero only at (or just before) a violation
         satisfied = residual[:n_ineq] == 0.0
         drift = psi[:n_ineq].copy()  # unclipped: the true rate of k_tilde at u = 0
         alpha = slack_gain(mu, cfg)
         if cfg.drift_clipping:
-            psi[:n_ineq] = np.maximum(psi[:n_ineq], 0.0)
+            np.maximum(psi[:n_ineq], 0.0, out=psi[:n_ineq])
         released = np.zeros(n_ineq, dtype=bool)
         if cfg.release_receding_rows:
             # A row near its boundary has a tiny slack gain, which also blocks motion *away* from it (a "sticky"
@@ -318,8 +325,9 @@ class AtacomController:
         cfg = self.cfg
         J_u = self._J_u
         J_u[:, : self.n] = JG
-        J_u[: self.n_slack][released, : self.n] = 0.0
-        J_u[self._slack_diag] = alpha
+        if released.any():
+            J_u[: self.n_slack][released, : self.n] = 0.0
+        J_u.ravel()[self._slack_flat] = alpha
         JG_used = J_u[:, : self.n]
         rhs = -psi - cfg.error_gain * residual
         u_drift = np.zeros(self.n)
@@ -396,7 +404,7 @@ class AtacomController:
         r = rhs / alpha
         factors, tau, _, _ = lapack.dgeqrf(M)
         R = factors[:n] * self._upper
-        Q = lapack.dorgqr(factors, tau)[0]
+        Q = lapack.dorgqr(factors, tau, overwrite_a=1)[0]
         x = lapack.dtrtrs(R, Q[n:].T @ r)[0]
         U, _, Vt, _ = lapack.dgesdd(R)
         B = Q @ (U @ Vt)
