@@ -70,6 +70,10 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
     """The agent process: build the agent, then serve requests until 'close' or the pipe closes."""
     # Ctrl-C goes to the whole process group; the parent decides when we stop, not the terminal.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # An agent is batch work: its wake-up (the parent's request) does not preempt the parent, which sends both
+    # requests before it waits (one context switch less per step when everything shares one core).
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
     try:
         env_info = None

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
-from scipy.optimize import lsq_linear
 
 from agent.atacom.config import AtacomConfig, load_atacom_config
 from agent.atacom.rows import ConstraintRows, RowSet
@@ -347,6 +346,8 @@ class AtacomController:
         if (u_aux < low).any() or (u_aux > high).any():
             # the least-norm correction leaves the box: the best correction inside it (box-constrained least squares)
             self.warnings["box_solve"] += 1
+            from scipy.optimize import lsq_linear  # rare, and scipy.optimize costs 0.13 s of every agent's start
+
             fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
                              bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
             u_aux = _clip(fit.x[: self.n], low, high)
