@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
+from scipy.optimize import lsq_linear
 
 from agent.atacom.config import AtacomConfig, load_atacom_config
 from agent.atacom.rows import ConstraintRows, RowSet
@@ -114,6 +115,7 @@ class AtacomController:
         self.n_slack = self.rows.n_inequality + self.rows.n_velocity
         self.n_equality = len(self.rows.equality_names)
         self.action_dim = self.n - self.n_equality
+        self._neg_vel_bar, self._neg_acc_bar = -self.vel_bar, -self.acc_bar
         self.q_low = self.rows.q_center - self.rows.q_half
         self.q_high = self.rows.q_center + self.rows.q_half
         width = self.n + self.n_slack
@@ -285,8 +287,9 @@ class AtacomController:
         alpha = slack_gain(mu, cfg)
         if cfg.drift_clipping:
             np.maximum(psi[:n_ineq], 0.0, out=psi[:n_ineq])
-        released = np.zeros(n_ineq, dtype=bool)
-        if cfg.release_receding_rows:
+        if not cfg.release_receding_rows:
+            released = np.zeros(n_ineq, dtype=bool)
+        else:
             # A row near its boundary has a tiny slack gain, which also blocks motion *away* from it (a "sticky"
             # boundary, spec pitfall 2): a joint at its limit could never leave. Satisfied rows that the intended
             # command moves away from are decoupled from u for this step.
@@ -329,7 +332,7 @@ class AtacomController:
         J_u.ravel()[self._slack_flat] = alpha
         JG_used = J_u[:, : self.n]
         rhs = -psi - cfg.error_gain * residual
-        u_drift = np.zeros(self.n)
+        u_drift = None
         if cfg.drift_compensation == "enforced":
             # cancel the drift through the joints alone, then let the slack-augmented solve contract the residual
             u_drift = np.linalg.lstsq(JG_used, -psi, rcond=None)[0]
@@ -341,13 +344,11 @@ class AtacomController:
             w, N, rank = self._least_norm_and_null_space(J_u, rhs)
             B = self._align(N) if cfg.basis_smoothing else N[:, : self.action_dim]
             w_u = w[: self.n]
-        u_aux = w_u + u_drift
+        u_aux = w_u if u_drift is None else w_u + u_drift
         low, high = box
         if (u_aux < low).any() or (u_aux > high).any():
             # the least-norm correction leaves the box: the best correction inside it (box-constrained least squares)
             self.warnings["box_solve"] += 1
-            from scipy.optimize import lsq_linear  # rare, and scipy.optimize costs 0.13 s of every agent's start
-
             fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
                              bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
             u_aux = _clip(fit.x[: self.n], low, high)
@@ -361,6 +362,8 @@ class AtacomController:
     def _tangent_command(self, u_aux: np.ndarray, B: np.ndarray, action: np.ndarray, low: np.ndarray,
                          high: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
         """(u_tan, scale, u): the action's tangent part, scaled so that u = u_aux + scale u_tan stays in the box."""
+        if isinstance(action, np.ndarray) and not action.any():  # the projection's solve: no tangent part
+            return np.zeros(self.n), 1.0, _clip(u_aux, low, high)
         u_tan = B[: self.n] @ action
         scale = tangent_scale(u_aux, u_tan, low, high)
         return u_tan, scale, _clip(u_aux + scale * u_tan, low, high)
@@ -446,13 +449,13 @@ class AtacomController:
         (gain ``safety_kp``) and, at acceleration level, an acceleration bound that tracks it (gain ``safety_kv``).
         """
         kp = self.cfg.safety_kp
-        v_lo = _clip(-kp * (q - self.q_low), -self.vel_bar, self.vel_bar)
-        v_hi = _clip(-kp * (q - self.q_high), -self.vel_bar, self.vel_bar)
+        v_lo = _clip(-kp * (q - self.q_low), self._neg_vel_bar, self.vel_bar)
+        v_hi = _clip(-kp * (q - self.q_high), self._neg_vel_bar, self.vel_bar)
         if not self.acceleration_level:
             return v_lo / self.vel_bar, v_hi / self.vel_bar
         kv = self.cfg.safety_kv
-        a_lo = _clip(-kv * (dq - v_lo), -self.acc_bar, self.acc_bar)
-        a_hi = _clip(-kv * (dq - v_hi), -self.acc_bar, self.acc_bar)
+        a_lo = _clip(-kv * (dq - v_lo), self._neg_acc_bar, self.acc_bar)
+        a_hi = _clip(-kv * (dq - v_hi), self._neg_acc_bar, self.acc_bar)
         return a_lo / self.acc_bar, a_hi / self.acc_bar
 
     # ------------------------------------------------------------------------------------------ skills
