@@ -239,7 +239,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                     events.append({"step": step, "kind": "overrun", "agent": i + 1, "ms": round(seconds * 1e3, 2)})
                 actions.append(action)
                 step_seconds[i] = seconds
-            world.step(actions)  # both commands were validated in _collect
+            world.step(actions, validated=True)  # both commands were validated in _collect
             last_actions = [np.array(a, dtype=float) for a in actions]
             for i in range(2):
                 accounts[i].record_step(world.constraint_worst(i + 1), step_seconds[i])

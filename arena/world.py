@@ -227,17 +227,21 @@ class AirHockeyWorld:
             if r.level_ctrl is not None:
                 self.data.ctrl[r.level_ctrl] = self._level_targets(r)
 
-    def step(self, actions: Sequence[np.ndarray]) -> None:
+    def step(self, actions: Sequence[np.ndarray], validated: bool = False) -> None:
         """Advance 20 ms: each robot's action (in its interpolation order's shape) through the pipeline.
 
         Raises :class:`InvalidAction` (before touching the physics) if an action has the wrong shape or is not
-        finite.
+        finite. ``validated``: the caller has already passed every action through
+        :func:`arena.control.validate_action` (float arrays of the right shape, finite), so they are used as given.
         """
         if len(actions) != self.n_robots:
             raise ValueError(f"step needs {self.n_robots} actions, got {len(actions)}")
         n = self.spec.n_joints
         plans = []
         for r, action in zip(self.robots, actions, strict=True):
+            if validated:
+                plans.append((r, action))
+                continue
             try:
                 a = validate_action(action, r.controller.order, n)
             except ValueError as exc:

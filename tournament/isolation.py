@@ -58,6 +58,34 @@ class AgentFault(RuntimeError):  # noqa: N818 - the name the tournament spec use
         self.message = message
 
 
+_HEADER = struct.Struct("!i")
+
+
+class _Reader:
+    """Messages in ``multiprocessing.Connection``'s framing (4-byte big-endian length, then the bytes) read from the
+    connection's file descriptor: one read per message when it arrives whole, where ``Connection.recv_bytes`` reads
+    the length and the bytes separately. Bytes beyond the message are kept for the next one."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self.buffer = b""
+
+    def read(self) -> bytes:
+        buf = self.buffer
+        while True:
+            if len(buf) >= _HEADER.size:
+                end = _HEADER.size + _HEADER.unpack_from(buf)[0]
+                if len(buf) >= end:
+                    self.buffer = buf[end:]
+                    return buf[_HEADER.size:end]
+                chunk = os.read(self.fd, max(65536, end - len(buf)))
+            else:
+                chunk = os.read(self.fd, 65536)
+            if not chunk:
+                raise EOFError("connection closed")
+            buf += chunk
+
+
 def _watch_parent(parent_pid: int) -> None:
     # If the parent is SIGKILLed nobody will close our pipe while the agent is busy: exit on our own.
     while True:
@@ -89,9 +117,10 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
         conn.send(("build", traceback.format_exc()))
         return
     conn.send(("ok", info))
+    reader = _Reader(conn.fileno())
     while True:
         try:
-            message = conn.recv_bytes()
+            message = reader.read()
         except (EOFError, OSError):
             return
         fast = message[:1] == _ACT
@@ -160,6 +189,7 @@ class AgentProcess:
         self._proc: Any = None
         self._conn: Connection | None = None
         self._poller: Any = None
+        self._reader: _Reader | None = None
         self.info: dict[str, Any] = {}
 
     # ------------------------------------------------------------------------------------------ lifecycle
@@ -179,6 +209,7 @@ class AgentProcess:
         self._conn = parent_conn
         self._poller = select.poll()
         self._poller.register(parent_conn.fileno(), select.POLLIN)
+        self._reader = _Reader(parent_conn.fileno())
         return self.wait_ready() if wait else self
 
     def wait_ready(self) -> AgentProcess:
@@ -196,7 +227,7 @@ class AgentProcess:
     def close(self) -> None:
         """Stop the child (politely, then by force) and reap it; safe to call more than once."""
         proc, conn = self._proc, self._conn
-        self._proc = self._conn = self._poller = None
+        self._proc = self._conn = self._poller = self._reader = None
         if conn is not None:
             with contextlib.suppress(OSError, ValueError):
                 if proc is not None and proc.is_alive():
@@ -284,7 +315,7 @@ class AgentProcess:
                 if self._proc is not None and not self._proc.is_alive():
                     self._fail("died", self._death_note())
                 self._fail(fault_kind, f"no answer to {during} within {timeout_s:g} s (killed)")
-            return _decode_answer(self._conn.recv_bytes())
+            return _decode_answer(self._reader.read())
         except (EOFError, OSError):
             self._fail("died", self._death_note())
         except BaseException:
