@@ -86,6 +86,13 @@ class _Reader:
             buf += chunk
 
 
+def _write_message(fd: int, payload: bytes) -> None:
+    """``Connection.send_bytes`` in one write (the same framing, without its checks and copies)."""
+    data = memoryview(_HEADER.pack(len(payload)) + payload)
+    while data:
+        data = data[os.write(fd, data):]
+
+
 def _watch_parent(parent_pid: int) -> None:
     # If the parent is SIGKILLed nobody will close our pipe while the agent is busy: exit on our own.
     while True:
@@ -118,6 +125,7 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
         return
     conn.send(("ok", info))
     reader = _Reader(conn.fileno())
+    fd = conn.fileno()
     while True:
         try:
             message = reader.read()
@@ -149,7 +157,7 @@ def _child_main(conn: Connection, factory: str, request: dict[str, Any], parent_
                     continue
                 if fast and arr.ndim < len(_DIMS):
                     head = _ANSWER_HEAD.pack(dt, arr.ndim) + _DIMS[arr.ndim].pack(*arr.shape)
-                    conn.send_bytes(b"".join((_ACTION, head, arr.tobytes())))
+                    _write_message(fd, b"".join((_ACTION, head, arr.tobytes())))
                 else:
                     conn.send(("ok", (arr, dt)))
             else:
@@ -273,7 +281,7 @@ class AgentProcess:
         if self._conn is None:
             raise AgentFault("died", f"agent {self.factory} is not running")
         try:
-            self._conn.send_bytes(_ACT + obs.tobytes())
+            _write_message(self._conn.fileno(), _ACT + obs.tobytes())
         except (OSError, ValueError):
             self._fail("died", self._death_note())
 
