@@ -7,7 +7,7 @@ A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interp
     strategy: {see agent.strategy.DEFAULTS}
     skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}  (scripted kwargs)
     learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
-    atacom_config: null | path
+    atacom_config: null | path | {key: value}   (overrides of the shipped ATACOM defaults)
 
 Missing keys take the shipped ``baseline`` version's values (agent/versions/baseline.yaml): the evaluation harness
 calls ``build_agent(env_info)`` without keyword arguments. Every key is validated (:func:`validate_params`).
@@ -130,8 +130,14 @@ def validate_params(params: dict[str, Any]) -> dict[str, Any]:
             _check_number(f"learned.{state}.done_after", spec["done_after"], float, 0.02, 60.0)
         out["learned"][state] = dict(spec)
     cfg = params.get("atacom_config")
-    if cfg is not None and not isinstance(cfg, str):
-        raise ValueError(f"parameter 'atacom_config' must be null or a path, got {cfg!r}")
+    if isinstance(cfg, dict):
+        try:  # validated now, so that a bad key fails at load with the key's name
+            load_atacom_config(None, **cfg)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"parameter 'atacom_config': {exc}") from None
+        cfg = dict(cfg)
+    elif cfg is not None and not isinstance(cfg, str):
+        raise ValueError(f"parameter 'atacom_config' must be null, a path or a mapping of overrides, got {cfg!r}")
     out["atacom_config"] = cfg
     only = params.get("only_tactic")
     if only is not None and only not in SKILL_CLASSES:
@@ -155,7 +161,9 @@ class HierarchicalAgent:
         self._q_index = np.array(self.q_ids, dtype=np.intp)
         self._dq_index = np.array(self.dq_ids, dtype=np.intp)
         self._opp_index = np.array(self.opp_ids[:2], dtype=np.intp)
-        self.ctrl = AtacomController("iiwa14", load_atacom_config(params.get("atacom_config")))
+        cfg = params.get("atacom_config")
+        self.ctrl = AtacomController("iiwa14", load_atacom_config(None, **cfg) if isinstance(cfg, dict)
+                                     else load_atacom_config(cfg))
         f = dict(params["filter"])
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))

@@ -1,7 +1,7 @@
 """Why hits fail: outcome counts of a hit-skill agent on the hit task (iiwa14, with the moving opponent).
 
     python benchmarks/hit_outcomes.py [--factory agent.hierarchical:build_agent] [--episodes 200] [--seed 0]
-                                      [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--json PATH]
+                                      [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--params '{...}'] [--json PATH]
 
 Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
 reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
@@ -29,10 +29,14 @@ from arena.agents import load_factory  # noqa: E402
 from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
 
 
-def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict) -> tuple[collections.Counter, list]:
+def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
+             params: dict | None = None) -> tuple[collections.Counter, list]:
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", action_interface="joint", observation="challenge",
                    realism=realism).unwrapped
-    agent = load_factory(factory)(env.env_info(), **({"skills": {"hit": hit}} if hit else {}))
+    overrides = dict(params or {})
+    if hit:
+        overrides.setdefault("skills", {}).setdefault("hit", {}).update(hit)
+    agent = load_factory(factory)(env.env_info(), **overrides)
     outcomes: collections.Counter = collections.Counter()
     speeds = []
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
@@ -75,16 +79,17 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realism", default="ideal")
     parser.add_argument("--hit", default="{}", help="JSON mapping of hit-skill parameter overrides")
+    parser.add_argument("--params", default="{}", help="JSON mapping of agent parameter overrides (any section)")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     try:
-        hit = json.loads(args.hit)
+        hit, params = json.loads(args.hit), json.loads(args.params)
     except json.JSONDecodeError as exc:
-        raise SystemExit(f"--hit is not JSON: {exc}") from None
-    if not isinstance(hit, dict):
-        raise SystemExit("--hit must be a JSON mapping")
+        raise SystemExit(f"--hit / --params is not JSON: {exc}") from None
+    if not isinstance(hit, dict) or not isinstance(params, dict):
+        raise SystemExit("--hit and --params must be JSON mappings")
     start = time.perf_counter()
-    outcomes, speeds = classify(args.factory, args.episodes, args.seed, args.realism, hit)
+    outcomes, speeds = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
     median = round(float(np.median(speeds)), 2) if speeds else None
     print(f"hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
@@ -92,7 +97,7 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
-                       "outcomes": dict(outcomes), "puck_speed_median": median}, fh, indent=2)
+                       "params": params, "outcomes": dict(outcomes), "puck_speed_median": median}, fh, indent=2)
 
 
 if __name__ == "__main__":

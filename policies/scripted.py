@@ -61,6 +61,25 @@ def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, 
     return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain)
 
 
+def strike_velocity(ctx: SkillContext, v_xy: np.ndarray, headroom: float) -> np.ndarray:
+    """ATACOM action for a planar EE velocity that keeps its direction at speed: the joint velocity is the
+    limit-weighted least-norm solution (each joint moves in proportion to its velocity bound, so no single joint
+    saturates first), scaled as a whole to at most ``headroom`` of the bounds. The plain resolved rate lets the
+    projection clip the saturated joint, which bends the stroke off its line at 0.8 m/s and above."""
+    q, dq = ctx.q, ctx.dq
+    ctrl = ctx.ctrl
+    pos, jac, _ = ctrl.rows.cartesian(q, dq)
+    J = jac[0]
+    v = np.array([v_xy[0], v_xy[1], ctrl.cfg.height_gain * (ctrl.rows.height - pos[0, 2])])
+    w = ctrl.vel_bar**2
+    dq_d = (w[:, None] * J.T) @ np.linalg.solve((J * w) @ J.T + 1e-8 * np.eye(3), v)
+    ratio = float(np.max(np.abs(dq_d) / ctrl.vel_bar))
+    if ratio > headroom:
+        dq_d *= headroom / ratio
+    ddq = (dq_d - dq) / ctrl.cfg.ee_velocity_time_constant
+    return ctrl.project_joint_acceleration(q, dq, ddq)
+
+
 def posture_pull(q: np.ndarray, target: np.ndarray, gain: float, rate: float) -> dict:
     """``project_ee_velocity`` keyword arguments for a null-space pull toward ``target`` with ``gain`` (1/s), the
     gain lowered so that the pull asks no joint for more than ``rate`` rad/s (0: no limit). A fast null-space motion
@@ -101,12 +120,15 @@ class OpponentTracker:
 
     ``predict(dt)`` fits y(t) = c + a cos(w t) + b sin(w t) over the last ``window`` samples for w on a grid and
     keeps the best fit; when the fit is poor (RMS residual > ``fit_tolerance``) or there is too little history, it
-    extrapolates the last velocity for at most 0.3 s. x is taken as the recent mean (an opponent guarding its goal).
+    extrapolates the last velocity for at most 0.3 s. x is the recent mean (an opponent guarding its goal), or with
+    ``fit_x`` fitted the same way when that fit is good.
     """
 
     OMEGAS = np.linspace(1.0, 6.0, 21)
 
-    def __init__(self, window: int = 40, fit_tolerance: float = 0.005) -> None:
+    def __init__(self, window: int = 40, fit_tolerance: float = 0.005, fit_x: bool = True) -> None:
+        #: fit x the same way (an opponent that also moves along the table); else x is the recent mean
+        self.fit_x = fit_x
         self.window = window
         self.fit_tolerance = fit_tolerance
         self.reset()
@@ -115,6 +137,7 @@ class OpponentTracker:
         self.t: list[float] = []
         self.xy: list[np.ndarray] = []
         self._fit: tuple | None = None
+        self._fit_x_cache: tuple | None = None
         self._recent: tuple | None = None
 
     def update(self, t: float, xy: np.ndarray | None) -> None:
@@ -125,6 +148,7 @@ class OpponentTracker:
         if len(self.t) > self.window:
             del self.t[0], self.xy[0]
         self._fit = None
+        self._fit_x_cache = None
         self._recent = None
 
     @property
@@ -138,21 +162,29 @@ class OpponentTracker:
         return w is not None and rms < self.fit_tolerance
 
     def _fit_y(self) -> tuple:
-        if self._fit is not None:
-            return self._fit
+        if self._fit is None:
+            self._fit = self._periodic_fit(1)
+        return self._fit
+
+    def _fit_x(self) -> tuple:
+        if self._fit_x_cache is None:
+            self._fit_x_cache = self._periodic_fit(0)
+        return self._fit_x_cache
+
+    def _periodic_fit(self, axis: int) -> tuple:
+        """(w, rms, coef) of the best fit c + a cos(w t) + b sin(w t) of one coordinate over the grid OMEGAS."""
         t = np.asarray(self.t) - self.t[-1]
-        y = np.asarray(self.xy)[:, 1]
+        values = np.asarray(self.xy)[:, axis]
         best: tuple = (None, np.inf, None)
         if len(t) >= 20:
             # all frequencies at once: normal equations of the (n, 3) designs [1, cos wt, sin wt], lightly damped
             wt = self.OMEGAS[:, None] * t[None, :]
             A = np.stack([np.ones_like(wt), np.cos(wt), np.sin(wt)], axis=2)  # (k, n, 3)
             AtA = np.einsum("kni,knj->kij", A, A) + 1e-9 * np.eye(3)
-            coef = np.linalg.solve(AtA, np.einsum("kni,n->ki", A, y)[..., None])[..., 0]
-            rms = np.sqrt(np.mean((np.einsum("kni,ki->kn", A, coef) - y) ** 2, axis=1))
+            coef = np.linalg.solve(AtA, np.einsum("kni,n->ki", A, values)[..., None])[..., 0]
+            rms = np.sqrt(np.mean((np.einsum("kni,ki->kn", A, coef) - values) ** 2, axis=1))
             k = int(np.argmin(rms))
             best = (float(self.OMEGAS[k]), float(rms[k]), coef[k])
-        self._fit = best
         return best
 
     def _recent_motion(self) -> tuple:
@@ -176,6 +208,10 @@ class OpponentTracker:
         w, rms, coef = self._fit_y()
         out = np.empty((len(dts), 2))
         out[:, 0] = x
+        if self.fit_x:
+            wx, rms_x, cx = self._fit_x()
+            if wx is not None and rms_x < self.fit_tolerance:
+                out[:, 0] = cx[0] + cx[1] * np.cos(wx * dts) + cx[2] * np.sin(wx * dts)
         if w is not None and rms < self.fit_tolerance:
             out[:, 1] = coef[0] + coef[1] * np.cos(w * dts) + coef[2] * np.sin(w * dts)
         else:
@@ -458,8 +494,24 @@ class HitSkill(Skill):
                  min_hit_speed: float = 0.8, posture_tolerance: float = 0.3, posture_rate: float = 0.6,
                  timing: bool = False, shot_speed: float = 1.5, clearance: float = 0.015, max_wait: float = 2.5,
                  aim_offset: float = 0.07, lateral_gain: float = 8.0, late_factor: float = 3.0,
-                 fault_deadline: float = 12.5) -> None:
+                 fault_deadline: float = 12.5, strike_headroom: float = 0.0,
+                 velocity_compensation: bool = False, speed_spread: float = 0.0,
+                 strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0) -> None:
         super().__init__()
+        #: > 0: no waiting for clearance when the puck's predicted position this many s ahead leaves the zone the
+        #: strike works in (x from REACH's lower bound + 0.1 to strike_x_max - 0.1, |y| <= REACH's bound - 0.04)
+        self.urgent_time = urgent_time
+        #: the stroke ends when the EE passes this x (robot frame); beyond the planning box when ATACOM's EE x
+        #: bound allows it, so that a puck near the centre line is struck through instead of nudged
+        self.strike_x_max = strike_x_max
+        #: the clearance must hold for puck speeds shot_speed * (1 +- speed_spread) too (the outgoing speed varies
+        #: by about 5 %, which moves the puck 5 cm along its path by the time it reaches the opponent)
+        self._speed_factors = (1.0,) if speed_spread <= 0.0 else (1.0 - speed_spread, 1.0, 1.0 + speed_spread)
+        #: strike along the contact normal that sends a moving puck along the shot line (see :meth:`_aim`)
+        self.velocity_compensation = velocity_compensation
+        #: > 0: the strike uses :func:`strike_velocity` with this share of the joint velocity bounds (0: the plain
+        #: resolved-rate projection)
+        self.strike_headroom = strike_headroom
         #: [s] on our side this long, the timed shot stops waiting for clearance (the referee faults at 15 s)
         self.fault_deadline = fault_deadline
         #: null-space pull (1/s) toward the strike posture table (0: the controller's default pull toward q0)
@@ -498,6 +550,7 @@ class HitSkill(Skill):
         self.phase = "approach"
         self.shot: Shot | None = None
         self.phase_steps = 0
+        self.launch: dict = {}
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
@@ -530,6 +583,17 @@ class HitSkill(Skill):
             return unit(GOAL + np.array([0.0, shot.aim_y if shot is not None else 0.0]) - puck)
         return bank_direction(puck, GOAL, 1.0 if kind == "bank+" else -1.0)
 
+    def _aim(self, p: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """The direction to strike along for the shot from ``p``: the shot line itself, or with
+        ``velocity_compensation`` the contact normal that cancels the puck's own motion across the line. A contact
+        changes only the normal part of the puck's velocity, so the part across the line (0.1-0.2 m/s for a puck
+        still rolling) survives the strike and turns the shot by 5-8 degrees."""
+        d = self._direction(p)
+        if not self.velocity_compensation:
+            return d
+        across = vel - d * float(vel @ d)
+        return unit(d * self.shot_speed - across)
+
     def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker) -> tuple[Shot, float]:
         """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
         (kept unless another one is clearly better), and the clearance of the one returned."""
@@ -544,7 +608,7 @@ class HitSkill(Skill):
             d = self._direction(p, shot)
             pre = p - d * (R_CONTACT + self.backoff)
             delay = float(np.linalg.norm(pre - ee)) / self.approach_speed + self.backoff / self.strike_speed + 0.1
-            clear = shot_clearance(p, d, self.shot_speed, tracker, delay)
+            clear = min(shot_clearance(p, d, self.shot_speed * f, tracker, delay) for f in self._speed_factors)
             score = min(clear, 0.05) - (0.15 * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
             if abs(shot.aim_y) > self.aim_offset:
                 score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
@@ -583,24 +647,30 @@ class HitSkill(Skill):
         if self.phase == "approach":
             lead = min(1.0, float(np.linalg.norm(ee - pos)) / self.approach_speed + 0.1)
             p = ctx.puck.predict(lead).position
-            d = self._direction(p)
+            d = self._aim(p, vel)
             pre = self._pre_hit(p, d)
             if not in_reach(pre, tol=0.03) and self.phase_steps > 5:
                 # the shot line starts out of reach (puck moved): re-plan
                 self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank)
-                d = self._direction(p)
+                d = self._aim(p, vel)
                 pre = self._pre_hit(p, d)
             tracker = ctx.extra.get("opponent")
-            clear_ok = True
+            clear_ok, clear = True, math.nan
             if self.timing and isinstance(tracker, OpponentTracker) and tracker.known:
                 # without a reliable fit of the opponent's motion yet, wait for one (up to max_wait); and never wait
                 # into the referee's 15 s fault (against a still mallet in front of the goal a clear shot is rare)
                 clear_ok = self.elapsed > self.max_wait or ctx.side_timer > self.fault_deadline
                 if tracker.reliable:
                     self.shot, clear = self._timed_shot(ctx, p, tracker)
-                    d = self._direction(p)
+                    d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance
+                if self.urgent_time > 0.0 and not clear_ok and float(np.linalg.norm(vel)) > 0.05:
+                    # a rolling puck about to leave the strike zone is struck now: waiting would lose it to the
+                    # prepare skill (or to the other half), and a blocked shot costs no more than a lost puck
+                    ahead = ctx.puck.predict(self.urgent_time).position
+                    clear_ok = not (REACH[0] + 0.1 <= ahead[0] <= self.strike_x_max - 0.1
+                                    and abs(ahead[1]) <= REACH[2] - 0.04)
             # do not run through the puck on the way: pass it on the side of the pre-hit point
             rel = ee - p
             if float(rel @ d) > -R_CONTACT * 0.5 and float(np.linalg.norm(rel)) < R_CONTACT + 0.08:
@@ -620,6 +690,9 @@ class HitSkill(Skill):
             aligned = lateral < self.align_tolerance and slow and ready and clear_ok
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
                 self.phase, self.phase_steps = "strike", 0
+                #: why the last strike started (for diagnostics: benchmarks/hit_outcomes.py)
+                self.launch = {"clearance": clear, "aligned": aligned, "closing": closing, "late": late,
+                               "elapsed": self.elapsed, "kind": self.shot.kind if self.shot else None}
                 self.strike_speed = self.hit_speed
                 if self.speed_fraction > 0.0:
                     cap = self.speed_fraction * self._speed_limit(ctx, d)
@@ -629,15 +702,17 @@ class HitSkill(Skill):
             dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
             t_c = max(0.0, dist / self.strike_speed)
             p = ctx.puck.predict(min(t_c, 0.5)).position
-            d = self._direction(p)
+            d = self._aim(p, vel)
             # follow the line through the puck along d; pass through it by 5 cm
             through = p + d * 0.05
             rel = ee - p
             lateral = rel - d * float(rel @ d)
             v = d * self.strike_speed - self.lateral_gain * lateral
             moving_away = float(vel @ d) > 0.4
-            if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > REACH[1] - 0.01:
+            if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > self.strike_x_max:
                 self.phase, self.phase_steps = "follow", 0
+            if self.strike_headroom > 0.0:
+                return strike_velocity(ctx, v, self.strike_headroom)
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=ctx.q if self.posture_gain > 0 else None)
         # follow-through: brake and hold
         if self.phase_steps > 12:

@@ -109,3 +109,10 @@ def test_match_smoke_and_golden_trace(env_info):
         GOLDEN.write_text(json.dumps(trace, indent=0) + "\n")
     golden = json.loads(GOLDEN.read_text())
     assert trace == golden, "state sequence changed; regenerate with AIRHOCKEY_UPDATE_GOLDEN=1 if on purpose"
+
+
+def test_atacom_config_as_a_mapping_of_overrides(env_info):
+    agent = build_agent(env_info, atacom_config={"ee_x_upper": 1.4})
+    assert agent.ctrl.cfg.ee_x_upper == 1.4
+    with pytest.raises(ValueError, match="atacom_config.*ee_x_upperr"):
+        build_agent(env_info, atacom_config={"ee_x_upperr": 1.4})

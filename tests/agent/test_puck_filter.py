@@ -122,3 +122,15 @@ def test_rollout_many_agrees_with_the_closed_form_prediction():
         # a bounce inside a sample is mirrored: a few millimetres at most
         assert np.linalg.norm(ps[-1, i] - exact.position) < 0.01, i
         assert np.linalg.norm(vs[-1, i] - exact.velocity) < 0.01, i
+
+
+def test_predict_positions_equals_predict_state_at_every_time():
+    from agent.puck_filter import predict_positions
+
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        p = rng.uniform([0.6, -0.45], [2.3, 0.45])
+        v = rng.normal(0.0, 1.5, 2)
+        ts = np.sort(rng.uniform(0.0, 4.0, rng.integers(1, 9)))
+        expected = np.array([predict_state(p, v, t).position for t in ts])
+        assert np.abs(predict_positions(p, v, ts) - expected).max() < 1e-12

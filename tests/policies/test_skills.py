@@ -269,3 +269,47 @@ def test_shot_clearance_covers_the_passage_to_the_goal_line():
     # never clearer than when the puck is alongside the mallet (up to the 6-sample resolution)
     assert (passage <= alongside + 0.02).all()
     assert ((one_instant > 0.02) & (passage < 0.0)).any()
+
+
+def test_opponent_tracker_fits_x_when_the_mallet_also_moves_along_the_table():
+    # the hit task's opponent: x = 0.65 + 0.05 sin 6t in its frame (here 2.37 - that), y = 0.16 cos 3t
+    from policies.scripted import OpponentTracker
+
+    def xy(t: float) -> np.ndarray:
+        return np.array([2.37 - 0.05 * np.sin(6.0 * t), 0.16 * np.cos(3.0 * t)])
+
+    fitted, mean_only = OpponentTracker(), OpponentTracker(fit_x=False)
+    for i in range(50):
+        fitted.update(i * 0.02, xy(i * 0.02))
+        mean_only.update(i * 0.02, xy(i * 0.02))
+    dts = np.array([0.2, 0.5, 0.9])
+    truth = np.array([xy(49 * 0.02 + dt) for dt in dts])
+    assert np.abs(fitted.predict_many(dts) - truth).max() < 0.01
+    assert np.abs(mean_only.predict_many(dts)[:, 0] - truth[:, 0]).max() > 0.03
+    # predict and predict_many agree
+    assert np.allclose(fitted.predict(0.5), fitted.predict_many(np.array([0.5]))[0])
+
+
+@pytest.mark.parametrize("compensate", [False, True])
+def test_hit_velocity_compensation_cancels_the_puck_motion_across_the_line(compensate: bool) -> None:
+    skill = HitSkill(shot_speed=1.1, velocity_compensation=compensate)
+    p, vel = np.array([1.0, 0.0]), np.array([0.0, 0.2])  # rolling across the shot line at 0.2 m/s
+    d = skill._direction(p)
+    n = skill._aim(p, vel)
+    # a contact changes only the velocity along its normal n: what survives across n plus the strike along it
+    outgoing = (vel - n * float(vel @ n)) + n * 1.1
+    angle = abs(np.degrees(np.arctan2(d[0] * outgoing[1] - d[1] * outgoing[0], float(d @ outgoing))))
+    if compensate:
+        assert angle < 0.5
+    else:
+        assert np.allclose(n, d) and angle > 8.0
+
+
+def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl):
+    skill = HitSkill(hit_speed=0.8, backoff=0.2, velocity_compensation=True, align_tolerance=0.006)
+    world, _ = _play(skill, ctrl, (-0.45, -0.05), puck_vel=(0.0, 0.12, 0.0), steps=200)
+    pos, vel = world.puck_state()
+    assert vel[0] > 0.5
+    # heading for the goal mouth: the straight line ahead crosses the goal line inside it
+    t = (0.974 - pos[0]) / vel[0]
+    assert abs(pos[1] + vel[1] * t) < 0.125
