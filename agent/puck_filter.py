@@ -109,13 +109,12 @@ def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndar
                       max_bounces: int = 6) -> np.ndarray:
     """Positions (k, 2) at each of ``times`` (non-decreasing, s ahead), the same as ``predict_state(..., t).position``
     for each t but walking the bounces once: a path sampled at several times costs about one ``predict_state``."""
-    times = np.asarray(times, dtype=float)
-    ahead = times.tolist()  # the segment search in floats (numpy scalars are slow in a Python loop)
-    out = np.empty((len(times), 2))
+    ahead = np.asarray(times, dtype=float).tolist()  # floats: a few samples cost less than array operations
+    rows: list[tuple[float, float]] = []
     x, y = float(position[0]), float(position[1])
     vx, vy = float(velocity[0]), float(velocity[1])
     c = model.damping
-    now, bounces, i, n = 0.0, 0, 0, len(times)
+    now, bounces, i, n = 0.0, 0, 0, len(ahead)
     while i < n:
         tb, axis = math.inf, ""
         if bounces <= max_bounces:
@@ -129,20 +128,15 @@ def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndar
                     tb, axis = tx, "x"
         else:
             tb = 0.0  # bounce budget spent: predict_state stops advancing here
-        # every sample before the next bounce lies on this free-flight segment
-        j = i
-        while j < n and max(0.0, ahead[j]) - now < tb:
-            j += 1
-        if j > i:
-            dt = np.maximum(times[i:j], 0.0) - now
-            d = np.exp(-c * dt)
-            out[i:j, 0] = x + vx * (1.0 - d) / c
-            out[i:j, 1] = y + vy * (1.0 - d) / c
-            i = j
+        # every sample before the next bounce lies on this free-flight segment (the closed form of _free_flight)
+        while i < n and max(0.0, ahead[i]) - now < tb:
+            d = math.exp(-c * (max(0.0, ahead[i]) - now))
+            rows.append((x + vx * (1.0 - d) / c, y + vy * (1.0 - d) / c))
+            i += 1
         if i >= n:
             break
         if tb == 0.0 and bounces > max_bounces:
-            out[i:] = (x, y)
+            rows.extend([(x, y)] * (n - i))
             break
         x, vx = _free_flight(x, vx, c, tb)
         y, vy = _free_flight(y, vy, c, tb)
@@ -152,10 +146,10 @@ def predict_positions(position: np.ndarray, velocity: np.ndarray, times: np.ndar
             vy, vx = -model.restitution_normal * vy, model.restitution_tangent * vx
         else:
             if abs(y) < GOAL_HALF:
-                out[i:] = (x, y)  # into the goal: predict_state stops at the mouth
+                rows.extend([(x, y)] * (n - i))  # into the goal: predict_state stops at the mouth
                 break
             vx, vy = -model.restitution_normal * vx, model.restitution_tangent * vy
-    return out
+    return np.array(rows, dtype=float).reshape(n, 2)
 
 
 def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, horizon: float = 2.0,
