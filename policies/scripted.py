@@ -22,6 +22,7 @@ from agent.puck_filter import (
     X_OPP_RIM,
     X_OWN_RIM,
     Y_RIM,
+    PuckModel,
     predict_positions,
     rollout_many,
     time_to_line,
@@ -139,6 +140,7 @@ class OpponentTracker:
         self._fit: tuple | None = None
         self._fit_x_cache: tuple | None = None
         self._recent: tuple | None = None
+        self._design_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = getattr(self, "_design_cache", {})
 
     def update(self, t: float, xy: np.ndarray | None) -> None:
         if xy is None or not np.isfinite(xy).all():
@@ -163,29 +165,46 @@ class OpponentTracker:
 
     def _fit_y(self) -> tuple:
         if self._fit is None:
-            self._fit = self._periodic_fit(1)
+            self._fit, self._fit_x_cache = self._periodic_fits()
         return self._fit
 
     def _fit_x(self) -> tuple:
         if self._fit_x_cache is None:
-            self._fit_x_cache = self._periodic_fit(0)
+            self._fit, self._fit_x_cache = self._periodic_fits()
         return self._fit_x_cache
 
-    def _periodic_fit(self, axis: int) -> tuple:
-        """(w, rms, coef) of the best fit c + a cos(w t) + b sin(w t) of one coordinate over the grid OMEGAS."""
-        t = np.asarray(self.t) - self.t[-1]
-        values = np.asarray(self.xy)[:, axis]
-        best: tuple = (None, np.inf, None)
-        if len(t) >= 20:
-            # all frequencies at once: normal equations of the (n, 3) designs [1, cos wt, sin wt], lightly damped
+    def _designs(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (k, n, 3) designs [1, cos wt, sin wt] for all frequencies and their lightly damped least-squares
+        operators (k, 3, n), cached by sample times: the agent samples every control step, so the relative times of
+        a full window repeat and the operators are computed once."""
+        key = np.round(t, 9).tobytes()
+        cached = self._design_cache.get(key)
+        if cached is None:
             wt = self.OMEGAS[:, None] * t[None, :]
-            A = np.stack([np.ones_like(wt), np.cos(wt), np.sin(wt)], axis=2)  # (k, n, 3)
+            A = np.stack([np.ones_like(wt), np.cos(wt), np.sin(wt)], axis=2)
             AtA = np.einsum("kni,knj->kij", A, A) + 1e-9 * np.eye(3)
-            coef = np.linalg.solve(AtA, np.einsum("kni,n->ki", A, values)[..., None])[..., 0]
-            rms = np.sqrt(np.mean((np.einsum("kni,ki->kn", A, coef) - values) ** 2, axis=1))
-            k = int(np.argmin(rms))
-            best = (float(self.OMEGAS[k]), float(rms[k]), coef[k])
-        return best
+            cached = (A, np.linalg.solve(AtA, A.transpose(0, 2, 1)))
+            if len(self._design_cache) > 64:
+                self._design_cache.clear()
+            self._design_cache[key] = cached
+        return cached
+
+    def _periodic_fits(self) -> tuple[tuple, tuple]:
+        """For y and x: (w, rms, coef) of the best fit c + a cos(w t) + b sin(w t) over the grid OMEGAS (all
+        frequencies and both coordinates in one batched least-squares solve)."""
+        none: tuple = (None, np.inf, None)
+        if len(self.t) < 20:
+            return none, none
+        t = np.asarray(self.t) - self.t[-1]
+        values = np.asarray(self.xy)  # (n, 2)
+        A, op = self._designs(t)
+        coef = op @ values  # (k, 3, 2)
+        rms = np.sqrt(np.mean((A @ coef - values) ** 2, axis=1))  # (k, 2)
+        fits = []
+        for axis in (1, 0):
+            k = int(np.argmin(rms[:, axis]))
+            fits.append((float(self.OMEGAS[k]), float(rms[k, axis]), coef[k, :, axis]))
+        return fits[0], fits[1]
 
     def _recent_motion(self) -> tuple:
         """(mean x of the last 10 samples, last y, last y velocity), cached until the next sample."""
@@ -240,6 +259,40 @@ def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: Oppon
     times = np.sort(np.linspace(t0, end.t, 6))
     gaps = predict_positions(puck, d * speed, times) - tracker.predict_many(delay + times)
     return float(np.sqrt((gaps**2).sum(axis=1)).min()) - R_CONTACT
+
+
+def direct_shot_clearances(puck: np.ndarray, directions: np.ndarray, speeds: np.ndarray, tracker: OpponentTracker,
+                           delays: np.ndarray, min_speed: float = 0.15) -> np.ndarray:
+    """:func:`shot_clearance` of K shots at once (directions (K, 2), speeds and delays (K,)) for paths that meet
+    no rim before the goal line, i.e. direct shots at the goal mouth: closed-form flight times and positions, one
+    batched opponent prediction. The timed hit evaluates 15 of them every approach step."""
+    c = PuckModel().damping
+    x, y = float(puck[0]), float(puck[1])
+    vx, vy = directions[:, 0] * speeds, directions[:, 1] * speeds
+    moving = vx > 1e-9
+    safe_vx = np.where(moving, vx, 1.0)
+
+    def reach(line: float, horizon: float) -> tuple[np.ndarray, np.ndarray]:
+        gap = line - x
+        if abs(gap) < 1e-12:
+            return np.zeros(len(vx)), np.ones(len(vx), dtype=bool)
+        arg = 1.0 - c * gap / safe_vx
+        ok = moving & (gap > 0.0) & (arg > 1e-12)
+        t = -np.log(np.where(ok, arg, 1.0)) / c
+        return t, ok & (t <= horizon)
+
+    line = float(tracker.predict(0.0)[0]) - R_CONTACT
+    t_pred, ok_pred = reach(line, 2.5)
+    t_end, ok_end = reach(X_OPP_RIM - 0.05, 3.0)
+    ok = ok_pred & ok_end & (speeds * np.exp(-c * t_end) >= min_speed)
+    t_start, ok_start = reach(line - 0.15, 2.5)
+    t0 = np.where(ok_start, t_start, t_pred)
+    lo, hi = np.minimum(t0, t_end), np.maximum(t0, t_end)
+    times = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 6)[None, :]  # (K, 6)
+    travel = (1.0 - np.exp(-c * times)) / c
+    opp = tracker.predict_many((delays[:, None] + times).ravel()).reshape(len(vx), 6, 2)
+    dist = np.hypot(x + vx[:, None] * travel - opp[..., 0], y + vy[:, None] * travel - opp[..., 1])
+    return np.where(ok, dist.min(axis=1) - R_CONTACT, -1.0)
 
 
 def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, bank: bool = True,
@@ -496,8 +549,13 @@ class HitSkill(Skill):
                  aim_offset: float = 0.07, lateral_gain: float = 8.0, late_factor: float = 3.0,
                  fault_deadline: float = 12.5, strike_headroom: float = 0.0,
                  velocity_compensation: bool = False, speed_spread: float = 0.0,
-                 strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0) -> None:
+                 strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
+                 strike_accel: float = 0.0, closing_tolerance: float = 1.0) -> None:
         super().__init__()
+        #: [m] a puck closing in on the mallet triggers the strike only within this distance of the line
+        self.closing_tolerance = closing_tolerance
+        #: [m/s^2] > 0: the contact-time model ramps the stroke up at this acceleration (see _contact_time)
+        self.strike_accel = strike_accel
         #: > 0: no waiting for clearance when the puck's predicted position this many s ahead leaves the zone the
         #: strike works in (x from REACH's lower bound + 0.1 to strike_x_max - 0.1, |y| <= REACH's bound - 0.04)
         self.urgent_time = urgent_time
@@ -583,6 +641,21 @@ class HitSkill(Skill):
             return unit(GOAL + np.array([0.0, shot.aim_y if shot is not None else 0.0]) - puck)
         return bank_direction(puck, GOAL, 1.0 if kind == "bank+" else -1.0)
 
+    def _contact_time(self, dist: float, v0: float) -> float:
+        """Time (s) for the stroke to cover ``dist`` m from speed ``v0``: constant speed, or with ``strike_accel``
+        a ramp at that acceleration up to the strike speed (the arm starts the stroke at rest: at constant speed
+        the contact time of a rolling puck comes out short and the stroke aims behind it)."""
+        vs = self.strike_speed
+        a = self.strike_accel
+        if a <= 0.0 or v0 >= vs:
+            return dist / vs
+        v0 = max(v0, 0.0)
+        t_ramp = (vs - v0) / a
+        d_ramp = v0 * t_ramp + 0.5 * a * t_ramp**2
+        if dist <= d_ramp:
+            return (-v0 + math.sqrt(v0 * v0 + 2.0 * a * dist)) / a
+        return t_ramp + (dist - d_ramp) / vs
+
     def _aim(self, p: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """The direction to strike along for the shot from ``p``: the shot line itself, or with
         ``velocity_compensation`` the contact normal that cancels the puck's own motion across the line. A contact
@@ -603,12 +676,23 @@ class HitSkill(Skill):
         candidates = [Shot(np.zeros(2), "direct", a) for a in aims]
         if self.bank:
             candidates += [Shot(np.zeros(2), "bank+"), Shot(np.zeros(2), "bank-")]
+        dirs = np.array([self._direction(p, shot) for shot in candidates])
+        pres = p - dirs * (R_CONTACT + self.backoff)
+        delays = np.linalg.norm(pres - ee, axis=1) / self.approach_speed + self.backoff / self.strike_speed + 0.1
+        factors = np.asarray(self._speed_factors)
+        n_direct = len(aims)
+        # direct shots meet no rim: all of them at every speed in one batch; banks one by one
+        k = len(factors)
+        batch = direct_shot_clearances(p, np.repeat(dirs[:n_direct], k, axis=0),
+                                       np.tile(self.shot_speed * factors, n_direct), tracker,
+                                       np.repeat(delays[:n_direct], k))
+        clears = list(batch.reshape(n_direct, k).min(axis=1))
+        for i in range(n_direct, len(candidates)):
+            clears.append(min(shot_clearance(p, dirs[i], self.shot_speed * f, tracker, float(delays[i]))
+                              for f in self._speed_factors))
         best, best_score, current = None, -math.inf, None
-        for shot in candidates:
-            d = self._direction(p, shot)
-            pre = p - d * (R_CONTACT + self.backoff)
-            delay = float(np.linalg.norm(pre - ee)) / self.approach_speed + self.backoff / self.strike_speed + 0.1
-            clear = min(shot_clearance(p, d, self.shot_speed * f, tracker, delay) for f in self._speed_factors)
+        for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
+            clear = float(clear)
             score = min(clear, 0.05) - (0.15 * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
             if abs(shot.aim_y) > self.aim_offset:
                 score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
@@ -683,6 +767,7 @@ class HitSkill(Skill):
             # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives, if the
             # shot is clear (a blocked shot is worse than letting the puck run into the waiting mallet)
             closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
+            closing = closing and lateral < self.closing_tolerance
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
             if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
@@ -700,7 +785,7 @@ class HitSkill(Skill):
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(ctx, pre, d))
         if self.phase == "strike":
             dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
-            t_c = max(0.0, dist / self.strike_speed)
+            t_c = self._contact_time(max(0.0, dist), float(ctx.ee_velocity @ unit(pos - ee)))
             p = ctx.puck.predict(min(t_c, 0.5)).position
             d = self._aim(p, vel)
             # follow the line through the puck along d; pass through it by 5 cm

@@ -313,3 +313,21 @@ def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl):
     # heading for the goal mouth: the straight line ahead crosses the goal line inside it
     t = (0.974 - pos[0]) / vel[0]
     assert abs(pos[1] + vel[1] * t) < 0.125
+
+
+def test_direct_shot_clearances_equal_the_one_by_one_clearance():
+    from policies.scripted import OpponentTracker, direct_shot_clearances, shot_clearance
+
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        tr = OpponentTracker()
+        phase = rng.uniform(0.0, 6.0)
+        for i in range(40):
+            t = i * 0.02
+            tr.update(t, np.array([2.37 - 0.05 * np.sin(6 * t + phase), 0.16 * np.cos(3 * t + phase)]))
+        p = rng.uniform([0.7, -0.42], [1.4, 0.42])
+        aims = rng.uniform(-0.095, 0.095, 5)
+        dirs = np.array([(GOAL + [0.0, a] - p) / np.linalg.norm(GOAL + [0.0, a] - p) for a in aims])
+        speeds, delays = rng.uniform(0.3, 1.5, 5), rng.uniform(0.1, 0.8, 5)
+        expected = [shot_clearance(p, d, s, tr, dl) for d, s, dl in zip(dirs, speeds, delays, strict=True)]
+        assert np.abs(direct_shot_clearances(p, dirs, speeds, tr, delays) - expected).max() < 1e-12
