@@ -127,7 +127,10 @@ class OpponentTracker:
 
     OMEGAS = np.linspace(1.0, 6.0, 21)
 
-    def __init__(self, window: int = 40, fit_tolerance: float = 0.005, fit_x: bool = True) -> None:
+    def __init__(self, window: int = 40, fit_tolerance: float = 0.005, fit_x: bool = True,
+                 min_samples: int = 20) -> None:
+        #: samples needed before a fit is tried (at 50 Hz: 0.4 s)
+        self.min_samples = min_samples
         #: fit x the same way (an opponent that also moves along the table); else x is the recent mean
         self.fit_x = fit_x
         self.window = window
@@ -193,7 +196,7 @@ class OpponentTracker:
         """For y and x: (w, rms, coef) of the best fit c + a cos(w t) + b sin(w t) over the grid OMEGAS (all
         frequencies and both coordinates in one batched least-squares solve)."""
         none: tuple = (None, np.inf, None)
-        if len(self.t) < 20:
+        if len(self.t) < self.min_samples:
             return none, none
         t = np.asarray(self.t) - self.t[-1]
         values = np.asarray(self.xy)  # (n, 2)
@@ -550,8 +553,10 @@ class HitSkill(Skill):
                  fault_deadline: float = 12.5, strike_headroom: float = 0.0,
                  velocity_compensation: bool = False, speed_spread: float = 0.0,
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
-                 strike_accel: float = 0.0, closing_tolerance: float = 1.0) -> None:
+                 strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12) -> None:
         super().__init__()
+        #: [m] gap between mallet and a puck coming at it below which the strike starts without full alignment
+        self.closing_distance = closing_distance
         #: [m] a puck closing in on the mallet triggers the strike only within this distance of the line
         self.closing_tolerance = closing_tolerance
         #: [m/s^2] > 0: the contact-time model ramps the stroke up at this acceleration (see _contact_time)
@@ -766,7 +771,8 @@ class HitSkill(Skill):
             slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
             # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives, if the
             # shot is clear (a blocked shot is worse than letting the puck run into the waiting mallet)
-            closing = float(np.linalg.norm(pos - ee)) < R_CONTACT + 0.12 and float(vel @ (ee - pos)) > 0.0
+            closing = (float(np.linalg.norm(pos - ee)) < R_CONTACT + self.closing_distance
+                       and float(vel @ (ee - pos)) > 0.0)
             closing = closing and lateral < self.closing_tolerance
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
