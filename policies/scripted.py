@@ -553,8 +553,11 @@ class HitSkill(Skill):
                  fault_deadline: float = 12.5, strike_headroom: float = 0.0,
                  velocity_compensation: bool = False, speed_spread: float = 0.0,
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
-                 strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12) -> None:
+                 strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12,
+                 aim_penalty: float = 0.15) -> None:
         super().__init__()
+        #: score cost (m of clearance per m of aim offset) of aiming off the goal centre
+        self.aim_penalty = aim_penalty
         #: [m] gap between mallet and a puck coming at it below which the strike starts without full alignment
         self.closing_distance = closing_distance
         #: [m] a puck closing in on the mallet triggers the strike only within this distance of the line
@@ -698,7 +701,7 @@ class HitSkill(Skill):
         best, best_score, current = None, -math.inf, None
         for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
             clear = float(clear)
-            score = min(clear, 0.05) - (0.15 * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
+            score = min(clear, 0.05) - (self.aim_penalty * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
             if abs(shot.aim_y) > self.aim_offset:
                 score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
             score -= 0.02 * (1.0 - float(unit(p - ee) @ d))
