@@ -36,8 +36,13 @@ REACH = (0.62, 1.27, 0.44)
 GOAL = np.array([X_OPP_RIM + PUCK.radius, 0.0])
 
 
+def norm(v: np.ndarray) -> float:
+    """Euclidean length of a short vector (math.hypot: a tenth of np.linalg.norm's overhead at this size)."""
+    return math.hypot(*v)
+
+
 def unit(v: np.ndarray) -> np.ndarray:
-    n = float(np.linalg.norm(v))
+    n = norm(v)
     return v / n if n > 1e-9 else np.array([1.0, 0.0])
 
 
@@ -56,7 +61,7 @@ def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, 
     v = gain * (target - ctx.ee[:2])
     if v_ff is not None:
         v = v + v_ff
-    speed = float(np.linalg.norm(v))
+    speed = norm(v)
     if speed > v_max:
         v *= v_max / speed
     return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain)
@@ -255,7 +260,7 @@ def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: Oppon
         return -1.0
     # a shot that dies before the goal line (long banks) is no shot either
     end = time_to_line(puck, d * speed, X_OPP_RIM - 0.05, horizon=3.0)
-    if end is None or float(np.linalg.norm(end.velocity)) < min_speed:
+    if end is None or norm(end.velocity) < min_speed:
         return -1.0
     start = time_to_line(puck, d * speed, line - 0.15, horizon=2.5)
     t0 = pred.t if start is None else start.t
@@ -311,7 +316,7 @@ def plan_shot(puck: np.ndarray, ee: np.ndarray, opponent: np.ndarray | None, ban
         pre = puck - d * (R_CONTACT + 0.08)
         cost = 0.0 if shot.kind == "direct" else bank_cost
         if not in_reach(pre, tol=0.02):
-            cost += 2.0 + float(np.linalg.norm(pre - clamp_reach(pre))) * 10
+            cost += 2.0 + norm(pre - clamp_reach(pre)) * 10
         # coming from the wrong side costs a detour around the puck
         approach = unit(puck - ee[:2])
         cost += 0.3 * (1.0 - float(approach @ d))
@@ -409,7 +414,7 @@ class HomeSkill(Skill):
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
-        if float(np.linalg.norm(ctx.ee[:2] - self.target)) < self.tolerance and np.linalg.norm(ctx.ee_velocity) < 0.1:
+        if norm(ctx.ee[:2] - self.target) < self.tolerance and norm(ctx.ee_velocity) < 0.1:
             self._done = True
         pull = {}
         if self.posture_rate > 0.0:
@@ -421,17 +426,17 @@ class HomeSkill(Skill):
         too close) instead of sweeping it along, e.g. a puck just prepared and still rolling."""
         pos, vel = ctx.puck.state()
         ee = ctx.ee[:2]
-        if float(np.linalg.norm(vel)) > 1.0:
+        if norm(vel) > 1.0:
             return self.target
         path = self.target - ee
-        length = float(np.linalg.norm(path))
+        length = norm(path)
         if length < 1e-6:
             return self.target
         along = float(np.clip((pos - ee) @ path / (length * length), 0.0, 1.0))
-        if float(np.linalg.norm(ee + along * path - pos)) > R_CONTACT + 0.05:
+        if norm(ee + along * path - pos) > R_CONTACT + 0.05:
             return self.target
         away = ee - pos
-        if float(np.linalg.norm(away)) < R_CONTACT + 0.04:
+        if norm(away) < R_CONTACT + 0.04:
             return ee + unit(away) * 0.05
         return ee
 
@@ -466,10 +471,10 @@ class DefendSkill(Skill):
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
         pos, vel = ctx.puck.state()
-        gap = float(np.linalg.norm(pos - ctx.ee[:2])) - R_CONTACT
+        gap = norm(pos - ctx.ee[:2]) - R_CONTACT
         if gap < 0.01:
             self.contact = True
-        speed = float(np.linalg.norm(vel))
+        speed = norm(vel)
         if (self.contact and (speed < self.done_speed or vel[0] > self.leave_speed)) or self.elapsed > self.max_time:
             self._done = True
         if self.contact or vel[0] > -0.05:
@@ -516,7 +521,7 @@ class CounterAttackSkill(Skill):
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
         pos, vel = ctx.puck.state()
-        if self.contact_step is None and float(np.linalg.norm(pos - ctx.ee[:2])) - R_CONTACT < 0.01:
+        if self.contact_step is None and norm(pos - ctx.ee[:2]) - R_CONTACT < 0.01:
             self.contact_step = self.steps
         if self.contact_step is not None:
             if self.steps - self.contact_step > 10 or vel[0] > 0.3:
@@ -530,7 +535,7 @@ class CounterAttackSkill(Skill):
         p = pred.position
         d = plan_shot(p, ctx.ee, ctx.opponent_ee, self.bank).direction
         # outgoing v' = v - (1 + e)((v - v_m).n) n: for v' along d the normal bisects -v and d
-        n = unit(d * (0.6 * float(np.linalg.norm(pred.velocity)) + self.strike_speed) - pred.velocity)
+        n = unit(d * (0.6 * norm(pred.velocity) + self.strike_speed) - pred.velocity)
         contact = p - n * R_CONTACT
         if pred.t < self.strike_time:
             v_ff = n * self.strike_speed
@@ -737,7 +742,7 @@ class HitSkill(Skill):
         if self.elapsed > self.max_time:
             self._done = True
         if self.phase == "approach":
-            lead = min(1.0, float(np.linalg.norm(ee - pos)) / self.approach_speed + 0.1)
+            lead = min(1.0, norm(ee - pos) / self.approach_speed + 0.1)
             p = ctx.puck.predict(lead).position
             d = self._aim(p, vel)
             pre = self._pre_hit(p, d)
@@ -757,7 +762,7 @@ class HitSkill(Skill):
                     d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance
-                if self.urgent_time > 0.0 and not clear_ok and float(np.linalg.norm(vel)) > 0.05:
+                if self.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05:
                     # a rolling puck about to leave the strike zone is struck now: waiting would lose it to the
                     # prepare skill (or to the other half), and a blocked shot costs no more than a lost puck
                     ahead = ctx.puck.predict(self.urgent_time).position
@@ -765,16 +770,16 @@ class HitSkill(Skill):
                                     and abs(ahead[1]) <= REACH[2] - 0.04)
             # do not run through the puck on the way: pass it on the side of the pre-hit point
             rel = ee - p
-            if float(rel @ d) > -R_CONTACT * 0.5 and float(np.linalg.norm(rel)) < R_CONTACT + 0.08:
+            if float(rel @ d) > -R_CONTACT * 0.5 and norm(rel) < R_CONTACT + 0.08:
                 side = np.array([-d[1], d[0]])
                 side *= 1.0 if float(rel @ side) >= 0 else -1.0
                 pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
-            slow = float(np.linalg.norm(ctx.ee_velocity)) < 0.5
+            slow = norm(ctx.ee_velocity) < 0.5
             # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives, if the
             # shot is clear (a blocked shot is worse than letting the puck run into the waiting mallet)
-            closing = (float(np.linalg.norm(pos - ee)) < R_CONTACT + self.closing_distance
+            closing = (norm(pos - ee) < R_CONTACT + self.closing_distance
                        and float(vel @ (ee - pos)) > 0.0)
             closing = closing and lateral < self.closing_tolerance
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
@@ -793,7 +798,7 @@ class HitSkill(Skill):
                     self.strike_speed = float(np.clip(cap, self.min_hit_speed, self.hit_speed))
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(ctx, pre, d))
         if self.phase == "strike":
-            dist = float(np.linalg.norm(pos - ee)) - R_CONTACT
+            dist = norm(pos - ee) - R_CONTACT
             t_c = self._contact_time(max(0.0, dist), float(ctx.ee_velocity @ unit(pos - ee)))
             p = ctx.puck.predict(min(t_c, 0.5)).position
             d = self._aim(p, vel)
@@ -944,9 +949,9 @@ class PrepareSkill(Skill):
             self._done = True
         if self.phase == "approach":
             pre = pos - d * (R_CONTACT + self.backoff)
-            if float(np.linalg.norm(vel)) > 0.3:
+            if norm(vel) > 0.3:
                 self._done = True  # something else moved it
-            err = float(np.linalg.norm(clamp_reach(pre) - ee))
+            err = norm(clamp_reach(pre) - ee)
             if err < 0.015 or (self.phase_steps > 100 and err < 0.05):
                 self.phase, self.phase_steps = "push", 0
             return move(ctx, pre, gain=5.0, v_max=0.8)
@@ -959,6 +964,6 @@ class PrepareSkill(Skill):
             return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
         # retreat: back away, out of the rebound's path, and let the puck come to rest before handing over (a plan
         # for a puck still rolling would run into it)
-        if self.phase_steps > 150 or (self.phase_steps > 20 and float(np.linalg.norm(vel)) < self.rest_speed):
+        if self.phase_steps > 150 or (self.phase_steps > 20 and norm(vel) < self.rest_speed):
             self._done = True
         return move(ctx, self.retreat_to, gain=4.0, v_max=0.6)
