@@ -559,8 +559,10 @@ class HitSkill(Skill):
                  velocity_compensation: bool = False, speed_spread: float = 0.0,
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
                  strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12,
-                 aim_penalty: float = 0.15) -> None:
+                 aim_penalty: float = 0.15, short_runup_after: float | None = None) -> None:
         super().__init__()
+        #: [s] of approach after which an out-of-reach run-up is shortened (None: max_wait)
+        self.short_runup_after = short_runup_after
         #: score cost (m of clearance per m of aim offset) of aiming off the goal centre
         self.aim_penalty = aim_penalty
         #: [m] gap between mallet and a puck coming at it below which the strike starts without full alignment
@@ -721,10 +723,11 @@ class HitSkill(Skill):
         return best
 
     def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``max_wait`` s of
-        approach, less when that is out of reach (a puck near a side rim: the clamped point lies off the line and
-        the strike would never start; the shorter run-up makes a weaker shot, so only as a fallback)."""
-        if self.elapsed <= self.max_wait:
+        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``short_runup_after``
+        s of approach (default ``max_wait``), less when that is out of reach (a puck near a side rim: the clamped
+        point lies off the line and the strike would never start; the shorter run-up makes a weaker shot)."""
+        wait = self.max_wait if self.short_runup_after is None else self.short_runup_after
+        if self.elapsed <= wait:
             return p - d * (R_CONTACT + self.backoff)
         for backoff in np.linspace(self.backoff, 0.03, 8):
             pre = p - d * (R_CONTACT + backoff)
