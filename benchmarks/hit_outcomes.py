@@ -5,8 +5,10 @@
 
 Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
 reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
-(the puck came back into our half). Also prints the median puck speed 3 steps after our first contact. ``--hit``
-overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds.
+(the puck came back into our half). Also prints the median puck speed 3 steps after our first contact, and for
+the first strike of each episode (the hit skill's ``launch`` record) the share scored by what started it (aligned,
+a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by shot kind. ``--hit`` overrides
+the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any section.
 """
 
 from __future__ import annotations
@@ -29,8 +31,13 @@ from arena.agents import load_factory  # noqa: E402
 from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
 
 
+def _strike_group(launch: dict, puck_speed: float) -> list[str]:
+    trigger = "aligned" if launch["aligned"] else "closing" if launch["closing"] else "late"
+    return [trigger, "rolling" if puck_speed >= 0.15 else "slow", str(launch["kind"])]
+
+
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
-             params: dict | None = None) -> tuple[collections.Counter, list]:
+             params: dict | None = None) -> tuple[collections.Counter, list, dict]:
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", action_interface="joint", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
@@ -39,17 +46,23 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     agent = load_factory(factory)(env.env_info(), **overrides)
     outcomes: collections.Counter = collections.Counter()
     speeds = []
+    strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
+    hit_skill = getattr(agent, "skills", {}).get("hit")
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
-        hit_step, blocked, steps = None, False, 0
+        hit_step, blocked, steps, first_strike = None, False, 0, None
+        if hit_skill is not None:
+            hit_skill.launch = {}
         while True:
             action = agent.draw_action(obs.copy())
+            if first_strike is None and getattr(hit_skill, "launch", None):
+                first_strike = _strike_group(hit_skill.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
             obs = env.last_raw_observation
             steps += 1
-            if info["hit"]:
+            if info["hit"] and hit_step is None:
                 hit_step = steps
             if hit_step is not None and steps == hit_step + 3:
                 speeds.append(float(np.linalg.norm(env.world.puck_state()[1][:2])))
@@ -69,7 +82,10 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
         else:
             kind = "other"
         outcomes[kind] += 1
-    return outcomes, speeds
+        for group in first_strike or ():
+            strikes[group][0] += 1
+            strikes[group][1] += kind == "scored"
+    return outcomes, speeds, dict(strikes)
 
 
 def main() -> None:
@@ -89,15 +105,17 @@ def main() -> None:
     if not isinstance(hit, dict) or not isinstance(params, dict):
         raise SystemExit("--hit and --params must be JSON mappings")
     start = time.perf_counter()
-    outcomes, speeds = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
+    outcomes, speeds, strikes = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
     median = round(float(np.median(speeds)), 2) if speeds else None
     print(f"hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
           f"puck speed after our hit, median {median} m/s; {time.perf_counter() - start:.0f} s")
+    print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(strikes.items())))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
-                       "params": params, "outcomes": dict(outcomes), "puck_speed_median": median}, fh, indent=2)
+                       "params": params, "outcomes": dict(outcomes), "puck_speed_median": median,
+                       "first_strikes": strikes}, fh, indent=2)
 
 
 if __name__ == "__main__":

@@ -140,6 +140,8 @@ class OpponentTracker:
         self.fit_x = fit_x
         self.window = window
         self.fit_tolerance = fit_tolerance
+        #: least-squares operators by window sample times (kept across resets: they depend on the times only)
+        self._design_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -148,7 +150,6 @@ class OpponentTracker:
         self._fit: tuple | None = None
         self._fit_x_cache: tuple | None = None
         self._recent: tuple | None = None
-        self._design_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = getattr(self, "_design_cache", {})
 
     def update(self, t: float, xy: np.ndarray | None) -> None:
         if xy is None or not np.isfinite(xy).all():
@@ -792,7 +793,7 @@ class HitSkill(Skill):
             aligned = lateral < self.align_tolerance and slow and ready and clear_ok
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
                 self.phase, self.phase_steps = "strike", 0
-                #: why the last strike started (for diagnostics: benchmarks/hit_outcomes.py)
+                #: why the last strike started (benchmarks/hit_outcomes.py groups outcomes by it)
                 self.launch = {"clearance": clear, "aligned": aligned, "closing": closing, "late": late,
                                "elapsed": self.elapsed, "kind": self.shot.kind if self.shot else None}
                 self.strike_speed = self.hit_speed

@@ -36,7 +36,7 @@ params:
     home: {x_home: 0.68, speed: 0.8}
     defend: {line_x: 0.80, catch_time: 0.25, catch_ratio: 0.4, done_speed: 0.15}
     counter_attack: {line_x: 0.85, strike_speed: 1.0, bank: true}
-    # timing: direct shots only (banks lose half their speed at the rim and scored 5 of 27), timed against the
+    # timing: direct shots only (banks lose half their speed at the rim: 13 of 76 scored), timed against the
     # opponent tracker, clear of its mallet by 4 cm for puck speeds 1.1 m/s +- 3 %; velocity_compensation: strike
     # along the normal that sends a rolling puck along the shot line; urgent_time: a rolling puck about to leave
     # the strike zone within 0.6 s is struck without waiting; strike_x_max: the stroke may go on to x = 1.42 m
