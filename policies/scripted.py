@@ -560,8 +560,15 @@ class HitSkill(Skill):
                  velocity_compensation: bool = False, speed_spread: float = 0.0,
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
                  strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12,
-                 aim_penalty: float = 0.15, short_runup_after: float | None = None) -> None:
+                 aim_penalty: float = 0.15, short_runup_after: float | None = None,
+                 incoming_gain: float = 0.0, compensation_scale: float = 1.0) -> None:
         super().__init__()
+        #: share of the puck's motion across the shot line that velocity_compensation cancels
+        self.compensation_scale = compensation_scale
+        #: the puck speed after the strike is shot_speed - incoming_gain * (puck velocity along the shot): a puck
+        #: coming at the mallet leaves faster (about 0.64 per m/s, fitted on 323 first strikes), and a shot timed
+        #: at the plain shot_speed meets the opponent early
+        self.incoming_gain = incoming_gain
         #: [s] of approach after which an out-of-reach run-up is shortened (None: max_wait)
         self.short_runup_after = short_runup_after
         #: score cost (m of clearance per m of aim offset) of aiming off the goal centre
@@ -680,10 +687,16 @@ class HitSkill(Skill):
         d = self._direction(p)
         if not self.velocity_compensation:
             return d
-        across = vel - d * float(vel @ d)
-        return unit(d * self.shot_speed - across)
+        along = float(vel @ d)
+        across = vel - d * along
+        return unit(d * self._shot_speed(along) - self.compensation_scale * across)
 
-    def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker) -> tuple[Shot, float]:
+    def _shot_speed(self, along: float | np.ndarray) -> float | np.ndarray:
+        """The puck speed after the strike for a puck moving at ``along`` m/s along the shot (see incoming_gain)."""
+        return self.shot_speed - self.incoming_gain * np.minimum(along, 0.0) if self.incoming_gain else self.shot_speed
+
+    def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker,
+                    vel: np.ndarray) -> tuple[Shot, float]:
         """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
         (kept unless another one is clearly better), and the clearance of the one returned."""
         ee = ctx.ee[:2]
@@ -696,15 +709,16 @@ class HitSkill(Skill):
         pres = p - dirs * (R_CONTACT + self.backoff)
         delays = np.linalg.norm(pres - ee, axis=1) / self.approach_speed + self.backoff / self.strike_speed + 0.1
         factors = np.asarray(self._speed_factors)
+        speeds = np.broadcast_to(self._shot_speed(dirs @ vel), (len(dirs),))
         n_direct = len(aims)
         # direct shots meet no rim: all of them at every speed in one batch; banks one by one
         k = len(factors)
         batch = direct_shot_clearances(p, np.repeat(dirs[:n_direct], k, axis=0),
-                                       np.tile(self.shot_speed * factors, n_direct), tracker,
+                                       (speeds[:n_direct, None] * factors[None, :]).ravel(), tracker,
                                        np.repeat(delays[:n_direct], k))
         clears = list(batch.reshape(n_direct, k).min(axis=1))
         for i in range(n_direct, len(candidates)):
-            clears.append(min(shot_clearance(p, dirs[i], self.shot_speed * f, tracker, float(delays[i]))
+            clears.append(min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]))
                               for f in self._speed_factors))
         best, best_score, current = None, -math.inf, None
         for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
@@ -762,7 +776,7 @@ class HitSkill(Skill):
                 # into the referee's 15 s fault (against a still mallet in front of the goal a clear shot is rare)
                 clear_ok = self.elapsed > self.max_wait or ctx.side_timer > self.fault_deadline
                 if tracker.reliable:
-                    self.shot, clear = self._timed_shot(ctx, p, tracker)
+                    self.shot, clear = self._timed_shot(ctx, p, tracker, vel)
                     d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance

@@ -305,8 +305,30 @@ def test_hit_velocity_compensation_cancels_the_puck_motion_across_the_line(compe
         assert np.allclose(n, d) and angle > 8.0
 
 
-def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl):
-    skill = HitSkill(hit_speed=0.8, backoff=0.2, velocity_compensation=True, align_tolerance=0.006)
+def test_hit_compensation_scale_turns_the_strike_by_that_share():
+    p, vel = np.array([1.0, 0.0]), np.array([0.0, 0.2])
+    full, half = HitSkill(velocity_compensation=True), HitSkill(velocity_compensation=True, compensation_scale=0.5)
+    d = full._direction(p)
+
+    def turn(n: np.ndarray) -> float:
+        return float(np.arctan2(d[0] * n[1] - d[1] * n[0], float(d @ n)))
+
+    assert turn(half._aim(p, vel)) == pytest.approx(0.5 * turn(full._aim(p, vel)), rel=0.02)
+    assert np.allclose(HitSkill(velocity_compensation=True, compensation_scale=0.0)._aim(p, vel), d)
+
+
+def test_hit_shot_speed_grows_for_a_puck_coming_at_the_mallet():
+    skill = HitSkill(shot_speed=1.1, incoming_gain=0.45)
+    assert skill._shot_speed(-0.2) == pytest.approx(1.19)
+    assert skill._shot_speed(0.3) == pytest.approx(1.1)  # moving away: the strike still sets the speed
+    assert np.allclose(skill._shot_speed(np.array([-0.4, 0.0])), [1.28, 1.1])
+    assert HitSkill(shot_speed=1.1)._shot_speed(-0.2) == 1.1
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl, scale: float):
+    skill = HitSkill(hit_speed=0.8, backoff=0.2, velocity_compensation=True, align_tolerance=0.006,
+                     compensation_scale=scale)
     world, _ = _play(skill, ctrl, (-0.45, -0.05), puck_vel=(0.0, 0.12, 0.0), steps=200)
     pos, vel = world.puck_state()
     assert vel[0] > 0.5
