@@ -3,7 +3,8 @@
 A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interpolation order 3) built by
 :func:`build_agent` from a version file's ``params``::
 
-    filter:   {position_std, accel_std, latency_steps, gate_sigma, damping, restitution_normal, restitution_tangent}
+    filter:   {position_std, accel_std, latency_steps, gate_sigma, damping, restitution_normal, restitution_tangent,
+               estimate_damping}
     strategy: {see agent.strategy.DEFAULTS}
     skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}  (scripted kwargs)
     learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
@@ -24,7 +25,7 @@ import numpy as np
 import yaml
 
 from agent.atacom import AtacomController, load_atacom_config
-from agent.puck_filter import X_CENTER, PuckFilter, PuckModel
+from agent.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckModel
 from agent.strategy import Strategy, validate_strategy_params
 from arena.specs import CONTROL_DT
 from policies import scripted
@@ -38,7 +39,7 @@ SKILL_CLASSES: dict[str, type[Skill]] = {
 FILTER_KEYS: dict[str, tuple[type, float, float]] = {
     "position_std": (float, 1e-5, 0.05), "accel_std": (float, 0.0, 50.0), "latency_steps": (int, 0, 5),
     "gate_sigma": (float, 1.0, 100.0), "damping": (float, 0.0, 5.0), "restitution_normal": (float, 0.0, 1.0),
-    "restitution_tangent": (float, 0.0, 1.0),
+    "restitution_tangent": (float, 0.0, 1.0), "estimate_damping": (bool, 0, 1),
 }
 TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config", "only_tactic"}
 
@@ -87,7 +88,12 @@ def validate_params(params: dict[str, Any]) -> dict[str, Any]:
     for k, v in flt.items():
         if k not in FILTER_KEYS:
             raise ValueError(f"unknown parameter 'filter.{k}'; valid: {sorted(FILTER_KEYS)}")
-        out["filter"][k] = _check_number(f"filter.{k}", v, *FILTER_KEYS[k])
+        if FILTER_KEYS[k][0] is bool:
+            if not isinstance(v, bool):
+                raise ValueError(f"parameter 'filter.{k}' must be true or false, got {v!r}")
+            out["filter"][k] = v
+        else:
+            out["filter"][k] = _check_number(f"filter.{k}", v, *FILTER_KEYS[k])
     strat = params.get("strategy") or {}
     if not isinstance(strat, dict):
         raise ValueError("parameter 'strategy' must be a mapping")
@@ -167,7 +173,10 @@ class HierarchicalAgent:
         f = dict(params["filter"])
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))
+        estimate = bool(f.pop("estimate_damping", False))
         self.filter = PuckFilter(model=model, **f)
+        #: online estimate of the puck's damping (the model gap of the noisy profile), fed to the filter's model
+        self.damping = DampingEstimator(model.damping, f.get("position_std", 0.002)) if estimate else None
         self.strategy = Strategy(params["strategy"], model, params.get("only_tactic"))
         self.skills: dict[str, Skill] = {}
         for state, cls in SKILL_CLASSES.items():
@@ -184,6 +193,9 @@ class HierarchicalAgent:
 
     def reset(self) -> None:
         self.filter.reset()
+        if self.damping is not None:
+            self.damping.reset()
+            self.filter.set_damping(self.damping.nominal)
         self.strategy.reset()
         self.active: Skill = self.skills["home"]
         self._fresh = True
@@ -210,6 +222,7 @@ class HierarchicalAgent:
         if self._fresh:
             self.ctrl.reset(q_obs, dq_obs)
             self._fresh = False
+        jumps = self.filter.jumps
         self.filter.update(obs[0:2])
         pos, vel = self.filter.state()
         side = 0 if pos[0] < X_CENTER else 1
@@ -219,6 +232,11 @@ class HierarchicalAgent:
             self.side_timer += CONTROL_DT
         ctx = self._context(obs)
         self.opponent.update(ctx.time, ctx.opponent_ee)
+        if self.damping is not None:
+            c = self.damping.update(obs[0:2], (ctx.ee, ctx.opponent_ee), scripted.R_CONTACT,
+                                    contact=self.filter.jumps != jumps)
+            if c != self.filter.model.damping:
+                self.filter.set_damping(c)
         previous = self.strategy.state
         state = self.strategy.update(pos, vel, self.side_timer, self.active.done, self.active.stroke_active)
         if state != previous or self.steps == 0:

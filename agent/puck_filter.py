@@ -14,7 +14,7 @@ constant-velocity model cannot explain) so that the estimate follows within two 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -240,9 +240,7 @@ class PuckFilter:
         self.latency_steps = int(latency_steps)
         self.gate_sigma = gate_sigma
         self.R = np.eye(2) * position_std**2
-        d = math.exp(-self.model.damping * dt)
-        a = (1.0 - d) / self.model.damping
-        self.F = np.array([[1, 0, a, 0], [0, 1, 0, a], [0, 0, d, 0], [0, 0, 0, d]], dtype=float)
+        self.set_damping(self.model.damping)
         # white acceleration noise (discretised)
         q = accel_std**2
         g = np.array([0.5 * dt * dt, dt])
@@ -251,7 +249,6 @@ class PuckFilter:
         self.Q[np.ix_([0, 2], [0, 2])] = block
         self.Q[np.ix_([1, 3], [1, 3])] = block
         self.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-        self._a, self._d = float(a), float(d)
         self._q = tuple(float(v) for v in block.ravel())
         self._r = (float(self.R[0, 0]), float(self.R[1, 1]))
         self._gate2 = gate_sigma**2
@@ -261,6 +258,16 @@ class PuckFilter:
         self.initialised = False
         self.jumps = 0
         self._prev_meas: np.ndarray | None = None
+
+    def set_damping(self, damping: float) -> None:
+        """Use the velocity decay rate ``damping`` (1/s) from now on (e.g. a :class:`DampingEstimator`'s estimate)."""
+        if damping != self.model.damping:
+            self.model = replace(self.model, damping=float(damping))
+        dt = self.dt
+        d = math.exp(-self.model.damping * dt)
+        a = (1.0 - d) / self.model.damping
+        self.F = np.array([[1, 0, a, 0], [0, 1, 0, a], [0, 0, d, 0], [0, 0, 0, d]], dtype=float)
+        self._a, self._d = float(a), float(d)
 
     @property
     def P(self) -> np.ndarray:  # noqa: N802 - the Kalman filter's name for it
@@ -383,3 +390,100 @@ class PuckFilter:
         """When and where the puck reaches x = line_x (None if not within ``horizon``)."""
         pos, vel = self.state()
         return time_to_line(pos, vel, line_x, horizon, self.model)
+
+
+class DampingEstimator:
+    """Online estimate of the puck's velocity decay rate c (1/s) from its observed free flight.
+
+    The model gap of the ``noisy`` profile scales the puck's damping by U[0.6, 1.4] per episode, which moves a
+    1.1 m/s shot by up to 10 cm along its path by the time it reaches the opponent. Between contacts the puck
+    follows p(t) = p0 + v0 (1 - e^-ct) / c, linear in (p0, v0) for a given c: for every c on a grid the estimator
+    fits p0 and v0 to blocks of up to ``block`` observed positions per axis by least squares and adds up the
+    residual sums of squares over the blocks of the episode. The estimate minimises that sum over
+    (2 ``position_std``^2) plus a Gaussian prior around the nominal rate (``prior_std``): with little free flight
+    (a puck at rest) it stays at the nominal rate. A block ends at any contact (a rim, a mallet, or a measurement
+    the caller flags), and samples within ``contact_margin`` of a rim or a mallet are left out.
+    """
+
+    GRID = np.linspace(0.1, 1.2, 45)
+
+    def __init__(self, nominal: float = 0.5, position_std: float = 0.002, prior_std: float = 0.15,
+                 block: int = 50, min_block: int = 15, contact_margin: float = 0.02, dt: float = CONTROL_DT,
+                 y_rim: float = Y_RIM, x_rims: tuple[float, float] = (X_OWN_RIM, X_OPP_RIM)) -> None:
+        self.nominal = nominal
+        self.position_std = position_std
+        self.prior_std = prior_std
+        self.block = block
+        self.min_block = min_block
+        self.contact_margin = contact_margin
+        self.dt = dt
+        self.y_rim = y_rim
+        self.x_rims = x_rims
+        #: least-squares operators (designs (K, n, 2), pseudo-inverses (K, 2, n)) by block length
+        self._operators: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._prior = ((self.GRID - nominal) / prior_std) ** 2
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode's evidence (a new episode: the model gap is drawn per episode)."""
+        self._sse = np.zeros(len(self.GRID))
+        self._samples: list[tuple[float, float]] = []
+        self.blocks = 0
+        self.estimate = self.nominal
+
+    def _ops(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        ops = self._operators.get(n)
+        if ops is None:
+            t = np.arange(n) * self.dt
+            c = self.GRID[:, None]
+            phi = (1.0 - np.exp(-c * t[None, :])) / c
+            A = np.stack([np.ones_like(phi), phi], axis=2)  # (K, n, 2)
+            ops = (A, np.linalg.pinv(A))
+            self._operators[n] = ops
+        return ops
+
+    def _near_contact(self, z: np.ndarray, mallets: tuple[np.ndarray | None, ...], contact_distance: float) -> bool:
+        m = self.contact_margin
+        if abs(z[1]) > self.y_rim - m or z[0] < self.x_rims[0] + m or z[0] > self.x_rims[1] - m:
+            return True
+        return any(p is not None and math.hypot(z[0] - p[0], z[1] - p[1]) < contact_distance + m for p in mallets)
+
+    def _close_block(self) -> None:
+        n = len(self._samples)
+        if n >= self.min_block:
+            z = np.asarray(self._samples)  # (n, 2)
+            A, pinv = self._ops(n)
+            resid = z[None, :, :] - A @ (pinv @ z)  # (K, n, 2)
+            sse = (resid**2).sum(axis=(1, 2))
+            self._sse += sse - sse.min()  # only differences between rates matter
+            self.blocks += 1
+            self._update_estimate()
+        self._samples = []
+
+    def _update_estimate(self) -> None:
+        cost = self._sse / (2.0 * self.position_std**2) + 0.5 * self._prior
+        k = int(np.argmin(cost))
+        c = float(self.GRID[k])
+        if 0 < k < len(self.GRID) - 1:
+            # parabola through the three grid points around the minimum
+            y0, y1, y2 = cost[k - 1], cost[k], cost[k + 1]
+            den = y0 - 2.0 * y1 + y2
+            if den > 0.0:
+                c += 0.5 * (y0 - y2) / den * float(self.GRID[1] - self.GRID[0])
+        self.estimate = float(c)
+
+    def update(self, z: np.ndarray | None, mallets: tuple[np.ndarray | None, ...] = (),
+               contact_distance: float = 0.0, contact: bool = False) -> float:
+        """One observed position (robot frame; None or non-finite: skipped), the mallet centres it could touch and
+        their contact distance, and ``contact`` for a contact the caller knows of; returns the estimate."""
+        if z is None or not np.isfinite(z[:2]).all():
+            self._close_block()
+            return self.estimate
+        z = np.asarray(z, dtype=float)[:2]
+        if contact or self._near_contact(z, mallets, contact_distance):
+            self._close_block()
+            return self.estimate
+        self._samples.append((float(z[0]), float(z[1])))
+        if len(self._samples) >= self.block:
+            self._close_block()
+        return self.estimate

@@ -34,6 +34,8 @@ R_CONTACT = MALLET.radius + PUCK.radius
 #: EE box the skills plan in (x_min, x_max, |y| max)
 REACH = (0.62, 1.27, 0.44)
 GOAL = np.array([X_OPP_RIM + PUCK.radius, 0.0])
+#: the arena's nominal puck motion model (a filter's may carry a damping estimate)
+NOMINAL_PUCK = PuckModel()
 
 
 def norm(v: np.ndarray) -> float:
@@ -248,7 +250,7 @@ class OpponentTracker:
 
 
 def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: OpponentTracker, delay: float,
-                   min_speed: float = 0.15) -> float:
+                   min_speed: float = 0.15, model: PuckModel = NOMINAL_PUCK) -> float:
     """Distance (m) by which a puck shot from ``puck`` along ``d`` at ``speed`` m/s, ``delay`` s from now, passes
     the opponent's mallet (its predicted position), minus the contact distance (< 0: blocked). The passage is
     checked at several points from 0.15 m before the mallet's x to the goal line: a slow puck (about 0.5 m/s
@@ -256,26 +258,27 @@ def shot_clearance(puck: np.ndarray, d: np.ndarray, speed: float, tracker: Oppon
     not reach the mallet's x within 2.5 s or the goal line at ``min_speed`` (too slow)."""
     opp_now = tracker.predict(0.0)
     line = float(opp_now[0]) - R_CONTACT
-    pred = time_to_line(puck, d * speed, line, horizon=2.5)
+    pred = time_to_line(puck, d * speed, line, horizon=2.5, model=model)
     if pred is None:
         return -1.0
     # a shot that dies before the goal line (long banks) is no shot either
-    end = time_to_line(puck, d * speed, X_OPP_RIM - 0.05, horizon=3.0)
+    end = time_to_line(puck, d * speed, X_OPP_RIM - 0.05, horizon=3.0, model=model)
     if end is None or norm(end.velocity) < min_speed:
         return -1.0
-    start = time_to_line(puck, d * speed, line - 0.15, horizon=2.5)
+    start = time_to_line(puck, d * speed, line - 0.15, horizon=2.5, model=model)
     t0 = pred.t if start is None else start.t
     times = np.sort(np.linspace(t0, end.t, 6))
-    gaps = predict_positions(puck, d * speed, times) - tracker.predict_many(delay + times)
+    gaps = predict_positions(puck, d * speed, times, model=model) - tracker.predict_many(delay + times)
     return float(np.sqrt((gaps**2).sum(axis=1)).min()) - R_CONTACT
 
 
 def direct_shot_clearances(puck: np.ndarray, directions: np.ndarray, speeds: np.ndarray, tracker: OpponentTracker,
-                           delays: np.ndarray, min_speed: float = 0.15) -> np.ndarray:
+                           delays: np.ndarray, min_speed: float = 0.15, damping: float = NOMINAL_PUCK.damping
+                           ) -> np.ndarray:
     """:func:`shot_clearance` of K shots at once (directions (K, 2), speeds and delays (K,)) for paths that meet
     no rim before the goal line, i.e. direct shots at the goal mouth: closed-form flight times and positions, one
     batched opponent prediction. The timed hit evaluates 15 of them every approach step."""
-    c = PuckModel().damping
+    c = damping
     x, y = float(puck[0]), float(puck[1])
     vx, vy = directions[:, 0] * speeds, directions[:, 1] * speeds
     moving = vx > 1e-9
@@ -561,8 +564,19 @@ class HitSkill(Skill):
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
                  strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12,
                  aim_penalty: float = 0.15, short_runup_after: float | None = None,
-                 incoming_gain: float = 0.0, compensation_scale: float = 1.0) -> None:
+                 incoming_gain: float = 0.0, compensation_scale: float = 1.0, urgent_needs_fit: bool = False,
+                 closing_max_across: float = math.inf, contact_iterations: int = 0) -> None:
         super().__init__()
+        #: the strike's contact time is re-solved this many times against the puck's predicted position (a puck
+        #: coming at the mallet meets it sooner than its current distance says, and the stroke aimed at where it
+        #: would be later)
+        self.contact_iterations = contact_iterations
+        #: [m/s] a puck closing in triggers the strike only while it moves across the shot line slower than this
+        #: (the contact point of a puck crossing the line is hard to meet: those strikes scatter by 4-9 degrees)
+        self.closing_max_across = closing_max_across
+        #: the urgent strike (urgent_time) only once the opponent fit is reliable: an early blind strike at a
+        #: rolling puck mostly meets the mallet or misses
+        self.urgent_needs_fit = urgent_needs_fit
         #: share of the puck's motion across the shot line that velocity_compensation cancels
         self.compensation_scale = compensation_scale
         #: the puck speed after the strike is shot_speed - incoming_gain * (puck velocity along the shot): a puck
@@ -713,12 +727,13 @@ class HitSkill(Skill):
         n_direct = len(aims)
         # direct shots meet no rim: all of them at every speed in one batch; banks one by one
         k = len(factors)
+        model = getattr(ctx.puck, "model", NOMINAL_PUCK)  # the filter's, with its damping estimate
         batch = direct_shot_clearances(p, np.repeat(dirs[:n_direct], k, axis=0),
                                        (speeds[:n_direct, None] * factors[None, :]).ravel(), tracker,
-                                       np.repeat(delays[:n_direct], k))
+                                       np.repeat(delays[:n_direct], k), damping=model.damping)
         clears = list(batch.reshape(n_direct, k).min(axis=1))
         for i in range(n_direct, len(candidates)):
-            clears.append(min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]))
+            clears.append(min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]), model=model)
                               for f in self._speed_factors))
         best, best_score, current = None, -math.inf, None
         for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
@@ -780,7 +795,8 @@ class HitSkill(Skill):
                     d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance
-                if self.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05:
+                if (self.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05
+                        and (tracker.reliable or not self.urgent_needs_fit)):
                     # a rolling puck about to leave the strike zone is struck now: waiting would lose it to the
                     # prepare skill (or to the other half), and a blocked shot costs no more than a lost puck
                     ahead = ctx.puck.predict(self.urgent_time).position
@@ -800,6 +816,7 @@ class HitSkill(Skill):
             closing = (norm(pos - ee) < R_CONTACT + self.closing_distance
                        and float(vel @ (ee - pos)) > 0.0)
             closing = closing and lateral < self.closing_tolerance
+            closing = closing and abs(float(vel[0] * d[1] - vel[1] * d[0])) < self.closing_max_across
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
             if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
@@ -817,8 +834,12 @@ class HitSkill(Skill):
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(ctx, pre, d))
         if self.phase == "strike":
             dist = norm(pos - ee) - R_CONTACT
-            t_c = self._contact_time(max(0.0, dist), float(ctx.ee_velocity @ unit(pos - ee)))
+            v0 = float(ctx.ee_velocity @ unit(pos - ee))
+            t_c = self._contact_time(max(0.0, dist), v0)
             p = ctx.puck.predict(min(t_c, 0.5)).position
+            for _ in range(self.contact_iterations):
+                t_c = self._contact_time(max(0.0, norm(p - ee) - R_CONTACT), v0)
+                p = ctx.puck.predict(min(t_c, 0.5)).position
             d = self._aim(p, vel)
             # follow the line through the puck along d; pass through it by 5 cm
             through = p + d * 0.05

@@ -12,6 +12,7 @@ params:
     damping: 0.5             # 1/s puck speed decay
     restitution_normal: 0.76
     restitution_tangent: 0.84
+    estimate_damping: true   # fit the puck's decay rate online (the noisy profile scales it by U[0.6, 1.4])
   strategy:
     min_dwell_steps: 10
     fault_time: 11.0

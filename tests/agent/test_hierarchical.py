@@ -35,6 +35,7 @@ def env_info() -> dict:
     ({"strategy": {"typo": 1.0}}, "strategy.typo"),
     ({"filter": {"latency_steps": 1.5}}, "filter.latency_steps"),
     ({"filter": {"position_std": -1.0}}, "filter.position_std"),
+    ({"filter": {"estimate_damping": 1}}, "filter.estimate_damping"),
     ({"skills": {"hit": {"hit_speed": -1.0}}}, "skills.hit.hit_speed"),
     ({"skills": {"hit": {"bank": 1}}}, "skills.hit.bank"),
     ({"skills": {"hit": {"nope": 1.0}}}, "skills.hit.nope"),
@@ -116,3 +117,20 @@ def test_atacom_config_as_a_mapping_of_overrides(env_info):
     assert agent.ctrl.cfg.ee_x_upper == 1.4
     with pytest.raises(ValueError, match="atacom_config.*ee_x_upperr"):
         build_agent(env_info, atacom_config={"ee_x_upperr": 1.4})
+
+
+def test_damping_estimate_reaches_the_filter_and_resets(env_info):
+    # the noisy profile draws the puck's damping per episode: the agent's filter follows the estimate
+    world = AirHockeyWorld("iiwa14", 1, realism="noisy", seed=5)
+    world.reset(puck_position=(-0.45, 0.1), puck_velocity=(0.35, -0.2, 0.0))
+    agent = build_agent(world.env_info(1), filter={"estimate_damping": True})
+    m, dof = world.model, world.puck_dof[0]
+    truth = float(m.dof_damping[dof] / m.body_mass[m.dof_bodyid[dof]])
+    agent.reset()
+    for _ in range(60):
+        world.step([agent.draw_action(world.observe(1))])
+    assert agent.damping is not None and agent.damping.blocks >= 1
+    assert agent.filter.model.damping == agent.damping.estimate
+    assert abs(agent.filter.model.damping - truth) < abs(0.5 - truth) or abs(0.5 - truth) < 0.02
+    agent.reset()
+    assert agent.filter.model.damping == 0.5 and agent.damping.blocks == 0

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from agent.puck_filter import Y_RIM, PuckFilter, PuckModel, predict_state, rollout_many, time_to_line
+from agent.puck_filter import Y_RIM, DampingEstimator, PuckFilter, PuckModel, predict_state, rollout_many, time_to_line
 from arena.world import AirHockeyWorld
 
 
@@ -134,3 +134,69 @@ def test_predict_positions_equals_predict_state_at_every_time():
         ts = np.sort(rng.uniform(0.0, 4.0, rng.integers(1, 9)))
         expected = np.array([predict_state(p, v, t).position for t in ts])
         assert np.abs(predict_positions(p, v, ts) - expected).max() < 1e-12
+
+
+def _true_damping(world: AirHockeyWorld) -> float:
+    m = world.model
+    dof = world.puck_dof[0]
+    return float(m.dof_damping[dof] / m.body_mass[m.dof_bodyid[dof]])
+
+
+@pytest.mark.parametrize("realism", ["ideal", "noisy"])
+def test_damping_estimator_recovers_the_puck_decay_rate(realism: str) -> None:
+    # a puck sliding freely for 2 s, bouncing off the side rims: the estimate lands near the simulator's rate
+    # (the noisy profile scales it by U[0.6, 1.4] per episode)
+    errors, gaps = [], []
+    for seed in range(6):
+        world = AirHockeyWorld("iiwa14", 1, realism=realism, seed=seed)
+        rng = np.random.default_rng(seed)
+        world.reset(puck_position=(-0.5, rng.uniform(-0.2, 0.2)), puck_velocity=(0.3, rng.uniform(-0.4, 0.4), 0.0))
+        est = DampingEstimator(position_std=0.002)
+        for _ in range(100):
+            world.step([world.hold_command(1)])
+            est.update(world.observe(1)[0:2])
+        est.update(None)
+        truth = _true_damping(world)
+        errors.append(abs(est.estimate - truth))
+        gaps.append(abs(0.5 - truth))
+        assert est.blocks >= 2, (seed, est.blocks)
+    if realism == "ideal":
+        assert max(errors) < 0.01, errors
+    else:
+        assert float(np.mean(errors)) < 0.5 * float(np.mean(gaps)), (errors, gaps)
+
+
+def test_damping_estimator_keeps_the_nominal_rate_without_motion_and_splits_at_contacts() -> None:
+    est = DampingEstimator(nominal=0.5)
+    for _ in range(120):
+        est.update(np.array([1.0, 0.1]))  # at rest: every rate fits alike
+    assert est.estimate == pytest.approx(0.5, abs=1e-9) and est.blocks >= 2
+    # exact decaying motion at c = 0.8, with a flagged contact and a mallet in the middle of the path
+    est = DampingEstimator(nominal=0.5)
+    p0, v0, c = np.array([0.8, 0.0]), np.array([0.6, 0.1]), 0.8
+    for k in range(90):
+        t = k * 0.02
+        z = p0 + v0 * (1.0 - math.exp(-c * t)) / c
+        est.update(z, mallets=(np.array([10.0, 0.0]),), contact_distance=0.08, contact=k == 40)
+    est.update(None)  # a lost measurement ends the block too
+    assert est.blocks == 2
+    assert est.estimate == pytest.approx(0.8, abs=0.01)
+    # samples next to a mallet are left out (the block closes): no evidence from a single short block
+    near = DampingEstimator(nominal=0.5)
+    for k in range(30):
+        near.update(np.array([1.0 + 0.01 * k, 0.0]), mallets=(np.array([1.0 + 0.01 * k + 0.09, 0.0]),),
+                    contact_distance=0.08)
+    assert near.blocks == 0 and near.estimate == 0.5
+    est.reset()
+    assert est.estimate == 0.5 and est.blocks == 0
+
+
+def test_filter_set_damping_changes_its_motion_model() -> None:
+    f = PuckFilter()
+    f.set_damping(0.3)
+    assert f.model.damping == 0.3
+    for k in range(30):
+        f.update(np.array([1.0 + 0.01 * k, 0.0]))
+    pos, vel = f.state()
+    pred = f.predict(1.0)
+    assert pred.position[0] == pytest.approx(pos[0] + vel[0] * (1.0 - math.exp(-0.3)) / 0.3, rel=1e-9)
