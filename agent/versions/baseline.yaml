@@ -30,7 +30,7 @@ params:
     hit_x_min: 0.74
     hit_x_max: 1.35
     hit_y_max: 0.38
-    prepare_max_speed: 0.3
+    prepare_max_speed: 0.12   # a rolling puck stays with the hit skill until nearly stopped (hit +2.2 / +2.5 points)
     speed_hysteresis: 0.1
     zone_hysteresis: 0.03
   skills:
