@@ -7,8 +7,12 @@ Each episode is one of: scored; blocked (the opponent's mallet touched the puck 
 reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
 (the puck came back into our half). Also prints the median puck speed 3 steps after our first contact, and for
 the first strike of each episode (the hit skill's ``launch`` record) the share scored by what started it (aligned,
-a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by shot kind. ``--hit`` overrides
-the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any section.
+a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by shot kind. Last, for the direct
+shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck speed 3 steps after the contact fitted
+as a + b * (the puck's velocity along the shot line just before it), and the direction error (degrees, from the shot
+line at the aimed goal point) fitted as a + b * (its velocity across the line), with the residual spread.
+``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any
+section.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ import numpy as np  # noqa: E402
 import arena.tasks  # noqa: E402,F401  (registers the task ids)
 from arena.agents import load_factory  # noqa: E402
 from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
+from arena.specs import BASE_X  # noqa: E402
+from policies.scripted import GOAL  # noqa: E402
 
 
 def _strike_group(launch: dict, puck_speed: float) -> list[str]:
@@ -36,8 +42,40 @@ def _strike_group(launch: dict, puck_speed: float) -> list[str]:
     return [trigger, "rolling" if puck_speed >= 0.15 else "slow", str(launch["kind"])]
 
 
+def _contact_record(env: gym.Env, hit_skill: object, v_before: np.ndarray) -> dict | None:
+    """The hit skill's direct shot at the first contact: the shot line (robot frame) and the puck velocity before."""
+    shot = getattr(hit_skill, "shot", None)
+    if shot is None or shot.kind != "direct" or getattr(hit_skill, "phase", "") not in ("strike", "follow"):
+        return None
+    pos = env.world.puck_state()[0][:2] + np.array([BASE_X, 0.0])
+    d = GOAL + np.array([0.0, shot.aim_y]) - pos
+    return {"d": d / np.linalg.norm(d), "v_before": v_before}
+
+
+def strike_physics(records: list[dict]) -> str:
+    """The fits of the docstring over (contact record, velocity 3 steps after) pairs."""
+    rows = []
+    for rec in records:
+        d, vb, v = rec["d"], rec["v_before"], rec["v_after"]
+        speed = float(np.linalg.norm(v))
+        if speed < 0.8:
+            continue
+        err = np.degrees(np.arctan2(d[0] * v[1] - d[1] * v[0], float(d @ v)))
+        rows.append((float(vb @ d), float(d[0] * vb[1] - d[1] * vb[0]), speed, float(err)))
+    if len(rows) < 3:
+        return "strike physics: too few direct strikes"
+    a = np.asarray(rows)
+    out = []
+    for x, y, what, unit in ((a[:, 0], a[:, 2], "speed after", "m/s"), (a[:, 1], a[:, 3], "direction error", "deg")):
+        design = np.c_[np.ones(len(x)), x]
+        coef = np.linalg.lstsq(design, y, rcond=None)[0]
+        out.append(f"{what} = {coef[0]:.3f} {coef[1]:+.3f} * v_{'along' if unit == 'm/s' else 'across'} "
+                   f"(residual std {np.std(y - design @ coef):.3f} {unit})")
+    return f"strike physics ({len(a)} direct strikes): " + "; ".join(out)
+
+
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
-             params: dict | None = None) -> tuple[collections.Counter, list, dict]:
+             params: dict | None = None) -> tuple[collections.Counter, list, dict, list]:
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", action_interface="joint", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
@@ -48,24 +86,31 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     speeds = []
     strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
     hit_skill = getattr(agent, "skills", {}).get("hit")
+    contacts: list[dict] = []
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
-        hit_step, blocked, steps, first_strike = None, False, 0, None
+        hit_step, blocked, steps, first_strike, contact = None, False, 0, None, None
         if hit_skill is not None:
             hit_skill.launch = {}
         while True:
             action = agent.draw_action(obs.copy())
             if first_strike is None and getattr(hit_skill, "launch", None):
                 first_strike = _strike_group(hit_skill.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
+            v_before = env.world.puck_state()[1][:2].copy()
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
             obs = env.last_raw_observation
             steps += 1
             if info["hit"] and hit_step is None:
                 hit_step = steps
+                if getattr(agent, "active", None) is hit_skill:
+                    contact = _contact_record(env, hit_skill, v_before)
             if hit_step is not None and steps == hit_step + 3:
-                speeds.append(float(np.linalg.norm(env.world.puck_state()[1][:2])))
+                v_after = env.world.puck_state()[1][:2].copy()
+                speeds.append(float(np.linalg.norm(v_after)))
+                if contact is not None:
+                    contacts.append({**contact, "v_after": v_after})
             blocked |= hit_step is not None and env.world.puck_mallet_contact(2)
             if terminated or truncated:
                 break
@@ -85,7 +130,7 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
         for group in first_strike or ():
             strikes[group][0] += 1
             strikes[group][1] += kind == "scored"
-    return outcomes, speeds, dict(strikes)
+    return outcomes, speeds, dict(strikes), contacts
 
 
 def main() -> None:
@@ -105,12 +150,13 @@ def main() -> None:
     if not isinstance(hit, dict) or not isinstance(params, dict):
         raise SystemExit("--hit and --params must be JSON mappings")
     start = time.perf_counter()
-    outcomes, speeds, strikes = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
+    outcomes, speeds, strikes, contacts = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
     median = round(float(np.median(speeds)), 2) if speeds else None
     print(f"hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
           f"puck speed after our hit, median {median} m/s; {time.perf_counter() - start:.0f} s")
     print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(strikes.items())))
+    print(strike_physics(contacts))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
