@@ -4,7 +4,7 @@ A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interp
 :func:`build_agent` from a version file's ``params``::
 
     filter:   {position_std, accel_std, latency_steps, gate_sigma, damping, restitution_normal, restitution_tangent,
-               estimate_damping}
+               estimate_damping, estimate_latency}
     strategy: {see agent.strategy.DEFAULTS}
     skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}  (scripted kwargs)
     learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from agent.atacom import AtacomController, load_atacom_config
+from agent.latency import ObservationDelayEstimator
 from agent.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckModel
 from agent.strategy import Strategy, validate_strategy_params
 from arena.specs import CONTROL_DT
@@ -39,7 +40,7 @@ SKILL_CLASSES: dict[str, type[Skill]] = {
 FILTER_KEYS: dict[str, tuple[type, float, float]] = {
     "position_std": (float, 1e-5, 0.05), "accel_std": (float, 0.0, 50.0), "latency_steps": (int, 0, 5),
     "gate_sigma": (float, 1.0, 100.0), "damping": (float, 0.0, 5.0), "restitution_normal": (float, 0.0, 1.0),
-    "restitution_tangent": (float, 0.0, 1.0), "estimate_damping": (bool, 0, 1),
+    "restitution_tangent": (float, 0.0, 1.0), "estimate_damping": (bool, 0, 1), "estimate_latency": (bool, 0, 1),
 }
 TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config", "only_tactic"}
 
@@ -174,6 +175,8 @@ class HierarchicalAgent:
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))
         estimate = bool(f.pop("estimate_damping", False))
+        #: the observation delay measured from the agent's own joints (None: latency_steps as configured)
+        self.latency = ObservationDelayEstimator() if f.pop("estimate_latency", False) else None
         self.filter = PuckFilter(model=model, **f)
         #: online estimate of the puck's damping (the model gap of the noisy profile), fed to the filter's model
         self.damping = DampingEstimator(model.damping, f.get("position_std", 0.002)) if estimate else None
@@ -204,6 +207,8 @@ class HierarchicalAgent:
         self._side: int | None = None
         self.trace = []
         self.opponent.reset()
+        if self.latency is not None:
+            self.latency.reset()  # the filter keeps the delay found so far: the arena does not change
 
     def _context(self, obs: np.ndarray) -> SkillContext:
         q, dq = self.ctrl.command_state
@@ -222,6 +227,10 @@ class HierarchicalAgent:
         if self._fresh:
             self.ctrl.reset(q_obs, dq_obs)
             self._fresh = False
+        if self.latency is not None:
+            delay = self.latency.observe(q_obs)
+            if delay is not None:
+                self.filter.latency_steps = delay
         jumps = self.filter.jumps
         self.filter.update(obs[0:2])
         pos, vel = self.filter.state()
@@ -231,6 +240,8 @@ class HierarchicalAgent:
         else:
             self.side_timer += CONTROL_DT
         ctx = self._context(obs)
+        # the opponent's observed position is as old as the puck's
+        self.opponent.latency = self.filter.latency_steps * CONTROL_DT
         self.opponent.update(ctx.time, ctx.opponent_ee)
         if self.damping is not None:
             c = self.damping.update(obs[0:2], (ctx.ee, ctx.opponent_ee), scripted.R_CONTACT,
@@ -245,7 +256,10 @@ class HierarchicalAgent:
         self.trace.append(state)
         action = self.active.act(ctx)
         self.steps += 1
-        return self.ctrl.step(action, q_obs, dq_obs)
+        command = self.ctrl.step(action, q_obs, dq_obs)
+        if self.latency is not None:
+            self.latency.record_command(command[0])
+        return command
 
 
 def build_agent(env_info: dict, **params: Any) -> HierarchicalAgent:

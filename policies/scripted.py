@@ -142,6 +142,8 @@ class OpponentTracker:
         self.fit_x = fit_x
         self.window = window
         self.fit_tolerance = fit_tolerance
+        #: [s] age of the observations: predictions are made this much further ahead
+        self.latency = 0.0
         #: least-squares operators by window sample times (kept across resets: they depend on the times only)
         self._design_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()
@@ -232,8 +234,8 @@ class OpponentTracker:
         return self.predict_many(np.array([dt]))[0]
 
     def predict_many(self, dts: np.ndarray) -> np.ndarray:
-        """Opponent (x, y) at each of ``dts`` (s after the last sample), shape (k, 2)."""
-        dts = np.asarray(dts, dtype=float)
+        """Opponent (x, y) at each of ``dts`` (s after the last sample, plus ``latency``), shape (k, 2)."""
+        dts = np.asarray(dts, dtype=float) + self.latency
         x, y_last, vy = self._recent_motion()
         w, rms, coef = self._fit_y()
         out = np.empty((len(dts), 2))

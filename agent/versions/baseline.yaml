@@ -7,7 +7,8 @@ params:
   filter:
     position_std: 0.002      # m, measurement noise the filter assumes
     accel_std: 2.0           # m/s^2, white-acceleration process noise
-    latency_steps: 0         # observation delay compensated (noisy profile delays 1 step)
+    latency_steps: 0         # observation delay compensated (noisy profile delays 1 step) until it is measured:
+    estimate_latency: true   # the delay found by comparing the observed joints with the agent's own commands
     gate_sigma: 4.0          # innovation gate (velocity jump: hit, teleport)
     damping: 0.5             # 1/s puck speed decay
     restitution_normal: 0.76

@@ -36,6 +36,7 @@ def env_info() -> dict:
     ({"filter": {"latency_steps": 1.5}}, "filter.latency_steps"),
     ({"filter": {"position_std": -1.0}}, "filter.position_std"),
     ({"filter": {"estimate_damping": 1}}, "filter.estimate_damping"),
+    ({"filter": {"estimate_latency": "yes"}}, "filter.estimate_latency"),
     ({"skills": {"hit": {"hit_speed": -1.0}}}, "skills.hit.hit_speed"),
     ({"skills": {"hit": {"bank": 1}}}, "skills.hit.bank"),
     ({"skills": {"hit": {"nope": 1.0}}}, "skills.hit.nope"),
