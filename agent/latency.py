@@ -47,8 +47,10 @@ class ObservationDelayEstimator:
     def observe(self, q_observed: np.ndarray) -> int | None:
         """The observed joint positions of this step (before the command is computed); returns the estimate."""
         c = self._commands
+        q = np.asarray(q_observed, dtype=float)
+        if not np.isfinite(q).all():  # a broken observation is no evidence
+            return self.estimate
         if len(c) == c.maxlen and float(np.abs(c[-1] - c[-2]).max()) > self.min_motion:
-            q = np.asarray(q_observed, dtype=float)
             for lag in range(self.max_delay + 1):
                 self._sse[lag] += float(np.sum((q - c[-1 - lag]) ** 2))
             self.samples += 1

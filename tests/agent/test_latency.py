@@ -44,6 +44,9 @@ def test_reset_forgets_the_evidence_and_bad_arguments_are_refused() -> None:
         q = q + 0.01
         est.record_command(q)
     assert est.estimate is not None
+    samples = est.samples
+    est.observe(np.full(7, np.nan))  # skipped
+    assert est.samples == samples and est.estimate is not None
     est.reset()
     assert est.estimate is None and est.samples == 0
     with pytest.raises(ValueError):
