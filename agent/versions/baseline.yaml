@@ -42,14 +42,14 @@ params:
     # opponent tracker, clear of its mallet by 4 cm for puck speeds 1.1 m/s +- 3 %; velocity_compensation: strike
     # along the normal that sends a rolling puck along the shot line; urgent_time: a rolling puck about to leave
     # the strike zone within 0.6 s is struck without waiting; strike_x_max: the stroke may go on to x = 1.42 m
-    # (ATACOM's EE x bound is 1.45 m below); a puck coming at the mallet triggers the strike from 0.2 m if within
+    # (ATACOM's EE x bound is 1.45 m below); a puck coming at the mallet triggers the strike from 0.25 m if within
     # 2 cm of the line; incoming_gain: a puck coming at the mallet leaves faster (shot_speed - 0.45 * its velocity
     # along the shot), so its shot is timed at that speed; compensation_scale: cancel half the puck's motion across
     # the line (full cancelling over-turned rolling pucks: 600 episodes, seed 3000: 0.620 -> 0.710 with both)
     hit: {hit_speed: 0.8, approach_speed: 1.0, backoff: 0.20, align_tolerance: 0.006, bank: false, late_factor: 1.5,
           lateral_gain: 10.0, timing: true, shot_speed: 1.1, aim_offset: 0.05, clearance: 0.04, max_wait: 4.0,
           max_time: 6.0, velocity_compensation: true, speed_spread: 0.03, strike_x_max: 1.42, urgent_time: 0.6,
-          closing_distance: 0.2, closing_tolerance: 0.02, incoming_gain: 0.45, compensation_scale: 0.5}
+          closing_distance: 0.25, closing_tolerance: 0.02, incoming_gain: 0.45, compensation_scale: 0.5}
     prepare: {push_ratio: 1.3, settle_speed: 0.15, max_vx: 0.07, zone_margin: 0.04}
   learned: {}
   atacom_config: {ee_x_upper: 1.45}   # the stroke at a puck near the centre line is not braked from x = 1.1 m on
