@@ -174,12 +174,12 @@ class HierarchicalAgent:
         f = dict(params["filter"])
         model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
                           restitution_tangent=f.pop("restitution_tangent", 0.84))
-        estimate = bool(f.pop("estimate_damping", False))
+        estimate_damping = bool(f.pop("estimate_damping", False))
         #: the observation delay measured from the agent's own joints (None: latency_steps as configured)
         self.latency = ObservationDelayEstimator() if f.pop("estimate_latency", False) else None
         self.filter = PuckFilter(model=model, **f)
         #: online estimate of the puck's damping (the model gap of the noisy profile), fed to the filter's model
-        self.damping = DampingEstimator(model.damping, f.get("position_std", 0.002)) if estimate else None
+        self.damping = DampingEstimator(model.damping, f.get("position_std", 0.002)) if estimate_damping else None
         self.strategy = Strategy(params["strategy"], model, params.get("only_tactic"))
         self.skills: dict[str, Skill] = {}
         for state, cls in SKILL_CLASSES.items():

@@ -566,19 +566,8 @@ class HitSkill(Skill):
                  strike_x_max: float = REACH[1] - 0.01, urgent_time: float = 0.0,
                  strike_accel: float = 0.0, closing_tolerance: float = 1.0, closing_distance: float = 0.12,
                  aim_penalty: float = 0.15, short_runup_after: float | None = None,
-                 incoming_gain: float = 0.0, compensation_scale: float = 1.0, urgent_needs_fit: bool = False,
-                 closing_max_across: float = math.inf, contact_iterations: int = 0) -> None:
+                 incoming_gain: float = 0.0, compensation_scale: float = 1.0) -> None:
         super().__init__()
-        #: the strike's contact time is re-solved this many times against the puck's predicted position (a puck
-        #: coming at the mallet meets it sooner than its current distance says, and the stroke aimed at where it
-        #: would be later)
-        self.contact_iterations = contact_iterations
-        #: [m/s] a puck closing in triggers the strike only while it moves across the shot line slower than this
-        #: (the contact point of a puck crossing the line is hard to meet: those strikes scatter by 4-9 degrees)
-        self.closing_max_across = closing_max_across
-        #: the urgent strike (urgent_time) only once the opponent fit is reliable: an early blind strike at a
-        #: rolling puck mostly meets the mallet or misses
-        self.urgent_needs_fit = urgent_needs_fit
         #: share of the puck's motion across the shot line that velocity_compensation cancels
         self.compensation_scale = compensation_scale
         #: the puck speed after the strike is shot_speed - incoming_gain * (puck velocity along the shot): a puck
@@ -709,7 +698,7 @@ class HitSkill(Skill):
 
     def _shot_speed(self, along: float | np.ndarray) -> float | np.ndarray:
         """The puck speed after the strike for a puck moving at ``along`` m/s along the shot (see incoming_gain)."""
-        return self.shot_speed - self.incoming_gain * np.minimum(along, 0.0) if self.incoming_gain else self.shot_speed
+        return self.shot_speed - self.incoming_gain * np.minimum(along, 0.0)
 
     def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker,
                     vel: np.ndarray) -> tuple[Shot, float]:
@@ -725,7 +714,7 @@ class HitSkill(Skill):
         pres = p - dirs * (R_CONTACT + self.backoff)
         delays = np.linalg.norm(pres - ee, axis=1) / self.approach_speed + self.backoff / self.strike_speed + 0.1
         factors = np.asarray(self._speed_factors)
-        speeds = np.broadcast_to(self._shot_speed(dirs @ vel), (len(dirs),))
+        speeds = self._shot_speed(dirs @ vel)
         n_direct = len(aims)
         # direct shots meet no rim: all of them at every speed in one batch; banks one by one
         k = len(factors)
@@ -797,8 +786,7 @@ class HitSkill(Skill):
                     d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.clearance
-                if (self.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05
-                        and (tracker.reliable or not self.urgent_needs_fit)):
+                if self.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05:
                     # a rolling puck about to leave the strike zone is struck now: waiting would lose it to the
                     # prepare skill (or to the other half), and a blocked shot costs no more than a lost puck
                     ahead = ctx.puck.predict(self.urgent_time).position
@@ -818,7 +806,6 @@ class HitSkill(Skill):
             closing = (norm(pos - ee) < R_CONTACT + self.closing_distance
                        and float(vel @ (ee - pos)) > 0.0)
             closing = closing and lateral < self.closing_tolerance
-            closing = closing and abs(float(vel[0] * d[1] - vel[1] * d[0])) < self.closing_max_across
             late = self.phase_steps > self.approach_patience and lateral < self.late_factor * self.align_tolerance
             ready = True
             if self.posture_gain > 0.0 and self.phase_steps <= self.approach_patience:
@@ -836,12 +823,8 @@ class HitSkill(Skill):
             return move(ctx, pre, gain=5.0, v_max=self.approach_speed, **self._posture(ctx, pre, d))
         if self.phase == "strike":
             dist = norm(pos - ee) - R_CONTACT
-            v0 = float(ctx.ee_velocity @ unit(pos - ee))
-            t_c = self._contact_time(max(0.0, dist), v0)
+            t_c = self._contact_time(max(0.0, dist), float(ctx.ee_velocity @ unit(pos - ee)))
             p = ctx.puck.predict(min(t_c, 0.5)).position
-            for _ in range(self.contact_iterations):
-                t_c = self._contact_time(max(0.0, norm(p - ee) - R_CONTACT), v0)
-                p = ctx.puck.predict(min(t_c, 0.5)).position
             d = self._aim(p, vel)
             # follow the line through the puck along d; pass through it by 5 cm
             through = p + d * 0.05
