@@ -179,7 +179,8 @@ class HierarchicalAgent:
         self.latency = ObservationDelayEstimator() if f.pop("estimate_latency", False) else None
         self.filter = PuckFilter(model=model, **f)
         #: online estimate of the puck's damping (the model gap of the noisy profile), fed to the filter's model
-        self.damping = DampingEstimator(model.damping, f.get("position_std", 0.002)) if estimate_damping else None
+        self.damping = (DampingEstimator(model.damping, float(np.sqrt(self.filter.R[0, 0])))
+                        if estimate_damping else None)
         self.strategy = Strategy(params["strategy"], model, params.get("only_tactic"))
         self.skills: dict[str, Skill] = {}
         for state, cls in SKILL_CLASSES.items():
