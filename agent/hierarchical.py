@@ -24,11 +24,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agent.atacom import AtacomController, load_atacom_config
-from agent.latency import ObservationDelayEstimator
-from agent.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckModel
 from agent.strategy import Strategy, validate_strategy_params
 from arena.specs import CONTROL_DT
+from control.atacom import AtacomController, load_atacom_config
+from control.latency import ObservationDelayEstimator
+from control.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckModel
 from policies import scripted
 from policies.skill import LearnedSkill, Skill, SkillContext
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from transitions import Machine
 
-from agent.puck_filter import X_CENTER, PuckModel, predict_state, time_to_line
+from control.puck_filter import X_CENTER, PuckModel, predict_state, time_to_line
 
 STATES = ["home", "defend", "counter_attack", "hit", "prepare"]
 

@@ -55,7 +55,7 @@ def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], lis
     factory_ref, kwargs, task, robot, realism, seed, states, offset = job
     import gymnasium as gym
 
-    env = gym.make(TASK_NAMES[task], robot=robot, action_interface="joint", observation="challenge",
+    env = gym.make(TASK_NAMES[task], robot=robot, observation="challenge",
                    realism=realism).unwrapped
     agent = load_factory(factory_ref)(env.env_info(), **kwargs)
     account = PenaltyAccount()

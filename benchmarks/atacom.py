@@ -19,9 +19,9 @@ import numpy as np
 # benchmarks/ holds arena.py, named like the package: put the project root, not benchmarks/, first on the path.
 sys.path[0] = str(Path(__file__).resolve().parents[1])
 
-from agent.atacom import AtacomController, load_atacom_config  # noqa: E402
 from arena.penalties import PenaltyAccount  # noqa: E402
 from arena.world import AirHockeyWorld  # noqa: E402
+from control.atacom import AtacomController, load_atacom_config  # noqa: E402
 
 
 def run(robot: str, episodes: int, steps: int, config: str | None, seed: int) -> dict:

@@ -76,7 +76,7 @@ def strike_physics(records: list[dict]) -> str:
 
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
              params: dict | None = None) -> tuple[collections.Counter, list, dict, list]:
-    env = gym.make(TASK_NAMES["hit"], robot="iiwa14", action_interface="joint", observation="challenge",
+    env = gym.make(TASK_NAMES["hit"], robot="iiwa14", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
     if hit:

@@ -1,8 +1,8 @@
 """Benchmarks of the task environments.
 
-1. Env steps per second of ``AirHockey/Defend-v0`` (single iiwa14, learning layout) through the ATACOM interface
-   (falls back to the joint interface, and says so, if ``agent.atacom`` is missing), random actions, resets
-   included, in this one process (one core). Goal: >= 1,000 steps/s.
+1. Env steps per second of ``AirHockey/Defend-v0`` (single iiwa14, learning layout) in the ATACOM action space
+   (``control.envs.AtacomAction``) and with raw joint commands, random actions, resets included, in this one
+   process (one core). Goal: >= 1,000 steps/s.
 2. The 1000-episode evaluation of ``arena.evaluation:hold_agent`` on defend with 2 workers. Goal: < 2 min; it
    reports success and penalty points.
 
@@ -12,7 +12,6 @@ Usage: ``.venv/bin/python benchmarks/tasks.py [--steps 5000] [--episodes 1000] [
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import platform
 import sys
@@ -28,16 +27,19 @@ def env_steps_per_second(steps: int, interface: str, robot: str = "iiwa14") -> d
     import gymnasium as gym
 
     import arena.tasks  # noqa: F401
+    from control.envs import AtacomAction
 
-    env = gym.make("AirHockey/Defend-v0", robot=robot, action_interface=interface).unwrapped
+    env = gym.make("AirHockey/Defend-v0", robot=robot).unwrapped
+    if interface == "atacom":
+        env = AtacomAction(env)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     episodes = 1
     low, high = env.action_space.low, env.action_space.high
     if interface == "joint":  # random joint targets around q0, so the arm does something plausible
-        q0 = env.robot_spec.q0
-        low = np.concatenate([q0 - 0.3, -0.5 * env.robot_spec.joint_vel_limit[1]])
-        high = np.concatenate([q0 + 0.3, 0.5 * env.robot_spec.joint_vel_limit[1]])
+        spec = env.robot_spec
+        low = np.concatenate([spec.q0 - 0.3, -0.5 * spec.joint_vel_limit[1]])
+        high = np.concatenate([spec.q0 + 0.3, 0.5 * spec.joint_vel_limit[1]])
     actions = rng.uniform(low, high, size=(steps, len(low))).astype(np.float32)
     t0 = time.perf_counter()
     for a in actions:
@@ -58,13 +60,12 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     args = parser.parse_args()
 
-    interface = "atacom" if importlib.util.find_spec("agent.atacom") else "joint"
     results: dict = {"machine": {"python": platform.python_version(), "processor": platform.processor(),
                                  "cpus": __import__("os").cpu_count()}}
-    results["env_steps"] = env_steps_per_second(args.steps, interface)
-    s = results["env_steps"]
-    print(f"Defend-v0 iiwa14 via {interface}: {s['steps_per_s']:.0f} env steps/s ({s['steps']} steps, "
-          f"{s['episodes']} episodes, one process)")
+    for interface in ("atacom", "joint"):
+        results[f"env_steps_{interface}"] = s = env_steps_per_second(args.steps, interface)
+        print(f"Defend-v0 iiwa14 via {interface}: {s['steps_per_s']:.0f} env steps/s ({s['steps']} steps, "
+              f"{s['episodes']} episodes, one process)")
 
     from arena.evaluation import evaluate
 

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.puck_filter import (
+from arena.specs import MALLET, PUCK
+from control.puck_filter import (
     GOAL_HALF,
     X_CENTER,
     X_OPP_RIM,
@@ -27,7 +28,6 @@ from agent.puck_filter import (
     rollout_many,
     time_to_line,
 )
-from arena.specs import MALLET, PUCK
 from policies.skill import Skill, SkillContext
 
 R_CONTACT = MALLET.radius + PUCK.radius
@@ -847,7 +847,7 @@ class PrepareSkill(Skill):
     """Get a puck stuck at a side rim or in a corner back into the hit zone, slow: choose a push (direction and
     puck speed) whose predicted path ends slow inside the zone, robustly; approach, push, then back off.
 
-    The planner rolls the puck model (bounces included, :func:`agent.puck_filter.rollout_many`) for every candidate
+    The planner rolls the puck model (bounces included, :func:`control.puck_filter.rollout_many`) for every candidate
     push under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2}, direction +-``angle_spread``) and keeps the
     push that succeeds under most of them. A path succeeds when, within ``horizon`` s, it never leaves our half or
     enters our goal, and either crosses the table's long axis (y = 0) inside the zone moving toward the centre line

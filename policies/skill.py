@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from agent.puck_filter import PuckFilter
 from arena.specs import CONTROL_DT
+from control.puck_filter import PuckFilter
 
 
 @dataclass
@@ -28,7 +28,7 @@ class SkillContext:
 
     obs: np.ndarray
     puck: PuckFilter
-    ctrl: Any  # agent.atacom.AtacomController
+    ctrl: Any  # control.atacom.AtacomController
     #: the controller's command state (where the next step integrates from)
     q: np.ndarray
     dq: np.ndarray

@@ -1,7 +1,8 @@
 """Single-robot task environments; importing this package registers the Gymnasium ids (and does nothing else).
 
-``gymnasium.make("AirHockey/Defend-v0", robot="iiwa14", action_interface="atacom", observation="learning")``;
-see docs/tasks.md for the ids, kwargs, ranges interface, rewards and success tests.
+``gymnasium.make("AirHockey/Defend-v0", robot="iiwa14", observation="learning")`` takes the raw joint command;
+``control.envs.AtacomAction`` wraps it for the ATACOM action space of the learners. See docs/tasks.md for the ids,
+kwargs, ranges interface, rewards and success tests.
 """
 
 from __future__ import annotations

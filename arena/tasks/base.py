@@ -5,11 +5,9 @@
 tracks the episode's events (first hit, goals, far-end rim) and computes the reward features. A task subclass only
 says which features it uses, when its episode ends and what counts as success (challenge spec §5).
 
-Interfaces:
-- ``action_interface="atacom"``: an action in [-1, 1]^m goes through ``agent.atacom.AtacomController`` (imported
-  lazily), which returns the order-3 (2, n) command.
-- ``action_interface="joint"``: the raw order-3 command [q; dq] flattened to 2n values; the Box is bounded by the
-  joint position and velocity limits (not clipped: the world's safety limiter treats it like the reference).
+The action is the raw order-3 command [q; dq] flattened to 2n values; the Box is bounded by the joint position and
+velocity limits (not clipped: the world's safety limiter treats it like the reference). The ATACOM action space of
+the learners is a wrapper on the floor above the world: :class:`control.envs.AtacomAction`.
 
 Curricula change the initial distribution between episodes with :meth:`TaskEnv.set_task_ranges` and the
 importance coefficients with :meth:`TaskEnv.set_reward_weights`; both validate and take effect at once (ranges at
@@ -32,7 +30,6 @@ from arena.tasks.rewards import StepContext, compute_features, normalise_weights
 from arena.world import AirHockeyWorld
 
 HORIZON = 500
-ACTION_INTERFACES = ("atacom", "joint")
 OBSERVATIONS = ("learning", "challenge")
 #: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
 MAX_PUCK_SPEED = 100.0
@@ -49,20 +46,16 @@ class TaskEnv(gym.Env):
     features: ClassVar[tuple[str, ...]] = ()
     default_weights: ClassVar[dict[str, float]] = {}
 
-    def __init__(self, robot: str = "iiwa14", action_interface: str = "atacom", observation: str = "learning",
-                 realism: str = "ideal", reward_weights: Mapping[str, float] | None = None,
+    def __init__(self, robot: str = "iiwa14", observation: str = "learning", realism: str = "ideal",
+                 reward_weights: Mapping[str, float] | None = None,
                  task_ranges: TaskRanges | Mapping[str, Any] | None = None, horizon: int = HORIZON,
-                 observe_weights: bool = False, atacom_config: str | None = None,
-                 controller_mode: str = "fast") -> None:
+                 observe_weights: bool = False, controller_mode: str = "fast") -> None:
         super().__init__()
-        if action_interface not in ACTION_INTERFACES:
-            raise ValueError(f"action_interface must be one of {ACTION_INTERFACES}, got {action_interface!r}")
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
         if not isinstance(horizon, int) or horizon < 1:
             raise ValueError(f"horizon must be a positive int, got {horizon!r}")
         self.robot = robot
-        self.action_interface = action_interface
         self.observation_kind = observation
         self.horizon = horizon
         n_robots = 2 if self._has_opponent(robot) else 1
@@ -75,16 +68,9 @@ class TaskEnv(gym.Env):
 
             self.opponent = ScriptedHitOpponent(robot)
         n = self.robot_spec.n_joints
-        self.atacom = None
-        if action_interface == "atacom":
-            from agent.atacom import AtacomController, load_atacom_config
-
-            self.atacom = AtacomController(robot, load_atacom_config(atacom_config))
-            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.atacom.action_dim,), dtype=np.float32)
-        else:
-            low = np.concatenate([self.robot_spec.joint_pos_limit[0], self.robot_spec.joint_vel_limit[0]])
-            high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
-            self.action_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        low = np.concatenate([self.robot_spec.joint_pos_limit[0], self.robot_spec.joint_vel_limit[0]])
+        high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
+        self.action_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.observe_weights = bool(observe_weights)
         self._layout = LearningLayout(self.robot_spec, len(self.features) if self.observe_weights else 0)
         if observation == "learning":
@@ -118,6 +104,13 @@ class TaskEnv(gym.Env):
         self.coefficients = normalise_weights(weights, self.features)
         return dict(self.coefficients)
 
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Robot 1's observed joint positions and velocities (of the last raw observation)."""
+        obs = self.last_raw_observation
+        if obs is None:
+            raise RuntimeError("call reset() before joint_state()")
+        return obs[6:6 + self._n], obs[6 + self._n:6 + 2 * self._n]
+
     def env_info(self) -> dict:
         """The challenge ``env_info`` of robot 1 (for challenge-style agents)."""
         return self.world.env_info(1)
@@ -148,8 +141,6 @@ class TaskEnv(gym.Env):
         self._reset_episode_state()
         obs_raw = self.world.observe(1)
         self.last_raw_observation = obs_raw
-        if self.atacom is not None:
-            self.atacom.reset(obs_raw[6:6 + self._n], obs_raw[6 + self._n:6 + 2 * self._n])
         self._ee = self.world.ee_position(1, "world")
         self._ee_start = self._ee.copy()
         self._ee_velocity = np.zeros(3)
@@ -172,9 +163,6 @@ class TaskEnv(gym.Env):
 
     def _command(self, action: np.ndarray) -> np.ndarray:
         a = np.asarray(action, dtype=float)
-        if self.atacom is not None:
-            obs = self.last_raw_observation
-            return self.atacom.step(a, obs[6:6 + self._n], obs[6 + self._n:6 + 2 * self._n])
         if a.size != 2 * self._n:
             raise ValueError(f"joint action needs {2 * self._n} values ([q; dq]), got shape {a.shape}")
         return a.reshape(2, self._n)

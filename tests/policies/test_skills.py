@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agent.atacom import AtacomController, load_atacom_config
-from agent.puck_filter import Y_RIM, PuckFilter, rollout_many
 from arena.kinematics import RobotModel, inverse_kinematics
 from arena.world import AirHockeyWorld
+from control.atacom import AtacomController, load_atacom_config
+from control.puck_filter import Y_RIM, PuckFilter, rollout_many
 from policies.scripted import (
     GOAL,
     POSTURE_ANGLES,
@@ -249,7 +249,7 @@ def test_shot_clearance_covers_the_passage_to_the_goal_line():
     # the hit task's opponent sweeps y = 0.16 cos 3t: for some strike delays the mallet is clear when a slow puck
     # reaches the contact line in front of it (the old, one-instant check) but comes across before the puck is past;
     # the passage check sees that
-    from agent.puck_filter import time_to_line
+    from control.puck_filter import time_to_line
     from policies.scripted import OpponentTracker, shot_clearance
 
     tr = OpponentTracker()

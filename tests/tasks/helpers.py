@@ -12,8 +12,7 @@ ROBOTS = ["iiwa14", "planar3"]
 
 
 def make(task_id: str, **kwargs):
-    """The unwrapped env, joint interface by default (always available)."""
-    kwargs.setdefault("action_interface", "joint")
+    """The unwrapped env (raw joint commands)."""
     return gym.make(task_id, **kwargs).unwrapped
 
 

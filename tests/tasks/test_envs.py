@@ -10,8 +10,6 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from .helpers import ROBOTS, TASK_IDS, make
 
-pytestmark = pytest.mark.filterwarnings("ignore")
-
 
 @pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("task_id", TASK_IDS)
@@ -19,17 +17,6 @@ def test_check_env_joint(task_id, robot):
     env = make(task_id, robot=robot)
     gym_check_env(env, skip_render_check=True)
     sb3_check_env(env, warn=False)
-    env.close()
-
-
-@pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("task_id", TASK_IDS)
-def test_check_env_atacom(task_id, robot):
-    pytest.importorskip("agent.atacom")
-    env = make(task_id, robot=robot, action_interface="atacom")
-    gym_check_env(env, skip_render_check=True)
-    sb3_check_env(env, warn=False)
-    assert env.action_space.shape == (env.atacom.action_dim,)
     env.close()
 
 
@@ -80,16 +67,15 @@ def test_reset_seed_reproduces_episode(task_id, kwargs):
 
 
 def test_registered_defaults():
-    pytest.importorskip("agent.atacom")
     env = gym.make("AirHockey/Defend-v0")
-    assert env.unwrapped.robot == "iiwa14" and env.unwrapped.action_interface == "atacom"
-    assert env.unwrapped.observation_kind == "learning"
+    assert env.unwrapped.robot == "iiwa14" and env.unwrapped.observation_kind == "learning"
+    assert env.action_space.shape == (14,)
     env.close()
 
 
 def test_bad_kwargs():
-    with pytest.raises(ValueError, match="action_interface"):
-        make("AirHockey/Defend-v0", action_interface="torque")
+    with pytest.raises(TypeError, match="action_interface"):
+        make("AirHockey/Defend-v0", action_interface="atacom")
     with pytest.raises(ValueError, match="observation"):
         make("AirHockey/Defend-v0", observation="pixels")
     with pytest.raises(ValueError, match="robot kind"):

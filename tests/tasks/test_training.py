@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -16,8 +13,9 @@ def test_sac_smoke_on_defend():
     from stable_baselines3 import SAC
     from stable_baselines3.common.monitor import Monitor
 
-    interface = "atacom" if importlib.util.find_spec("agent.atacom") else "joint"
-    env = Monitor(gym.make("AirHockey/Defend-v0", action_interface=interface))
+    from control.envs import make_atacom_env
+
+    env = Monitor(make_atacom_env("defend"))
     model = SAC("MlpPolicy", env, learning_starts=500, batch_size=64, buffer_size=5000, train_freq=4,
                 gradient_steps=1, policy_kwargs={"net_arch": [32, 32]}, seed=0, device="cpu", verbose=0)
     model.learn(total_timesteps=2000)

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from agent.atacom.config import AtacomConfig
 from arena.constraints import EE_X_LOWER, EE_Y_BOUND, LIMIT_FRACTION, LINK_MIN_HEIGHT
 from arena.kinematics import RobotModel
+from control.atacom.config import AtacomConfig
 
 
 @dataclass

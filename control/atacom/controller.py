@@ -14,10 +14,10 @@ import numpy as np
 from scipy.linalg import lapack
 from scipy.optimize import lsq_linear
 
-from agent.atacom.config import AtacomConfig, load_atacom_config
-from agent.atacom.rows import ConstraintRows, RowSet
 from arena.kinematics import RobotModel
 from arena.specs import CONTROL_DT, robot_spec
+from control.atacom.config import AtacomConfig, load_atacom_config
+from control.atacom.rows import ConstraintRows, RowSet
 
 #: exponent cap for the exp / soft_corner slack (exp(50) is far beyond 1/tol for any sane tol)
 _MAX_EXPONENT = 50.0

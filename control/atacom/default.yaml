@@ -1,4 +1,4 @@
-# Shipped defaults of the ATACOM controller (agent/atacom). Every key is validated; see docs/atacom.md.
+# Shipped defaults of the ATACOM controller (control/atacom). Every key is validated; see docs/atacom.md.
 level: acceleration          # acceleration (state q, dq; control ddq) | velocity (state q; control dq)
 acc_scale: 0.9               # a_bar = acc_scale * joint_acc_limit
 vel_fraction: 0.9            # controller velocity bound = vel_fraction * 0.95 * v_max

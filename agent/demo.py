@@ -1,6 +1,6 @@
 """A short demo rollout: a served puck, the goal guard against the statue for ten seconds, printed as it happens.
 
-``python -m arena.demo [--video out.mp4]``; the README's main job is the quick tournament, this is the smallest
+``python -m agent.demo [--video out.mp4]``; the README's main job is the quick tournament, this is the smallest
 end-to-end check of the world.
 """
 

@@ -8,8 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from agent.puck_filter import Y_RIM, DampingEstimator, PuckFilter, PuckModel, predict_state, rollout_many, time_to_line
 from arena.world import AirHockeyWorld
+from control.puck_filter import (
+    Y_RIM,
+    DampingEstimator,
+    PuckFilter,
+    PuckModel,
+    predict_state,
+    rollout_many,
+    time_to_line,
+)
 
 
 def test_free_flight_matches_exponential_decay():
@@ -125,7 +133,7 @@ def test_rollout_many_agrees_with_the_closed_form_prediction():
 
 
 def test_predict_positions_equals_predict_state_at_every_time():
-    from agent.puck_filter import predict_positions
+    from control.puck_filter import predict_positions
 
     rng = np.random.default_rng(7)
     for _ in range(300):

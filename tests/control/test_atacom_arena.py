@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agent.atacom import AtacomController, load_atacom_config
 from arena.penalties import PenaltyAccount
 from arena.world import AirHockeyWorld
+from control.atacom import AtacomController, load_atacom_config
 
 EPISODES = 50
 STEPS = 500

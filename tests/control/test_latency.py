@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from agent.hierarchical import build_agent
-from agent.latency import ObservationDelayEstimator
 from arena.world import AirHockeyWorld
+from control.latency import ObservationDelayEstimator
 
 
 def _stream(lag: int, steps: int, moving: bool = True, noise: float = 0.002, seed: int = 0) -> int | None:

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from agent.atacom import AtacomConfig, AtacomController, load_atacom_config
 from arena.constraints import ConstraintList
 from arena.specs import IIWA14, PLANAR3
+from control.atacom import AtacomConfig, AtacomController, load_atacom_config
 
 N = IIWA14.n_joints
 H = IIWA14.ee_desired_height

@@ -1,6 +1,6 @@
 """ATACOM configuration: one frozen dataclass of validated settings and its YAML loader.
 
-The shipped defaults live in ``agent/atacom_default.yaml``; a user file overrides any subset of its keys. Every key
+The shipped defaults live in ``control/atacom/default.yaml``; a user file overrides any subset of its keys. Every key
 is checked for name, type and range so that a typo fails loudly (``ValueError`` naming the key) instead of silently
 running with a default.
 """
@@ -15,7 +15,7 @@ import yaml
 
 from arena.specs import CONTROL_DT
 
-DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent.parent / "atacom_default.yaml"
+DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "default.yaml"
 
 LEVELS = ("acceleration", "velocity")
 SLACK_TYPES = ("linear", "exp", "soft_corner")

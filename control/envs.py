@@ -1,0 +1,67 @@
+"""The ATACOM action space of the task environments, as a Gymnasium ``ActionWrapper``.
+
+A task env (``arena.tasks``) takes the raw order-3 joint command. Learners act in ATACOM's tangent space instead:
+an action in [-1, 1]^m (m = :attr:`AtacomController.action_dim`) that the shared controller turns into a command
+that keeps the arm inside its constraints. The wrapper lives on the control floor so that the world never imports
+the controller::
+
+    env = AtacomAction(gymnasium.make("AirHockey/Defend-v0", robot="iiwa14", observation="learning"))
+    # or, the same: env = make_atacom_env("defend", robot="iiwa14")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from arena.tasks import TASK_NAMES
+from arena.tasks.base import TaskEnv
+from control.atacom import AtacomConfig, AtacomController, load_atacom_config
+
+
+class AtacomAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
+    """Maps an ATACOM action in [-1, 1]^m to the task env's joint command through one :class:`AtacomController`.
+
+    Args:
+        env: a task env of ``arena.tasks`` (possibly wrapped), which takes the flattened order-3 command.
+        atacom_config: the controller's config: ``None`` for the shipped defaults, a YAML path, an
+            :class:`AtacomConfig`, or a mapping of overrides of the shipped defaults.
+    """
+
+    def __init__(self, env: gym.Env, atacom_config: AtacomConfig | str | Mapping[str, Any] | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, atacom_config=atacom_config)
+        gym.ActionWrapper.__init__(self, env)
+        task = env.unwrapped
+        if not isinstance(task, TaskEnv):
+            raise TypeError(f"AtacomAction wraps an arena task env, got {type(task).__name__}")
+        if isinstance(atacom_config, AtacomConfig):
+            cfg = atacom_config
+        elif isinstance(atacom_config, Mapping):
+            cfg = load_atacom_config(None, **dict(atacom_config))
+        else:
+            cfg = load_atacom_config(atacom_config)
+        self.task = task
+        self.controller = AtacomController(task.robot, cfg)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.controller.action_dim,), dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.controller.reset(*self.task.joint_state())
+        return obs, info
+
+    def action(self, action: np.ndarray) -> np.ndarray:
+        """The flattened [q; dq] command of one ATACOM step from the task's last observed joint state."""
+        command = self.controller.step(np.asarray(action, dtype=float), *self.task.joint_state())
+        return command.reshape(-1)
+
+
+def make_atacom_env(task: str, atacom_config: AtacomConfig | str | Mapping[str, Any] | None = None,
+                    **task_kwargs: Any) -> AtacomAction:
+    """A task env (short name: ``hit``, ``defend``, ``prepare``, ``counter_attack``) in the ATACOM action space;
+    ``task_kwargs`` go to ``gymnasium.make`` (robot, observation, realism, reward_weights, task_ranges, ...)."""
+    if task not in TASK_NAMES:
+        raise ValueError(f"unknown task {task!r}; valid: {sorted(TASK_NAMES)}")
+    return AtacomAction(gym.make(TASK_NAMES[task], **task_kwargs), atacom_config)
