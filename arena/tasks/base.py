@@ -25,12 +25,15 @@ import numpy as np
 from arena.penalties import KIND_POINTS
 from arena.specs import CONTROL_DT, PUCK, TABLE
 from arena.tasks.observations import LearningLayout, challenge_space
+from arena.tasks.opponent import OPPONENT_INTERPOLATION_ORDER, ScriptedHitOpponent
 from arena.tasks.ranges import InitialState, TaskRanges, default_ranges
 from arena.tasks.rewards import StepContext, compute_features, normalise_weights, weighted_reward
 from arena.world import AirHockeyWorld
 
 HORIZON = 500
 OBSERVATIONS = ("learning", "challenge")
+#: the agent's actions are order-3 [q; dq] segments (the reference's default order)
+AGENT_INTERPOLATION_ORDER = 3
 #: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
 MAX_PUCK_SPEED = 100.0
 #: puck-centre x at which it touches the opponent's end rim, and how far back a bounce inside one step may leave it
@@ -59,14 +62,11 @@ class TaskEnv(gym.Env):
         self.observation_kind = observation
         self.horizon = horizon
         n_robots = 2 if self._has_opponent(robot) else 1
-        self.world = AirHockeyWorld(robot, n_robots=n_robots, interpolation_orders=3, realism=realism,
+        orders = (AGENT_INTERPOLATION_ORDER, OPPONENT_INTERPOLATION_ORDER)[:n_robots]
+        self.world = AirHockeyWorld(robot, n_robots=n_robots, interpolation_orders=orders, realism=realism,
                                     controller_mode=controller_mode)
         self.robot_spec = self.world.spec
-        self.opponent = None
-        if n_robots == 2:
-            from arena.tasks.opponent import ScriptedHitOpponent
-
-            self.opponent = ScriptedHitOpponent(robot)
+        self.opponent = ScriptedHitOpponent(robot) if n_robots == 2 else None
         n = self.robot_spec.n_joints
         low = np.concatenate([self.robot_spec.joint_pos_limit[0], self.robot_spec.joint_vel_limit[0]])
         high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
