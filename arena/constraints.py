@@ -1,4 +1,4 @@
-"""The challenge's constraints (spec §4), evaluated on the observed joint state in the robot frame.
+"""The challenge's constraints (docs/arena.md, "Constraints"), evaluated on the observed joint state in the robot frame.
 
 Each constraint kind is a vector function of (q, dq); a component > 0 is a violation. The same definitions serve
 the penalty accounting (every control step), ``env_info['constraints']`` (for agents that plan with them, with

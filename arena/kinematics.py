@@ -55,7 +55,8 @@ class RobotModel:
         return self.data.xpos[self.ee_id].copy()
 
     def link_heights(self) -> np.ndarray:
-        """z of the constraint links' frames (iiwa: elbow = link 4, wrist = link 7) for the current state."""
+        """z of the constraint links' frames in ``spec.link_bodies`` order (iiwa: wrist = link 7, elbow = link 4) for
+        the current state."""
         return self.data.xpos[self.link_ids, 2].copy()
 
     def jacobian(self, body_id: int | None = None) -> np.ndarray:

@@ -72,7 +72,8 @@ class RobotSpec:
     #: name prefix of robot 1's bodies and joints (robot 2 uses the same with "_2")
     prefix_stem: str
     ee_body: str
-    #: bodies whose frame heights are link constraints (elbow, wrist); empty for the planar arm
+    #: bodies whose frame heights are link constraints, in the reference's order (wrist, elbow); empty for the planar
+    #: arm
     link_bodies: tuple[str, ...] = field(default_factory=tuple)
     universal_height: float | None = None
 
@@ -105,7 +106,7 @@ IIWA14 = RobotSpec(
     ee_desired_height=0.1645,
     prefix_stem="iiwa",
     ee_body="striker_joint_link",
-    link_bodies=("link_4", "link_7"),
+    link_bodies=("link_7", "link_4"),
     universal_height=0.0645,
 )
 

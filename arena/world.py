@@ -3,8 +3,8 @@
 :class:`AirHockeyWorld` knows physics, frames, observations and constraints; it knows nothing of rewards,
 episodes or game rules, which live in tasks and the match referee.
 
-Frames (spec §0): the world origin is the centre of the table surface; robot 1 sits at (-1.51, 0, -0.1), robot 2
-at (+1.51, 0, -0.1) turned by pi. Every agent observes in its own base frame.
+Frames (:mod:`arena.frames`): the world origin is the centre of the table surface; robot 1 sits at (-1.51, 0, -0.1),
+robot 2 at (+1.51, 0, -0.1) turned by pi. Every agent observes in its own base frame.
 """
 
 from __future__ import annotations
@@ -18,10 +18,12 @@ import numpy as np
 
 from arena.constraints import ConstraintList
 from arena.control import JointController, validate_action
+from arena.env_info import build_env_info, default_env_name
+from arena.frames import Frame, wrap_angle
 from arena.kinematics import RobotModel
 from arena.mjcf import CTRL_DELAY, CTRL_HISTORY_SAMPLES, scene_xml
 from arena.realism import RealismProfile, load_realism
-from arena.specs import BASE_X, BASE_Z, CONTROL_DT, SUBSTEPS, VELOCITY_FILTER_GAIN, RobotSpec, robot_spec
+from arena.specs import BASE_X, CONTROL_DT, SUBSTEPS, VELOCITY_FILTER_GAIN, RobotSpec, robot_spec
 
 
 class InvalidAction(ValueError):  # noqa: N818 (a public name other modules use)
@@ -30,51 +32,6 @@ class InvalidAction(ValueError):  # noqa: N818 (a public name other modules use)
     def __init__(self, robot_id: int, message: str) -> None:
         super().__init__(f"robot {robot_id}: {message}")
         self.robot_id = robot_id
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-class Frame:
-    """A robot's base frame in the world: p_robot = R^T (p_world - origin) with R a rotation about z."""
-
-    def __init__(self, robot_id: int) -> None:
-        if robot_id not in (1, 2):
-            raise ValueError(f"robot_id must be 1 or 2, got {robot_id}")
-        self.robot_id = robot_id
-        #: +1 for robot 1 (identity rotation), -1 for robot 2 (turned by pi about z)
-        self.sign = 1.0 if robot_id == 1 else -1.0
-        self.origin = np.array([-self.sign * BASE_X, 0.0, BASE_Z])
-
-    def matrix(self) -> np.ndarray:
-        """The 4 x 4 base frame (``env_info['robot']['base_frame']``)."""
-        T = np.eye(4)
-        T[:2, :2] *= self.sign
-        T[:3, 3] = self.origin
-        return T
-
-    def point_to_robot(self, p_world: np.ndarray) -> np.ndarray:
-        out = np.array(p_world, dtype=float)
-        out -= self.origin[: len(out)]
-        out[:2] *= self.sign
-        return out
-
-    def point_to_world(self, p_robot: np.ndarray) -> np.ndarray:
-        out = np.array(p_robot, dtype=float)
-        out[:2] *= self.sign
-        out += self.origin[: len(out)]
-        return out
-
-    def yaw_to_robot(self, yaw: float) -> float:
-        return wrap_angle(yaw if self.robot_id == 1 else yaw + math.pi)
-
-    def velocity_to_robot(self, v_world: np.ndarray) -> np.ndarray:
-        """(vx, vy, omega) world -> robot frame (a rotation about z keeps omega)."""
-        out = np.array(v_world, dtype=float)
-        out[:2] *= self.sign
-        return out
 
 
 class _Robot:
@@ -440,8 +397,13 @@ class AirHockeyWorld:
             obs = r.obs_history[0].copy()
         return obs
 
-    def env_info(self, robot_id: int = 1) -> dict:
-        """The reference framework's ``env_info`` for one robot (see arena.env_info)."""
-        from arena.env_info import build_env_info
+    @property
+    def interpolation_orders(self) -> tuple[int | None, ...]:
+        """Each robot's interpolation order, robot 1 first."""
+        return tuple(r.controller.order for r in self.robots)
 
-        return build_env_info(self, robot_id)
+    def env_info(self, robot_id: int = 1, env_name: str | None = None) -> dict:
+        """The reference framework's ``env_info`` for one robot (see arena.env_info). ``env_name``: the task's
+        name; by default the world's own (``tournament`` for two robots, ``7dof``/``3dof`` for one)."""
+        name = default_env_name(self.spec.kind, self.n_robots) if env_name is None else env_name
+        return build_env_info(self.spec, self.n_robots, self.interpolation_orders, name, robot_id)

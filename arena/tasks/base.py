@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
+from arena.env_info import task_env_name
 from arena.penalties import KIND_POINTS
 from arena.specs import CONTROL_DT, PUCK, TABLE
 from arena.tasks.observations import LearningLayout, challenge_space
@@ -111,9 +112,15 @@ class TaskEnv(gym.Env):
             raise RuntimeError("call reset() before joint_state()")
         return obs[6:6 + self._n], obs[6 + self._n:6 + 2 * self._n]
 
+    @property
+    def env_name(self) -> str:
+        """The task's ``env_info["env_name"]``: the reference's name (``7dof-hit``, ``3dof-defend``, ...), or one in
+        the same pattern for a task the reference lacks (``7dof-counter-attack``; see arena.env_info)."""
+        return task_env_name(self.robot, self.task)
+
     def env_info(self) -> dict:
-        """The challenge ``env_info`` of robot 1 (for challenge-style agents)."""
-        return self.world.env_info(1)
+        """The challenge ``env_info`` of robot 1 (for challenge-style agents), named after this task."""
+        return self.world.env_info(1, self.env_name)
 
     # ------------------------------------------------------------------------------------------------ episode
     def _reset_episode_state(self) -> None:

@@ -1,9 +1,10 @@
-"""Observations in each robot's own frame and the env_info description (spec §0, §3, §8)."""
+"""Observations in each robot's own frame and the env_info description (docs/arena.md)."""
 
 import numpy as np
 import pytest
 
-from arena.world import AirHockeyWorld, Frame
+from arena.frames import Frame
+from arena.world import AirHockeyWorld
 
 
 @pytest.mark.parametrize("robot, n_robots, length", [("planar3", 1, 12), ("iiwa14", 1, 20), ("iiwa14", 2, 23)])
