@@ -1,4 +1,4 @@
-"""The command path between an agent's 50 Hz action and the motors (challenge spec §3).
+"""The command path between an agent's 50 Hz action and the motors (docs/arena.md, "Physics and control").
 
 Per 20 ms control step and robot:
 1. :func:`interpolate` turns the action into 20 per-millisecond samples of (position, velocity, acceleration),
@@ -8,7 +8,8 @@ Per 20 ms control step and robot:
    and produces, for each millisecond, the part of the PD law that does not depend on the state:
    ``Kp q_c + Kd dq_c + ff``. The world subtracts ``Kd dq_filtered`` each millisecond and MuJoCo's affine actuator
    subtracts ``Kp q`` and adds the links' gravity compensation; the joint's actuator force range clips the sum to
-   the torque limits.
+   the torque limits. The state-independent part is clamped to :func:`command_torque_bound` first, so that a wild
+   command (1e6 rad) gives the same saturated torque as the reference but never hands MuJoCo a huge control.
 
 Everything except the millisecond loop itself is vectorised over the 20 samples, which is what makes the arena
 fast (see benchmarks/arena.py). Deviation from the reference, measured to be below a millimetre of tracking: M(q)
@@ -27,6 +28,11 @@ from arena.specs import CONTROL_DT, SIM_DT, SUBSTEPS, RobotSpec
 #: interpolation orders of the challenge; ``None`` means a full per-millisecond trajectory
 INTERPOLATION_ORDERS = (1, 2, 3, 4, 5, -1, None)
 SAFETY_LIMITER_GAIN = 20.0
+#: the largest command value accepted (rad, rad/s, rad/s^2): far beyond any real command, and small enough that
+#: interpolating it cannot overflow float64 (a NaN would follow from inf - inf)
+MAX_COMMAND_MAGNITUDE = 1e9
+#: joint speed, in multiples of the velocity limit, up to which :func:`command_torque_bound` is exact
+_BOUND_SPEED_FACTOR = 10.0
 
 _T = CONTROL_DT
 _t = SIM_DT * np.arange(1, SUBSTEPS + 1)  # sample times within the segment: 1 ... 20 ms
@@ -93,12 +99,19 @@ def expected_shape(order: int | None, n: int) -> tuple[int, ...]:
     raise ValueError(f"unknown interpolation order {order!r}; choose one of {INTERPOLATION_ORDERS}")
 
 
+def _check_values(arr: np.ndarray) -> None:
+    if not np.isfinite(arr).all():
+        raise ValueError("action contains NaN or infinite values")
+    if np.abs(arr).max(initial=0.0) > MAX_COMMAND_MAGNITUDE:
+        raise ValueError(f"action has values beyond +-{MAX_COMMAND_MAGNITUDE:g} (largest {np.abs(arr).max():.3g})")
+
+
 def validate_action(action: np.ndarray, order: int | None, n: int) -> np.ndarray:
-    """Return the action as a float array, or raise ValueError naming the expected shape or the bad values."""
+    """Return the action as a float array, or raise ValueError naming the expected shape or the bad values
+    (NaN, infinite, or beyond :data:`MAX_COMMAND_MAGNITUDE`)."""
     shape = expected_shape(order, n)
     if isinstance(action, np.ndarray) and action.dtype == np.float64 and action.shape == shape:
-        if not np.isfinite(action).all():
-            raise ValueError("action contains NaN or infinite values")
+        _check_values(action)
         return action
     try:
         arr = np.asarray(action, dtype=float)
@@ -106,9 +119,21 @@ def validate_action(action: np.ndarray, order: int | None, n: int) -> np.ndarray
         raise ValueError(f"action is not numeric: {exc}") from None
     if arr.shape != shape:
         raise ValueError(f"interpolation order {order} expects an action of shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError("action contains NaN or infinite values")
+    _check_values(arr)
     return arr
+
+
+def command_torque_bound(spec: RobotSpec) -> np.ndarray:
+    """Per joint, the bound at which the state-independent torque part Kp q_c + Kd dq_c + ff may be clamped.
+
+    The state-dependent rest, -Kp q - Kd dq + g(q), is below Kp (2 q_lim) + Kd (10 v_lim) + tau_lim for any state
+    inside twice the joint range and ten times the velocity limit (gravity alone stays below the torque limit).
+    Beyond the bound the final torque is saturated at the torque limit whether the part is clamped or not, so the
+    clamp changes nothing that reaches the joint; it only keeps MuJoCo's control finite and small.
+    """
+    q_lim = np.abs(spec.joint_pos_limit).max(axis=0)
+    v_lim = spec.joint_vel_limit[1]
+    return 2.0 * spec.torque_limit + spec.kp * 2.0 * q_lim + spec.kd * _BOUND_SPEED_FACTOR * v_lim
 
 
 def interpolate(action: np.ndarray, order: int | None, start: SegmentState) -> tuple[np.ndarray, np.ndarray,
@@ -198,6 +223,7 @@ class JointController:
         n = spec.n_joints
         self.segment = SegmentState(np.zeros(n), np.zeros(n), np.zeros(n))
         self.prev_cmd = np.zeros(n)
+        self.torque_bound = command_torque_bound(spec)
 
     def reset(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
         """Restart the segment and the limiter from the true state."""
@@ -217,4 +243,5 @@ class JointController:
         self.dynamics.set_state(q, dq)
         mass, bias = self.dynamics.dynamics_terms()
         # rows: Kp q_c + Kd dq_c + M acc + c (M is symmetric, so acc_i^T M = (M acc_i)^T)
-        return self.spec.kp * q_c + self.spec.kd * dq_c + acc @ mass + bias
+        base = self.spec.kp * q_c + self.spec.kd * dq_c + acc @ mass + bias
+        return np.clip(base, -self.torque_bound, self.torque_bound, out=base)

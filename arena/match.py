@@ -1,10 +1,11 @@
-"""A match between two agents on the two-robot scene, refereed by the challenge's tournament rules (spec §7, §4).
+"""A match between two agents on the two-robot scene, refereed by the challenge's tournament rules (docs/arena.md).
 
 :class:`Referee` holds the rules and nothing else: given the world-frame puck state after each control step it
 says what happened (goal, fault, stuck puck, puck off the table) and keeps the score, the faults and the fault
 timer. :func:`play_match` runs the game: it steps the world, asks each player for its command (in its own frame),
 enforces the 20 ms rule, keeps each agent's penalty points per 500-step block, applies the referee's resets and
-writes an event log. Players are anything with ``reset()`` and ``act(obs) -> (action, seconds)``; an in-process
+writes an event log (the game's log: serves, rally ends, overruns, penalty blocks, MuJoCo's physics warnings).
+Players are anything with ``reset()`` and ``act(obs) -> (action, seconds)``; an in-process
 challenge-style agent is wrapped by :class:`LocalPlayer`, a process-isolated one comes from
 ``tournament.isolation``.
 
@@ -215,6 +216,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                 raise AgentError(i + 1, "exception", f"reset: {exc}") from exc
         last_actions[0] = last_actions[1] = None
         events.append({"step": step, "kind": "serve", "side": side, "puck": [round(x, 4), round(y, 4)]})
+        _log_physics_warnings(world, events)
 
     forfeit: int | None = None
     reason = ""
@@ -240,6 +242,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                 actions.append(action)
                 step_seconds[i] = seconds
             world.step(actions, validated=True)  # both commands were validated in _collect
+            _log_physics_warnings(world, events)
             last_actions = [np.array(a, dtype=float) for a in actions]
             for i in range(2):
                 accounts[i].record_step(world.constraint_worst(i + 1), step_seconds[i])
@@ -300,6 +303,15 @@ def _collect(players: tuple[Player, Player], observations: list[np.ndarray], spl
         except ValueError as exc:
             answers[i] = AgentError(i + 1, "invalid_action", str(exc))
     return answers  # type: ignore[return-value]
+
+
+def _log_physics_warnings(world: AirHockeyWorld, events: list[dict]) -> None:
+    """MuJoCo's warnings of the last step (or serve) into the game's event log; they are never printed."""
+    warnings, dropped = world.take_physics_warnings()
+    for world_step, message in warnings:
+        events.append({"step": world_step, "kind": "physics_warning", "message": message})
+    if dropped:
+        events.append({"step": world.steps, "kind": "physics_warning", "message": f"{dropped} more warnings"})
 
 
 def _agent_error(index: int, exc: Exception) -> AgentError:

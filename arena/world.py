@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from arena import physics_log
 from arena.constraints import ConstraintList
 from arena.control import JointController, validate_action
 from arena.env_info import build_env_info, default_env_name
@@ -24,6 +25,9 @@ from arena.kinematics import RobotModel
 from arena.mjcf import CTRL_DELAY, CTRL_HISTORY_SAMPLES, scene_xml
 from arena.realism import RealismProfile, load_realism
 from arena.specs import BASE_X, CONTROL_DT, SUBSTEPS, VELOCITY_FILTER_GAIN, RobotSpec, robot_spec
+
+#: physics warnings a world keeps until they are taken (a runaway simulation warns every millisecond)
+MAX_KEPT_WARNINGS = 100
 
 
 class InvalidAction(ValueError):  # noqa: N818 (a public name other modules use)
@@ -115,6 +119,10 @@ class AirHockeyWorld:
                                            for i in contact_ids]) if controller_mode == "fast" else None
         self._touched = np.zeros(n_robots, dtype=bool)
         self.steps = 0
+        physics_log.install()
+        #: MuJoCo's warnings since the last :meth:`take_physics_warnings`: (control step, message)
+        self.physics_warnings: list[tuple[int, str]] = []
+        self.dropped_physics_warnings = 0
         self.reset()
 
     # ------------------------------------------------------------------------------------------------ reset
@@ -132,6 +140,21 @@ class AirHockeyWorld:
             r.last_noisy_puck = None
         self._touched = np.zeros(self.n_robots, dtype=bool)
         self.steps = 0
+        self._keep_physics_warnings()
+
+    def _keep_physics_warnings(self) -> None:
+        for message in physics_log.take_pending():
+            if len(self.physics_warnings) < MAX_KEPT_WARNINGS:
+                self.physics_warnings.append((self.steps, message))
+            else:
+                self.dropped_physics_warnings += 1
+
+    def take_physics_warnings(self) -> tuple[list[tuple[int, str]], int]:
+        """MuJoCo's warnings (control step, message) since the last call, and how many more were dropped beyond
+        :data:`MAX_KEPT_WARNINGS`; empties the log. They are never printed (see arena.physics_log)."""
+        kept, dropped = self.physics_warnings, self.dropped_physics_warnings
+        self.physics_warnings, self.dropped_physics_warnings = [], 0
+        return kept, dropped
 
     def teleport_robots_home(self) -> None:
         """Every robot to q0 with zero velocity; the controllers restart from there."""
@@ -213,6 +236,7 @@ class AirHockeyWorld:
         self._update_level_targets()
         self._run_substeps(base)
         self.steps += 1
+        self._keep_physics_warnings()
 
     def hold(self) -> None:
         """Advance 20 ms with every robot holding its last commanded position at zero velocity."""

@@ -236,6 +236,10 @@ class TaskEnv(gym.Env):
             "hit": first_hit,
             "contact": self._contact,
         }
+        warnings, dropped = self.world.take_physics_warnings()
+        if warnings or dropped:
+            # MuJoCo's warnings of this step, never printed (see arena.physics_log)
+            info["physics_warnings"] = [message for _, message in warnings] + ([f"{dropped} more"] if dropped else [])
         if last:
             info["success"] = bool(success)
             info["is_success"] = bool(success)
