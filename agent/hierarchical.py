@@ -3,160 +3,147 @@
 A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interpolation order 3) built by
 :func:`build_agent` from a version file's ``params``::
 
-    filter:   {position_std, accel_std, latency_steps, gate_sigma, damping, restitution_normal, restitution_tangent,
-               estimate_damping, estimate_latency}
-    strategy: {see agent.strategy.DEFAULTS}
-    skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}  (scripted kwargs)
+    filter:   {key: value}   overrides of control.puck_filter.PuckFilterParams
+    strategy: {key: value}   overrides of agent.strategy.StrategyParams
+    skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}
+              overrides of each skill's params (policies.home.HomeParams, ...)
     learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
-    atacom_config: null | path | {key: value}   (overrides of the shipped ATACOM defaults)
+    atacom_config: path | {key: value}   (an ATACOM YAML file, or overrides of the agent's ATACOM settings)
+    only_tactic: auto | null | <state>   (auto: from env_info["env_name"], like the reference's builder)
 
-Missing keys take the shipped ``baseline`` version's values (agent/versions/baseline.yaml): the evaluation harness
-calls ``build_agent(env_info)`` without keyword arguments. Every key is validated (:func:`validate_params`).
+Every default is the shipped ``baseline`` version's value, so ``build_agent(env_info)`` (what the evaluation harness
+calls) is the baseline and a version file holds only its differences. Every key is validated on load
+(:func:`validate_params`: unknown key, wrong type or value outside its rule -> ``ValueError`` naming the key).
 """
 
 from __future__ import annotations
 
 import copy
-import inspect
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 import yaml
 
-from agent.strategy import Strategy, validate_strategy_params
+from agent.strategy import STATES, Strategy, StrategyParams
 from arena.specs import CONTROL_DT
 from control.atacom import AtacomController, load_atacom_config
 from control.latency import ObservationDelayEstimator
-from control.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckModel
-from policies import scripted
-from policies.skill import LearnedSkill, Skill, SkillContext
+from control.params import ParamError, from_mapping
+from control.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckFilterParams
+from policies.counter_attack import CounterAttackParams, CounterAttackSkill
+from policies.defend import DefendParams, DefendSkill
+from policies.geometry import R_CONTACT
+from policies.hit import HitParams, HitSkill
+from policies.home import HomeParams, HomeSkill
+from policies.opponent import OpponentTracker
+from policies.prepare import PrepareParams, PrepareSkill
+from policies.skill import LearnedSkill, LearnedSkillParams, Skill, SkillContext
 
 BASELINE_YAML = Path(__file__).resolve().parent / "versions" / "baseline.yaml"
-SKILL_CLASSES: dict[str, type[Skill]] = {
-    "home": scripted.HomeSkill, "defend": scripted.DefendSkill, "counter_attack": scripted.CounterAttackSkill,
-    "hit": scripted.HitSkill, "prepare": scripted.PrepareSkill,
+#: each state's scripted skill and its parameter dataclass
+SKILL_CLASSES: dict[str, tuple[type[Skill], type]] = {
+    "home": (HomeSkill, HomeParams), "defend": (DefendSkill, DefendParams),
+    "counter_attack": (CounterAttackSkill, CounterAttackParams), "hit": (HitSkill, HitParams),
+    "prepare": (PrepareSkill, PrepareParams),
 }
-FILTER_KEYS: dict[str, tuple[type, float, float]] = {
-    "position_std": (float, 1e-5, 0.05), "accel_std": (float, 0.0, 50.0), "latency_steps": (int, 0, 5),
-    "gate_sigma": (float, 1.0, 100.0), "damping": (float, 0.0, 5.0), "restitution_normal": (float, 0.0, 1.0),
-    "restitution_tangent": (float, 0.0, 1.0), "estimate_damping": (bool, 0, 1), "estimate_latency": (bool, 0, 1),
-}
-TOP_KEYS = {"filter", "strategy", "skills", "learned", "atacom_config", "only_tactic"}
+#: only_tactic "auto": the state each task environment restricts play to (the reference's builder does the same);
+#: any other env_name (hit tasks, the tournament) plays the full machine
+TASK_TACTICS: dict[str, str] = {"7dof-defend": "defend", "3dof-defend": "defend", "7dof-prepare": "prepare",
+                                "3dof-prepare": "prepare"}
+#: the agent's ATACOM settings over the shipped defaults: the stroke at a puck near the centre line is not braked
+#: from x = 1.1 m on
+ATACOM_OVERRIDES: Mapping[str, Any] = MappingProxyType({"ee_x_upper": 1.45})
+ONLY_TACTIC_CHOICES = ("auto", *STATES[1:])
+TOP_KEYS = ("filter", "strategy", "skills", "learned", "atacom_config", "only_tactic")
 
 
-def _check_number(name: str, value: Any, kind: type, lo: float, hi: float) -> Any:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and not isinstance(value, int)):
-        raise ValueError(f"parameter {name!r} must be {'an integer' if kind is int else 'a number'}, got {value!r}")
-    if not (lo <= value <= hi) or not np.isfinite(value):
-        raise ValueError(f"parameter {name!r} must be in [{lo}, {hi}], got {value!r}")
-    return value
+@dataclass(frozen=True)
+class AgentParams:
+    """The complete, validated params of a hierarchical agent (see the module docstring)."""
+
+    filter: PuckFilterParams = field(default_factory=PuckFilterParams)
+    strategy: StrategyParams = field(default_factory=StrategyParams)
+    #: every state's scripted skill params (a learned skill replaces its state's skill)
+    skills: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType(
+        {state: params_cls() for state, (_, params_cls) in SKILL_CLASSES.items()}))
+    learned: Mapping[str, LearnedSkillParams] = field(default_factory=lambda: MappingProxyType({}))
+    #: an ATACOM YAML path, or the overrides of the shipped ATACOM defaults
+    atacom_config: str | Mapping[str, Any] = field(default_factory=lambda: ATACOM_OVERRIDES)
+    #: "auto" (from env_info["env_name"], see TASK_TACTICS), None (full machine) or a state: home + that state
+    only_tactic: str | None = "auto"
 
 
-def _skill_kwargs(state: str) -> dict[str, Any]:
-    sig = inspect.signature(SKILL_CLASSES[state].__init__)
-    return {k: v.default for k, v in sig.parameters.items() if k != "self"}
+def resolve_only_tactic(only_tactic: str | None, env_info: Mapping[str, Any]) -> str | None:
+    """The state play is restricted to: "auto" picks it from ``env_info["env_name"]`` (defend / prepare tasks),
+    None is the full machine, a state name forces it."""
+    if only_tactic == "auto":
+        return TASK_TACTICS.get(str(env_info.get("env_name", "")))
+    return only_tactic
 
 
 def baseline_params() -> dict[str, Any]:
-    """The shipped baseline version's params (the defaults of every key)."""
+    """The shipped baseline version file's params (what it sets beyond the defaults)."""
     raw = yaml.safe_load(BASELINE_YAML.read_text())
     return copy.deepcopy(raw.get("params") or {})
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+def _section(params: Mapping[str, Any], key: str) -> Mapping[str, Any]:
+    value = params.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ParamError(f"parameter '{key}' must be a mapping, got {value!r}")
+    return value
 
 
-def validate_params(params: dict[str, Any]) -> dict[str, Any]:
-    """Check every key, type and range (ValueError naming the key); returns the complete, validated params."""
-    if not isinstance(params, dict):
-        raise ValueError("agent params must be a mapping")
-    unknown = set(params) - TOP_KEYS
+def validate_params(params: Mapping[str, Any]) -> AgentParams:
+    """A version file's params (only what differs from the defaults) as complete :class:`AgentParams`; unknown
+    key, wrong type or a value outside its rule -> ``ValueError`` naming the key."""
+    if not isinstance(params, Mapping):
+        raise ParamError(f"agent params must be a mapping, got {params!r}")
+    unknown = sorted(set(params) - set(TOP_KEYS))
     if unknown:
-        raise ValueError(f"unknown parameter {sorted(unknown)[0]!r}; valid: {sorted(TOP_KEYS)}")
-    out: dict[str, Any] = {}
-    flt = params.get("filter") or {}
-    if not isinstance(flt, dict):
-        raise ValueError("parameter 'filter' must be a mapping")
-    out["filter"] = {}
-    for k, v in flt.items():
-        if k not in FILTER_KEYS:
-            raise ValueError(f"unknown parameter 'filter.{k}'; valid: {sorted(FILTER_KEYS)}")
-        if FILTER_KEYS[k][0] is bool:
-            if not isinstance(v, bool):
-                raise ValueError(f"parameter 'filter.{k}' must be true or false, got {v!r}")
-            out["filter"][k] = v
-        else:
-            out["filter"][k] = _check_number(f"filter.{k}", v, *FILTER_KEYS[k])
-    strat = params.get("strategy") or {}
-    if not isinstance(strat, dict):
-        raise ValueError("parameter 'strategy' must be a mapping")
-    out["strategy"] = validate_strategy_params(strat)
-    skills = params.get("skills") or {}
-    if not isinstance(skills, dict):
-        raise ValueError("parameter 'skills' must be a mapping")
-    out["skills"] = {}
-    for state, kwargs in skills.items():
+        raise ParamError(f"unknown parameter {unknown[0]!r}; valid: {list(TOP_KEYS)}")
+    skills = dict(AgentParams().skills)
+    for state, values in _section(params, "skills").items():
         if state not in SKILL_CLASSES:
-            raise ValueError(f"unknown parameter 'skills.{state}'; valid: {sorted(SKILL_CLASSES)}")
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"parameter 'skills.{state}' must be a mapping")
-        defaults = _skill_kwargs(state)
-        for k, v in kwargs.items():
-            name = f"skills.{state}.{k}"
-            if k not in defaults:
-                raise ValueError(f"unknown parameter {name!r}; valid: {sorted(defaults)}")
-            if isinstance(defaults[k], bool):
-                if not isinstance(v, bool):
-                    raise ValueError(f"parameter {name!r} must be a bool, got {v!r}")
-            else:
-                _check_number(name, v, float, -10.0, 60.0)  # speeds, distances, gains and times (s)
-                if v < 0 and k not in ("y_home",):
-                    raise ValueError(f"parameter {name!r} must be >= 0, got {v!r}")
-        out["skills"][state] = dict(kwargs)
-    learned = params.get("learned") or {}
-    if not isinstance(learned, dict):
-        raise ValueError("parameter 'learned' must be a mapping")
-    out["learned"] = {}
-    for state, spec in learned.items():
+            raise ParamError(f"unknown parameter 'skills.{state}'; valid: {list(SKILL_CLASSES)}")
+        skills[state] = from_mapping(SKILL_CLASSES[state][1], values)
+    learned = {}
+    for state, values in _section(params, "learned").items():
         if state not in SKILL_CLASSES:
-            raise ValueError(f"unknown parameter 'learned.{state}'; valid: {sorted(SKILL_CLASSES)}")
-        if not isinstance(spec, dict) or not isinstance(spec.get("checkpoint"), str):
-            raise ValueError(f"parameter 'learned.{state}' needs a 'checkpoint' path string")
-        extra = set(spec) - {"checkpoint", "done_after"}
-        if extra:
-            raise ValueError(f"unknown parameter 'learned.{state}.{sorted(extra)[0]}'")
-        if "done_after" in spec:
-            _check_number(f"learned.{state}.done_after", spec["done_after"], float, 0.02, 60.0)
-        out["learned"][state] = dict(spec)
-    cfg = params.get("atacom_config")
-    if isinstance(cfg, dict):
+            raise ParamError(f"unknown parameter 'learned.{state}'; valid: {list(SKILL_CLASSES)}")
+        try:
+            learned[state] = from_mapping(LearnedSkillParams, values, f"learned.{state}")
+        except ParamError as exc:  # the dataclass names its fields generically: name the state
+            raise ParamError(str(exc).replace("learned.<state>", f"learned.{state}")) from None
+    cfg = params.get("atacom_config", ATACOM_OVERRIDES)
+    if isinstance(cfg, Mapping):
+        cfg = MappingProxyType({**ATACOM_OVERRIDES, **cfg})
         try:  # validated now, so that a bad key fails at load with the key's name
             load_atacom_config(None, **cfg)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"parameter 'atacom_config': {exc}") from None
-        cfg = dict(cfg)
-    elif cfg is not None and not isinstance(cfg, str):
-        raise ValueError(f"parameter 'atacom_config' must be null, a path or a mapping of overrides, got {cfg!r}")
-    out["atacom_config"] = cfg
-    only = params.get("only_tactic")
-    if only is not None and only not in SKILL_CLASSES:
-        raise ValueError(f"parameter 'only_tactic' must be null or one of {sorted(SKILL_CLASSES)}, got {only!r}")
-    out["only_tactic"] = only
-    return out
+            raise ParamError(f"parameter 'atacom_config': {exc}") from None
+    elif not isinstance(cfg, str) or not cfg:
+        raise ParamError(f"parameter 'atacom_config' must be a path or a mapping of overrides, got {cfg!r}")
+    only = params.get("only_tactic", "auto")
+    if only is not None and only not in ONLY_TACTIC_CHOICES:
+        raise ParamError(f"parameter 'only_tactic' must be null or one of {list(ONLY_TACTIC_CHOICES)}, got {only!r}")
+    return AgentParams(filter=from_mapping(PuckFilterParams, _section(params, "filter")),
+                       strategy=from_mapping(StrategyParams, _section(params, "strategy")),
+                       skills=MappingProxyType(skills), learned=MappingProxyType(learned), atacom_config=cfg,
+                       only_tactic=only)
 
 
 class HierarchicalAgent:
     """Challenge-style agent: the strategy picks a skill each step, the skill's ATACOM action becomes the command."""
 
-    def __init__(self, env_info: dict, params: dict[str, Any]) -> None:
+    def __init__(self, env_info: dict, params: AgentParams | None = None) -> None:
+        params = params or AgentParams()
         self.params = params
         robot = env_info["robot"]
         if robot["n_joints"] != 7:
@@ -168,31 +155,27 @@ class HierarchicalAgent:
         self._q_index = np.array(self.q_ids, dtype=np.intp)
         self._dq_index = np.array(self.dq_ids, dtype=np.intp)
         self._opp_index = np.array(self.opp_ids[:2], dtype=np.intp)
-        cfg = params.get("atacom_config")
-        self.ctrl = AtacomController("iiwa14", load_atacom_config(None, **cfg) if isinstance(cfg, dict)
+        cfg = params.atacom_config
+        self.ctrl = AtacomController("iiwa14", load_atacom_config(None, **cfg) if isinstance(cfg, Mapping)
                                      else load_atacom_config(cfg))
-        f = dict(params["filter"])
-        model = PuckModel(damping=f.pop("damping", 0.5), restitution_normal=f.pop("restitution_normal", 0.76),
-                          restitution_tangent=f.pop("restitution_tangent", 0.84))
-        estimate_damping = bool(f.pop("estimate_damping", False))
+        f = params.filter
         #: the observation delay measured from the agent's own joints (None: latency_steps as configured)
-        self.latency = ObservationDelayEstimator() if f.pop("estimate_latency", False) else None
-        self.filter = PuckFilter(model=model, **f)
+        self.latency = ObservationDelayEstimator() if f.estimate_latency else None
+        self.filter = PuckFilter(f)
         #: online estimate of the puck's damping (the model gap of the noisy profile), fed to the filter's model
-        self.damping = (DampingEstimator(model.damping, float(np.sqrt(self.filter.R[0, 0])))
-                        if estimate_damping else None)
-        self.strategy = Strategy(params["strategy"], model, params.get("only_tactic"))
+        self.damping = DampingEstimator(f.damping, f.position_std) if f.estimate_damping else None
+        self.strategy = Strategy(params.strategy, f.model, resolve_only_tactic(params.only_tactic, env_info))
         self.skills: dict[str, Skill] = {}
-        for state, cls in SKILL_CLASSES.items():
-            if state in params["learned"]:
-                spec = params["learned"][state]
-                self.skills[state] = LearnedSkill(state, spec["checkpoint"], spec.get("done_after", 2.0))
+        for state, (skill_cls, _) in SKILL_CLASSES.items():
+            if state in params.learned:
+                spec = params.learned[state]
+                self.skills[state] = LearnedSkill(state, spec)
             else:
-                self.skills[state] = cls(**params["skills"].get(state, {}))
+                self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)
         self.trace: list[str] = []
         #: the opponent's observed EE history (the hit skill times its shot against it)
-        self.opponent = scripted.OpponentTracker()
+        self.opponent = OpponentTracker()
         self.reset()
 
     def reset(self) -> None:
@@ -245,7 +228,7 @@ class HierarchicalAgent:
         self.opponent.latency = self.filter.latency_steps * CONTROL_DT
         self.opponent.update(ctx.time, ctx.opponent_ee)
         if self.damping is not None:
-            c = self.damping.update(obs[0:2], (ctx.ee, ctx.opponent_ee), scripted.R_CONTACT,
+            c = self.damping.update(obs[0:2], (ctx.ee, ctx.opponent_ee), R_CONTACT,
                                     contact=self.filter.jumps != jumps)
             if c != self.filter.model.damping:
                 self.filter.set_damping(c)
@@ -264,23 +247,6 @@ class HierarchicalAgent:
 
 
 def build_agent(env_info: dict, **params: Any) -> HierarchicalAgent:
-    """Agent factory (``agent.hierarchical:build_agent``): baseline params updated by ``params``, validated."""
-    merged = _merge(baseline_params(), params)
-    return HierarchicalAgent(env_info, validate_params(merged))
-
-
-def build_aggressive(env_info: dict, **params: Any) -> HierarchicalAgent:
-    """The ``aggressive`` version's params (for the evaluation harness, which passes no keyword arguments)."""
-    raw = yaml.safe_load((BASELINE_YAML.parent / "aggressive.yaml").read_text())
-    merged = _merge(_merge(baseline_params(), raw.get("params") or {}), params)
-    return HierarchicalAgent(env_info, validate_params(merged))
-
-
-def build_defend_only(env_info: dict, **params: Any) -> HierarchicalAgent:
-    """Baseline restricted to home + defend (the reference evaluates its defend env with ``only_tactic``)."""
-    return build_agent(env_info, **_merge(params, {"only_tactic": "defend"}))
-
-
-def build_prepare_only(env_info: dict, **params: Any) -> HierarchicalAgent:
-    """Baseline restricted to home + prepare (the reference's ``only_tactic`` for its prepare env)."""
-    return build_agent(env_info, **_merge(params, {"only_tactic": "prepare"}))
+    """Agent factory (``agent.hierarchical:build_agent``): the defaults (the baseline) updated by ``params`` (a
+    version file's params), validated."""
+    return HierarchicalAgent(env_info, validate_params(params))

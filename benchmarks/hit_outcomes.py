@@ -6,7 +6,7 @@
 Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
 reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
 (the puck came back into our half). Also prints the median puck speed 3 steps after our first contact, and for
-the first strike of each episode (the hit skill's ``launch`` record) the share scored by what started it (aligned,
+the first strike of each episode (recorded by a subclass of the hit skill) the share scored by what started it (aligned,
 a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by shot kind. Last, for the direct
 shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck speed 3 steps after the contact fitted
 as a + b * (the puck's velocity along the shot line just before it), and the direction error (degrees, from the shot
@@ -34,12 +34,26 @@ import arena.tasks  # noqa: E402,F401  (registers the task ids)
 from arena.agents import load_factory  # noqa: E402
 from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
 from arena.specs import BASE_X  # noqa: E402
-from policies.scripted import GOAL  # noqa: E402
+from policies.geometry import GOAL  # noqa: E402
+from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 
 
-def _strike_group(launch: dict, puck_speed: float) -> list[str]:
-    trigger = "aligned" if launch["aligned"] else "closing" if launch["closing"] else "late"
-    return [trigger, "rolling" if puck_speed >= 0.15 else "slow", str(launch["kind"])]
+class LaunchRecordingHit(HitSkill):
+    """The hit skill, keeping what started its last stroke (``launch``: the trigger and the shot kind)."""
+
+    def __init__(self, skill: HitSkill) -> None:
+        super().__init__(skill.p)
+        self.launch: tuple[StrikeTrigger, str] | None = None
+
+    def _start_strike(self, trigger: StrikeTrigger) -> None:
+        self.launch = (trigger, self.shot.kind if self.shot is not None else "direct")
+        super()._start_strike(trigger)
+
+
+def _strike_group(launch: tuple[StrikeTrigger, str], puck_speed: float) -> list[str]:
+    trigger, kind = launch
+    cause = "aligned" if trigger.aligned else "closing" if trigger.closing else "late"
+    return [cause, "rolling" if puck_speed >= 0.15 else "slow", kind]
 
 
 def _contact_record(env: gym.Env, hit_skill: object, v_before: np.ndarray) -> dict | None:
@@ -86,17 +100,19 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     speeds = []
     strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
     hit_skill = getattr(agent, "skills", {}).get("hit")
+    if isinstance(hit_skill, HitSkill):  # the same skill and params, recording its launches
+        hit_skill = agent.skills["hit"] = LaunchRecordingHit(hit_skill)
     contacts: list[dict] = []
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
         hit_step, blocked, steps, first_strike, contact = None, False, 0, None, None
-        if hit_skill is not None:
-            hit_skill.launch = {}
+        if isinstance(hit_skill, LaunchRecordingHit):
+            hit_skill.launch = None
         while True:
             action = agent.draw_action(obs.copy())
-            if first_strike is None and getattr(hit_skill, "launch", None):
+            if first_strike is None and getattr(hit_skill, "launch", None) is not None:
                 first_strike = _strike_group(hit_skill.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
             v_before = env.world.puck_state()[1][:2].copy()
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))

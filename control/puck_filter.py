@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
 from arena.specs import BASE_X, CONTROL_DT, PUCK, TABLE
+from control.params import check_fields, flag, integer, number, param
 
 #: robot-frame playing area for the puck centre (rims minus the puck radius)
 X_OWN_RIM = BASE_X - TABLE.half_length + PUCK.radius
@@ -221,6 +223,37 @@ def rollout_many(position: np.ndarray, velocity: np.ndarray, horizon: float, dt:
     return ps, vs
 
 
+@dataclass(frozen=True)
+class PuckFilterParams:
+    """Settings of the agent's puck estimation: the Kalman filter, its motion model and the online estimators of the
+    observation delay and the puck's damping (the ``filter`` section of a version file)."""
+
+    section: ClassVar[str] = "filter"
+
+    position_std: float = param(0.002, number(1e-5, 0.05), "[m] measurement noise the filter assumes")
+    accel_std: float = param(2.0, number(0.0, 50.0), "[m/s^2] white-acceleration process noise")
+    latency_steps: int = param(0, integer(0, 5), "observation delay compensated (until it is measured)")
+    gate_sigma: float = param(4.0, number(1.0, 100.0), "innovation gate (a velocity jump: hit, teleport)")
+    damping: float = param(PuckModel.damping, number(0.0, 5.0), "[1/s] puck speed decay rate of the model")
+    restitution_normal: float = param(PuckModel.restitution_normal, number(0.0, 1.0),
+                                      "rim restitution of the normal velocity")
+    restitution_tangent: float = param(PuckModel.restitution_tangent, number(0.0, 1.0),
+                                       "rim restitution of the tangential velocity")
+    estimate_damping: bool = param(True, flag(), "fit the puck's decay rate online (the noisy profile scales it "
+                                                 "by U[0.6, 1.4] per episode)")
+    estimate_latency: bool = param(True, flag(), "measure the observation delay from the agent's own joints; it "
+                                                 "then replaces latency_steps")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def model(self) -> PuckModel:
+        """The motion model these settings describe."""
+        return PuckModel(damping=self.damping, restitution_normal=self.restitution_normal,
+                         restitution_tangent=self.restitution_tangent)
+
+
 class PuckFilter:
     """Kalman filter on [x, y, vx, vy] (robot frame) fed with the observed puck position every control step.
 
@@ -233,12 +266,13 @@ class PuckFilter:
     as the 4 x 4 matrix products without their zero terms. ``P`` gives the 4 x 4 matrix.
     """
 
-    def __init__(self, position_std: float = 0.002, accel_std: float = 2.0, latency_steps: int = 0,
-                 gate_sigma: float = 4.0, model: PuckModel | None = None, dt: float = CONTROL_DT) -> None:
-        self.model = model or PuckModel()
+    def __init__(self, params: PuckFilterParams | None = None, dt: float = CONTROL_DT) -> None:
+        params = params or PuckFilterParams()
+        self.model = params.model
         self.dt = dt
-        self.latency_steps = int(latency_steps)
-        self.gate_sigma = gate_sigma
+        self.latency_steps = params.latency_steps
+        self.gate_sigma = params.gate_sigma
+        position_std, accel_std, gate_sigma = params.position_std, params.accel_std, params.gate_sigma
         self.R = np.eye(2) * position_std**2
         self.set_damping(self.model.damping)
         # white acceleration noise (discretised)
@@ -407,8 +441,9 @@ class DampingEstimator:
 
     GRID = np.linspace(0.1, 1.2, 45)
 
-    def __init__(self, nominal: float = 0.5, position_std: float = 0.002, prior_std: float = 0.15,
-                 block: int = 50, min_block: int = 15, contact_margin: float = 0.02, dt: float = CONTROL_DT,
+    def __init__(self, nominal: float = PuckModel.damping, position_std: float = PuckFilterParams.position_std,
+                 prior_std: float = 0.15, block: int = 50, min_block: int = 15, contact_margin: float = 0.02,
+                 dt: float = CONTROL_DT,
                  y_rim: float = Y_RIM, x_rims: tuple[float, float] = (X_OWN_RIM, X_OPP_RIM)) -> None:
         self.nominal = nominal
         self.position_std = position_std

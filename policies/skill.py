@@ -6,19 +6,19 @@ command) and returns an ATACOM action in [-1, 1]^m; the agent turns that into th
 ``ctrl.step``. ``done`` says the skill has finished its job (the strategy may leave it), ``stroke_active`` that it is
 in the middle of a stroke that must not be interrupted ("finish the stroke").
 
-Scripted skills (``policies.scripted``) and learned ones implement the same interface, so a version file can swap
-one for the other without touching the strategy.
+Scripted skills (``policies.home``, ``defend``, ``counter_attack``, ``hit``, ``prepare``) and learned ones implement
+the same interface, so a version file can swap one for the other without touching the strategy.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from arena.specs import CONTROL_DT
+from control.params import REQUIRED, check_fields, number, param, text
 from control.puck_filter import PuckFilter
 
 
@@ -73,7 +73,21 @@ class Skill:
 
     @property
     def elapsed(self) -> float:
+        """Seconds since the skill started."""
         return self.steps * CONTROL_DT
+
+
+@dataclass(frozen=True)
+class LearnedSkillParams:
+    """A state played by an SB3 SAC policy instead of its scripted skill (``learned.<state>`` of a version file)."""
+
+    section: ClassVar[str] = "learned.<state>"
+
+    checkpoint: str = param(REQUIRED, text(), "path of the SB3 SAC checkpoint")
+    done_after: float = param(2.0, number(0.02, 60.0), "[s] the skill reports done after this long")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 class LearnedSkill(Skill):
@@ -81,10 +95,10 @@ class LearnedSkill(Skill):
 
     The observation is mapped to the task envs' ``learning`` layout (``arena.tasks.observations.LearningLayout``:
     puck xy and velocity, q, dq, EE xyz and velocity, scaled to [-1, 1], collision flag 0) with the filtered puck
-    state in place of the raw one. ``done_after`` bounds how long the skill plays (seconds).
+    state in place of the raw one. ``params.done_after`` bounds how long the skill plays (seconds).
     """
 
-    def __init__(self, name: str, checkpoint: str | Path, done_after: float = 2.0, device: str = "cpu") -> None:
+    def __init__(self, name: str, params: LearnedSkillParams, device: str = "cpu") -> None:
         super().__init__()
         from stable_baselines3 import SAC
 
@@ -92,13 +106,13 @@ class LearnedSkill(Skill):
         from arena.tasks.observations import LearningLayout
 
         self.name = name
-        self.model = SAC.load(str(checkpoint), device=device)
+        self.model = SAC.load(params.checkpoint, device=device)
         self.layout = LearningLayout(robot_spec("iiwa14"))
         expected = self.model.observation_space.shape
         if expected != (self.layout.size,):
-            raise ValueError(f"checkpoint {checkpoint}: observation shape {expected}, the learning layout has "
-                             f"({self.layout.size},)")
-        self.done_after = float(done_after)
+            raise ValueError(f"checkpoint {params.checkpoint}: observation shape {expected}, the learning layout "
+                             f"has ({self.layout.size},)")
+        self.done_after = params.done_after
 
     def observation(self, ctx: SkillContext) -> np.ndarray:
         """The learning-layout observation for the policy."""

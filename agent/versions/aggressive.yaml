@@ -3,12 +3,11 @@ version: 1
 description: The baseline's skills with strategy thresholds that hit more (faster pucks, wider zone), counter-attack more and defend later.
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
-params:
+params:   # only what differs from the baseline (the defaults)
   strategy:
     defend_min_speed: 1.2        # defend only fast pucks ...
     defend_min_time: 0.05
-    counter_min_speed: 0.3       # ... counter-attack the rest
-    counter_max_speed: 1.2
+    counter_max_speed: 1.2       # ... counter-attack the rest
     counter_width: 0.45
     counter_min_time: 0.25
     hit_max_speed: 0.8

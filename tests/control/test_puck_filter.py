@@ -13,6 +13,7 @@ from control.puck_filter import (
     Y_RIM,
     DampingEstimator,
     PuckFilter,
+    PuckFilterParams,
     PuckModel,
     predict_state,
     rollout_many,
@@ -68,7 +69,7 @@ def _world_prediction_errors(realism: str, latency: int, seeds: range) -> list[f
         # diagonally so that side rims (and the far end rim) are hit
         v = (speed * math.cos(angle), speed * math.sin(angle), 0.0)
         world.reset(puck_position=(rng.uniform(-0.4, 0.0), y0), puck_velocity=v)
-        f = PuckFilter(latency_steps=latency)
+        f = PuckFilter(PuckFilterParams(latency_steps=latency))
         for _ in range(15):
             world.step([world.hold_command(1)])
             f.update(world.observe(1)[0:2])

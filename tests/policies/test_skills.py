@@ -1,32 +1,23 @@
-"""Base skills: the shared interface, shot geometry (direct / bank), scripted skills driving the arm through
-ATACOM, and a LearnedSkill on a tiny freshly saved SB3 SAC checkpoint."""
+"""Base skills: the shared interface, shot geometry (direct / bank), the opponent tracker, scripted skills driving
+the arm through ATACOM, and a LearnedSkill on a tiny freshly saved SB3 SAC checkpoint."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from arena.kinematics import RobotModel, inverse_kinematics
+from arena.kinematics import RobotModel
 from arena.world import AirHockeyWorld
 from control.atacom import AtacomController, load_atacom_config
-from control.puck_filter import Y_RIM, PuckFilter, rollout_many
-from policies.scripted import (
-    GOAL,
-    POSTURE_ANGLES,
-    POSTURE_XS,
-    POSTURE_YS,
-    R_CONTACT,
-    STRIKE_POSTURES,
-    DefendSkill,
-    HitSkill,
-    HomeSkill,
-    PrepareSkill,
-    bank_direction,
-    in_reach,
-    plan_shot,
-    strike_posture,
-)
-from policies.skill import LearnedSkill, Skill, SkillContext
+from control.puck_filter import Y_RIM, PuckFilter, rollout_many, time_to_line
+from policies.defend import DefendSkill
+from policies.geometry import GOAL, R_CONTACT, in_reach
+from policies.hit import HitParams, HitSkill, StrikeTrigger
+from policies.home import HomeParams, HomeSkill
+from policies.opponent import OpponentTracker
+from policies.prepare import PrepareSkill
+from policies.shots import bank_direction, direct_shot_clearances, plan_shot, shot_clearance
+from policies.skill import LearnedSkill, LearnedSkillParams, Skill, SkillContext
 
 
 @pytest.fixture(scope="module")
@@ -84,17 +75,34 @@ def test_plan_shot_direct_when_free_bank_when_blocked():
 
 
 def test_home_skill_returns_and_finishes(ctrl):
-    world, actions = _play(HomeSkill(x_home=0.75, y_home=0.1), ctrl, (0.5, 0.0), steps=200)
+    skill = HomeSkill(HomeParams(x_home=0.75, y_home=0.1))
+    world, actions = _play(skill, ctrl, (0.5, 0.0), steps=200)
     assert np.linalg.norm(world.ee_position(1)[:2] - [0.75, 0.1]) < 0.04
-    assert all(a.shape == (ctrl.action_dim,) and np.abs(a).max() <= 1.0 for a in actions)
+    assert skill.done and len(actions) < 200
+    assert all(a.shape == (ctrl.action_dim,) for a in actions)
+
+
+class _RecordingHit(HitSkill):
+    """Keeps why each stroke started (the hook benchmarks/hit_outcomes.py uses)."""
+
+    def __init__(self, params: HitParams | None = None) -> None:
+        super().__init__(params)
+        self.triggers: list[StrikeTrigger] = []
+
+    def _start_strike(self, trigger: StrikeTrigger) -> None:
+        self.triggers.append(trigger)
+        super()._start_strike(trigger)
 
 
 def test_hit_skill_strikes_a_resting_puck_forward(ctrl):
-    skill = HitSkill()
+    skill = _RecordingHit()
     world, _ = _play(skill, ctrl, (-0.5, 0.0), steps=120)
     _, vel = world.puck_state()
     assert vel[0] > 0.5  # shot toward the opponent
     assert skill.done or skill.phase == "follow"
+    # one stroke, started on the line behind a puck at rest; no opponent seen: untimed
+    assert len(skill.triggers) == 1
+    assert skill.triggers[0].aligned and not skill.triggers[0].closing and np.isnan(skill.triggers[0].clearance)
 
 
 def test_defend_skill_slows_the_puck(ctrl):
@@ -135,45 +143,30 @@ def test_learned_skill_from_a_fresh_sac_checkpoint(tmp_path, ctrl):
                 device="cpu")
     path = tmp_path / "tiny_sac.zip"
     model.save(path)
-    skill = LearnedSkill("defend", path, done_after=0.04)
+    skill = LearnedSkill("defend", LearnedSkillParams(str(path), done_after=0.04))
     world = AirHockeyWorld("iiwa14", 1, seed=0)
     world.reset(puck_position=(0.3, 0.0), puck_velocity=(-1.0, 0.0, 0.0))
     obs = world.observe(1)
     ctrl.reset(obs[6:13], obs[13:20])
     ctx = _context(world, ctrl, PuckFilter(), RobotModel("iiwa14", gravity=False))
     skill.start(ctx)
-    assert skill.observation(ctx).shape == (layout.size,)
+    observation = skill.observation(ctx)
+    assert observation.shape == (layout.size,)
+    # the filtered puck (at the first measurement: at rest) replaces the raw one (moving at -1 m/s)
+    filtered = ctx.obs.copy()
+    filtered[0:2], filtered[3:5] = ctx.puck.state()
+    ee_velocity = np.array([*ctx.ee_velocity, 0.0])
+    assert np.array_equal(observation, layout.build(filtered, ctx.ee, ee_velocity, False))
+    assert not np.array_equal(observation, layout.build(ctx.obs, ctx.ee, ee_velocity, False))
     a = skill.act(ctx)
-    assert a.shape == (ctrl.action_dim,) and np.abs(a).max() <= 1.0
+    expected, _ = model.predict(observation, deterministic=True)
+    assert np.array_equal(a, np.clip(np.asarray(expected, dtype=float), -1.0, 1.0))
     skill.act(ctx)
     assert skill.done
     with pytest.raises(ValueError, match="observation shape"):
         bad = SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8]}, buffer_size=10, device="cpu")
         bad.save(tmp_path / "bad.zip")
-        LearnedSkill("hit", tmp_path / "bad.zip")
-
-
-def test_strike_posture_table_is_safe_faster_and_mirrors(ctrl):
-    """Every table posture puts the EE at its grid point, satisfies ATACOM's position rows (height band aside, it
-    is exact), and allows more EE speed along its direction than the q0 family (least-norm estimate)."""
-    kin = RobotModel("iiwa14", gravity=False)
-    for ia in range(len(POSTURE_ANGLES)):
-        for ix, x in enumerate(POSTURE_XS):
-            for iy, y in enumerate(POSTURE_YS):
-                q = STRIKE_POSTURES[ia, ix, iy]
-                assert np.allclose(kin.ee_position(q)[:2], [x, y], atol=2e-3)
-                assert ctrl.rows.evaluate(q, np.zeros(7)).inequality.k.max() <= 0.0
-    q = strike_posture(np.array([0.95, 0.2]), np.array([1.0, 0.1]))
-    m = strike_posture(np.array([0.95, -0.2]), np.array([1.0, -0.1]), family=-1.0)
-    assert np.allclose(m, q * np.array([-1, 1, -1, 1, -1, 1, -1]))
-    # least-norm EE speed along +x at (0.95, 0): table posture vs the q0 family
-    def speed(q: np.ndarray) -> float:
-        kin.set_state(q)
-        dq = np.linalg.pinv(kin.jacobian()[:3, :7]) @ np.array([1.0, 0.0, 0.0])
-        return float(1.0 / np.max(np.abs(dq) / ctrl.vel_bar))
-    q_std, ok = inverse_kinematics(kin, np.array([0.95, 0.0, ctrl.rows.height]), ctrl.spec.q0)
-    assert ok
-    assert speed(STRIKE_POSTURES[1, 1, 1]) > 1.3 * speed(q_std)
+        LearnedSkill("hit", LearnedSkillParams(str(tmp_path / "bad.zip")))
 
 
 def test_project_ee_velocity_posture_argument(ctrl):
@@ -184,20 +177,11 @@ def test_project_ee_velocity_posture_argument(ctrl):
     a0 = ctrl.project_ee_velocity(q, dq, v)
     assert np.array_equal(a0, ctrl.project_ee_velocity(q, dq, v, posture=ctrl.spec.q0))
     assert np.array_equal(a0, ctrl.project_ee_velocity(q, dq, v, posture_gain=ctrl.cfg.posture_gain))
-    a1 = ctrl.project_ee_velocity(q, dq, v, posture=STRIKE_POSTURES[1, 1, 1], posture_gain=3.0)
+    a1 = ctrl.project_ee_velocity(q, dq, v, posture=ctrl.spec.q0 + 0.2, posture_gain=3.0)
     assert not np.allclose(a0, a1)
 
 
-def test_hit_skill_with_the_strike_posture_still_strikes_forward(ctrl):
-    skill = HitSkill(hit_speed=1.2, backoff=0.2, posture_gain=1.5, speed_fraction=0.75)
-    world, _ = _play(skill, ctrl, (-0.5, 0.0), steps=150)
-    _, vel = world.puck_state()
-    assert vel[0] > 0.5
-
-
 def test_opponent_tracker_predicts_a_periodic_sweep():
-    from policies.scripted import OpponentTracker
-
     tr = OpponentTracker()
     assert not tr.known
     for i in range(50):
@@ -211,8 +195,6 @@ def test_opponent_tracker_predicts_a_periodic_sweep():
 
 
 def test_shot_clearance_sees_the_blocking_mallet():
-    from policies.scripted import OpponentTracker, shot_clearance
-
     tr = OpponentTracker()
     for i in range(30):
         tr.update(i * 0.02, np.array([2.37, 0.0]))
@@ -231,7 +213,7 @@ def test_prepare_plan_is_reachable_and_ends_in_the_zone(puck: tuple[float, float
     assert abs(float(np.linalg.norm(d)) - 1.0) < 1e-9 and speed in PrepareSkill.SPEEDS
     assert in_reach(p - d * (R_CONTACT + 0.02))
     # the nominal outcome of the chosen push succeeds on the model
-    ps, vs = rollout_many(p[None], (d * speed)[None], skill.horizon)
+    ps, vs = rollout_many(p[None], (d * speed)[None], skill.p.horizon)
     assert skill._successes(ps, vs)[0]
 
 
@@ -249,9 +231,6 @@ def test_shot_clearance_covers_the_passage_to_the_goal_line():
     # the hit task's opponent sweeps y = 0.16 cos 3t: for some strike delays the mallet is clear when a slow puck
     # reaches the contact line in front of it (the old, one-instant check) but comes across before the puck is past;
     # the passage check sees that
-    from control.puck_filter import time_to_line
-    from policies.scripted import OpponentTracker, shot_clearance
-
     tr = OpponentTracker()
     for i in range(50):
         t = i * 0.02
@@ -273,8 +252,6 @@ def test_shot_clearance_covers_the_passage_to_the_goal_line():
 
 def test_opponent_tracker_fits_x_when_the_mallet_also_moves_along_the_table():
     # the hit task's opponent: x = 0.65 + 0.05 sin 6t in its frame (here 2.37 - that), y = 0.16 cos 3t
-    from policies.scripted import OpponentTracker
-
     def xy(t: float) -> np.ndarray:
         return np.array([2.37 - 0.05 * np.sin(6.0 * t), 0.16 * np.cos(3.0 * t)])
 
@@ -292,7 +269,7 @@ def test_opponent_tracker_fits_x_when_the_mallet_also_moves_along_the_table():
 
 @pytest.mark.parametrize("compensate", [False, True])
 def test_hit_velocity_compensation_cancels_the_puck_motion_across_the_line(compensate: bool) -> None:
-    skill = HitSkill(shot_speed=1.1, velocity_compensation=compensate)
+    skill = HitSkill(HitParams(shot_speed=1.1, velocity_compensation=compensate, compensation_scale=1.0))
     p, vel = np.array([1.0, 0.0]), np.array([0.0, 0.2])  # rolling across the shot line at 0.2 m/s
     d = skill._direction(p)
     n = skill._aim(p, vel)
@@ -307,28 +284,27 @@ def test_hit_velocity_compensation_cancels_the_puck_motion_across_the_line(compe
 
 def test_hit_compensation_scale_turns_the_strike_by_that_share():
     p, vel = np.array([1.0, 0.0]), np.array([0.0, 0.2])
-    full, half = HitSkill(velocity_compensation=True), HitSkill(velocity_compensation=True, compensation_scale=0.5)
+    full, half = HitSkill(HitParams(compensation_scale=1.0)), HitSkill(HitParams(compensation_scale=0.5))
     d = full._direction(p)
 
     def turn(n: np.ndarray) -> float:
         return float(np.arctan2(d[0] * n[1] - d[1] * n[0], float(d @ n)))
 
     assert turn(half._aim(p, vel)) == pytest.approx(0.5 * turn(full._aim(p, vel)), rel=0.02)
-    assert np.allclose(HitSkill(velocity_compensation=True, compensation_scale=0.0)._aim(p, vel), d)
+    assert np.allclose(HitSkill(HitParams(compensation_scale=0.0))._aim(p, vel), d)
 
 
 def test_hit_shot_speed_grows_for_a_puck_coming_at_the_mallet():
-    skill = HitSkill(shot_speed=1.1, incoming_gain=0.45)
+    skill = HitSkill(HitParams(shot_speed=1.1, incoming_gain=0.45))
     assert skill._shot_speed(-0.2) == pytest.approx(1.19)
     assert skill._shot_speed(0.3) == pytest.approx(1.1)  # moving away: the strike still sets the speed
     assert np.allclose(skill._shot_speed(np.array([-0.4, 0.0])), [1.28, 1.1])
-    assert HitSkill(shot_speed=1.1)._shot_speed(-0.2) == 1.1
+    assert HitSkill(HitParams(shot_speed=1.1, incoming_gain=0.0))._shot_speed(-0.2) == 1.1
 
 
 @pytest.mark.parametrize("scale", [1.0, 0.5])
 def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl, scale: float):
-    skill = HitSkill(hit_speed=0.8, backoff=0.2, velocity_compensation=True, align_tolerance=0.006,
-                     compensation_scale=scale)
+    skill = HitSkill(HitParams(compensation_scale=scale))
     world, _ = _play(skill, ctrl, (-0.45, -0.05), puck_vel=(0.0, 0.12, 0.0), steps=200)
     pos, vel = world.puck_state()
     assert vel[0] > 0.5
@@ -338,8 +314,6 @@ def test_hit_strikes_a_puck_rolling_across_its_line_toward_the_goal(ctrl, scale:
 
 
 def test_direct_shot_clearances_equal_the_one_by_one_clearance():
-    from policies.scripted import OpponentTracker, direct_shot_clearances, shot_clearance
-
     rng = np.random.default_rng(0)
     for _ in range(40):
         tr = OpponentTracker()

@@ -1,0 +1,59 @@
+"""Task-space geometry the skills share (robot frame), and the one motion primitive every skill drives with.
+
+Own goal line x = 0.536, centre line 1.51; the EE is kept inside ``REACH`` (a little inside ATACOM's own rows,
+x in [0.604, 1.3], |y| <= 0.45) so that targets are reachable and the projection does not have to fight them.
+Contact distance between mallet and puck centres is ``R_CONTACT``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arena.specs import MALLET, PUCK
+from control.puck_filter import X_OPP_RIM, PuckModel
+from policies.skill import SkillContext
+
+R_CONTACT = MALLET.radius + PUCK.radius
+#: EE box the skills plan in (x_min, x_max, |y| max)
+REACH = (0.62, 1.27, 0.44)
+#: the centre of the opponent's goal mouth, where the puck centre crosses it
+GOAL = np.array([X_OPP_RIM + PUCK.radius, 0.0])
+#: the arena's nominal puck motion model (a filter's may carry a damping estimate)
+NOMINAL_PUCK = PuckModel()
+
+
+def norm(v: np.ndarray) -> float:
+    """Euclidean length of a short vector (math.hypot: a tenth of np.linalg.norm's overhead at this size)."""
+    return math.hypot(*v)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """``v`` scaled to length 1 (+x for a zero vector)."""
+    n = norm(v)
+    return v / n if n > 1e-9 else np.array([1.0, 0.0])
+
+
+def clamp_reach(p: np.ndarray) -> np.ndarray:
+    """The nearest point of the planning box ``REACH``."""
+    return np.array([np.clip(p[0], REACH[0], REACH[1]), np.clip(p[1], -REACH[2], REACH[2])])
+
+
+def in_reach(p: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether ``p`` lies inside ``REACH`` grown by ``tol``."""
+    return bool(REACH[0] - tol <= p[0] <= REACH[1] + tol and abs(p[1]) <= REACH[2] + tol)
+
+
+def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
+         v_max: float = 1.0) -> np.ndarray:
+    """ATACOM action that drives the EE toward ``target`` (clamped into reach) with a feed-forward velocity: a P law
+    saturated at ``v_max``, made safe by the shared controller's projection."""
+    target = clamp_reach(np.asarray(target, dtype=float))
+    v = gain * (target - ctx.ee[:2])
+    if v_ff is not None:
+        v = v + v_ff
+    speed = norm(v)
+    if speed > v_max:
+        v *= v_max / speed
+    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)

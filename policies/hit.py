@@ -1,0 +1,257 @@
+"""The hit skill: approach a slow puck from behind its shot line and strike through it toward the goal, the shot
+timed against the opponent's mallet."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from control.params import check_fields, flag, integer, number, param
+from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, in_reach, move, norm, unit
+from policies.opponent import OpponentTracker
+from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
+from policies.skill import Skill, SkillContext
+
+
+@dataclass(frozen=True)
+class HitParams:
+    """Settings of :class:`HitSkill` (the ``skills.hit`` section of a version file)."""
+
+    section: ClassVar[str] = "skills.hit"
+
+    hit_speed: float = param(0.8, number(0.1, 3.0), "[m/s] EE speed of the stroke")
+    approach_speed: float = param(1.0, number(0.1, 3.0), "[m/s] EE speed toward the pre-hit point")
+    backoff: float = param(0.20, number(0.02, 0.4), "[m] run-up: the pre-hit point lies this far behind contact")
+    align_tolerance: float = param(0.006, number(0.0005, 0.1),
+                                   "[m] the stroke starts once the EE is this close to the shot line (and slow)")
+    bank: bool = param(False, flag(), "bank shots are candidates (they lose half their speed at the rim)")
+    approach_patience: int = param(30, integer(0, 500), "steps after which the alignment may be late_factor looser")
+    late_factor: float = param(1.5, number(1.0, 10.0), "after approach_patience steps: align_tolerance times this")
+    max_time: float = param(6.0, number(0.5, 30.0), "[s] gives up after this long")
+    timing: bool = param(True, flag(), "time the shot against the opponent tracker's predicted mallet")
+    shot_speed: float = param(1.1, number(0.1, 5.0), "[m/s] puck speed assumed after the strike (timing)")
+    clearance: float = param(0.04, number(0.0, 0.3), "[m] a timed shot waits until it passes the mallet this wide")
+    max_wait: float = param(4.0, number(0.0, 15.0), "[s] waits for a clear shot at most this long")
+    aim_offset: float = param(0.05, number(0.0, 0.095),
+                              "[m] timed direct shots aim at the goal centre, +-this and +-twice this (<= 0.095)")
+    aim_penalty: float = param(0.15, number(0.0, 5.0), "score cost (m of clearance per m) of aiming off centre")
+    lateral_gain: float = param(10.0, number(0.0, 50.0), "[1/s] stroke: correction toward the line through the puck")
+    fault_deadline: float = param(12.5, number(0.0, 14.9),
+                                  "[s] the puck on our side this long: stop waiting (the referee faults at 15 s)")
+    velocity_compensation: bool = param(True, flag(), "strike along the normal that sends a rolling puck along "
+                                                      "the shot line")
+    compensation_scale: float = param(0.5, number(0.0, 1.0),
+                                      "share of the puck's motion across the line that the compensation cancels")
+    speed_spread: float = param(0.03, number(0.0, 0.3),
+                                "the clearance must hold for shot_speed x (1 +- this) too")
+    strike_x_max: float = param(1.42, number(0.7, 1.5),
+                                "[m] the stroke ends when the EE passes this x (ATACOM's ee_x_upper lies above)")
+    urgent_time: float = param(0.6, number(0.0, 3.0), "[s] a puck leaving the strike zone within this is struck "
+                                                      "without waiting (0: never)")
+    closing_distance: float = param(0.25, number(0.0, 1.0),
+                                    "[m] a puck coming at the mallet from closer triggers the strike")
+    closing_tolerance: float = param(0.02, number(0.0, 1.0), "[m] ... if it is within this of the shot line")
+    incoming_gain: float = param(0.45, number(0.0, 2.0), "a puck coming at the mallet leaves faster: shot_speed - "
+                                                         "this x its velocity along the shot")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class StrikeTrigger:
+    """Why a stroke started: aligned on the line, a puck closing in, or late (after approach_patience); and the
+    timed shot's clearance (nan when untimed)."""
+
+    aligned: bool
+    closing: bool
+    late: bool
+    clearance: float
+
+
+class HitSkill(Skill):
+    """Approach a slow puck from behind its shot line, then strike through it toward the goal (direct or bank,
+    chosen once at the start and re-aimed every step); done after the stroke or when the puck is gone."""
+
+    name = "hit"
+
+    def __init__(self, params: HitParams | None = None) -> None:
+        super().__init__()
+        self.p = params or HitParams()
+        #: the clearance must hold for these multiples of shot_speed (the outgoing speed varies by about 5 %)
+        self._speed_factors = ((1.0,) if self.p.speed_spread <= 0.0
+                               else (1.0 - self.p.speed_spread, 1.0, 1.0 + self.p.speed_spread))
+        self.phase = "approach"
+        self.shot: Shot | None = None
+        self.phase_steps = 0
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.phase = "approach"
+        self.phase_steps = 0
+        pos, _ = ctx.puck.state()
+        self.shot = plan_shot(pos, ctx.ee, ctx.opponent_ee, self.p.bank)
+
+    @property
+    def stroke_active(self) -> bool:
+        return self.phase == "strike"
+
+    def _direction(self, puck: np.ndarray, shot: Shot | None = None) -> np.ndarray:
+        shot = shot if shot is not None else self.shot
+        kind = shot.kind if shot is not None else "direct"
+        if kind == "direct":
+            return unit(GOAL + np.array([0.0, shot.aim_y if shot is not None else 0.0]) - puck)
+        return bank_direction(puck, GOAL, 1.0 if kind == "bank+" else -1.0)
+
+    def _aim(self, p: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """The direction to strike along for the shot from ``p``: the shot line itself, or with
+        ``velocity_compensation`` the contact normal that cancels the puck's own motion across the line. A contact
+        changes only the normal part of the puck's velocity, so the part across the line (0.1-0.2 m/s for a puck
+        still rolling) survives the strike and turns the shot by 5-8 degrees."""
+        d = self._direction(p)
+        if not self.p.velocity_compensation:
+            return d
+        along = float(vel @ d)
+        across = vel - d * along
+        return unit(d * self._shot_speed(along) - self.p.compensation_scale * across)
+
+    def _shot_speed(self, along: float | np.ndarray) -> float | np.ndarray:
+        """The puck speed after the strike for a puck moving at ``along`` m/s along the shot (see incoming_gain)."""
+        return self.p.shot_speed - self.p.incoming_gain * np.minimum(along, 0.0)
+
+    def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker,
+                    vel: np.ndarray) -> tuple[Shot, float]:
+        """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
+        (kept unless another one is clearly better), and the clearance of the one returned."""
+        ee = ctx.ee[:2]
+        wide = min(2.0 * self.p.aim_offset, 0.095)
+        aims = (0.0, -self.p.aim_offset, self.p.aim_offset, -wide, wide)
+        candidates = [Shot(np.zeros(2), "direct", a) for a in aims]
+        if self.p.bank:
+            candidates += [Shot(np.zeros(2), "bank+"), Shot(np.zeros(2), "bank-")]
+        dirs = np.array([self._direction(p, shot) for shot in candidates])
+        pres = p - dirs * (R_CONTACT + self.p.backoff)
+        delays = np.linalg.norm(pres - ee, axis=1) / self.p.approach_speed + self.p.backoff / self.p.hit_speed + 0.1
+        factors = np.asarray(self._speed_factors)
+        speeds = self._shot_speed(dirs @ vel)
+        n_direct = len(aims)
+        # direct shots meet no rim: all of them at every speed in one batch; banks one by one
+        k = len(factors)
+        model = getattr(ctx.puck, "model", NOMINAL_PUCK)  # the filter's, with its damping estimate
+        batch = direct_shot_clearances(p, np.repeat(dirs[:n_direct], k, axis=0),
+                                       (speeds[:n_direct, None] * factors[None, :]).ravel(), tracker,
+                                       np.repeat(delays[:n_direct], k), damping=model.damping)
+        clears = list(batch.reshape(n_direct, k).min(axis=1))
+        for i in range(n_direct, len(candidates)):
+            clears.append(min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]), model=model)
+                              for f in self._speed_factors))
+        best, best_score, current = None, -math.inf, None
+        for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
+            clear = float(clear)
+            score = min(clear, 0.05) - (self.p.aim_penalty * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
+            if abs(shot.aim_y) > self.p.aim_offset:
+                score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
+            score -= 0.02 * (1.0 - float(unit(p - ee) @ d))
+            if not in_reach(pre, tol=0.02):
+                score -= 1.0
+            if self.shot is not None and shot.kind == self.shot.kind and shot.aim_y == self.shot.aim_y:
+                current = (shot, clear, score)
+            if score > best_score:
+                best, best_score = (shot, clear), score
+        if current is not None and current[2] > best_score - 0.02:
+            return current[0], current[1]
+        return best
+
+    def _start_strike(self, trigger: StrikeTrigger) -> None:
+        """The approach is over: the stroke starts (a subclass may record ``trigger``, what made it start)."""
+        self.phase, self.phase_steps = "strike", 0
+
+    def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``max_wait`` s of
+        approach, less when that is out of reach (a puck near a side rim: the clamped
+        point lies off the line and the strike would never start; the shorter run-up makes a weaker shot)."""
+        if self.elapsed <= self.p.max_wait:
+            return p - d * (R_CONTACT + self.p.backoff)
+        for backoff in np.linspace(self.p.backoff, 0.03, 8):
+            pre = p - d * (R_CONTACT + backoff)
+            if in_reach(pre):
+                return pre
+        return p - d * (R_CONTACT + self.p.backoff)
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        self.phase_steps += 1
+        if self.shot is None:
+            self.start(ctx)
+        pos, vel = ctx.puck.state()
+        ee = ctx.ee[:2]
+        if self.elapsed > self.p.max_time:
+            self._done = True
+        if self.phase == "approach":
+            lead = min(1.0, norm(ee - pos) / self.p.approach_speed + 0.1)
+            p = ctx.puck.predict(lead).position
+            d = self._aim(p, vel)
+            pre = self._pre_hit(p, d)
+            if not in_reach(pre, tol=0.03) and self.phase_steps > 5:
+                # the shot line starts out of reach (puck moved): re-plan
+                self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.p.bank)
+                d = self._aim(p, vel)
+                pre = self._pre_hit(p, d)
+            tracker = ctx.extra.get("opponent")
+            clear_ok, clear = True, math.nan
+            if self.p.timing and isinstance(tracker, OpponentTracker) and tracker.known:
+                # without a reliable fit of the opponent's motion yet, wait for one (up to max_wait); and never wait
+                # into the referee's 15 s fault (against a still mallet in front of the goal a clear shot is rare)
+                clear_ok = self.elapsed > self.p.max_wait or ctx.side_timer > self.p.fault_deadline
+                if tracker.reliable:
+                    self.shot, clear = self._timed_shot(ctx, p, tracker, vel)
+                    d = self._aim(p, vel)
+                    pre = self._pre_hit(p, d)
+                    clear_ok = clear_ok or clear >= self.p.clearance
+                if self.p.urgent_time > 0.0 and not clear_ok and norm(vel) > 0.05:
+                    # a rolling puck about to leave the strike zone is struck now: waiting would lose it to the
+                    # prepare skill (or to the other half), and a blocked shot costs no more than a lost puck
+                    ahead = ctx.puck.predict(self.p.urgent_time).position
+                    clear_ok = not (REACH[0] + 0.1 <= ahead[0] <= self.p.strike_x_max - 0.1
+                                    and abs(ahead[1]) <= REACH[2] - 0.04)
+            # do not run through the puck on the way: pass it on the side of the pre-hit point
+            rel = ee - p
+            if float(rel @ d) > -R_CONTACT * 0.5 and norm(rel) < R_CONTACT + 0.08:
+                side = np.array([-d[1], d[0]])
+                side *= 1.0 if float(rel @ side) >= 0 else -1.0
+                pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
+            behind = float((p - ee) @ d)
+            lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
+            slow = norm(ctx.ee_velocity) < 0.5
+            # a puck coming at the mallet does not wait for a perfect alignment: strike before it arrives, if the
+            # shot is clear (a blocked shot is worse than letting the puck run into the waiting mallet)
+            closing = (norm(pos - ee) < R_CONTACT + self.p.closing_distance
+                       and float(vel @ (ee - pos)) > 0.0)
+            closing = closing and lateral < self.p.closing_tolerance
+            late = self.phase_steps > self.p.approach_patience and lateral < self.p.late_factor * self.p.align_tolerance
+            aligned = lateral < self.p.align_tolerance and slow and clear_ok
+            if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
+                self._start_strike(StrikeTrigger(aligned, closing, late, clear))
+            return move(ctx, pre, gain=5.0, v_max=self.p.approach_speed)
+        if self.phase == "strike":
+            # contact time at the stroke speed
+            t_c = max(0.0, norm(pos - ee) - R_CONTACT) / self.p.hit_speed
+            p = ctx.puck.predict(min(t_c, 0.5)).position
+            d = self._aim(p, vel)
+            # follow the line through the puck along d; pass through it by 5 cm
+            through = p + d * 0.05
+            rel = ee - p
+            lateral = rel - d * float(rel @ d)
+            v = d * self.p.hit_speed - self.p.lateral_gain * lateral
+            moving_away = float(vel @ d) > 0.4
+            if moving_away or self.phase_steps > 40 or float((ee - through) @ d) > 0 or ee[0] > self.p.strike_x_max:
+                self.phase, self.phase_steps = "follow", 0
+            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
+        # follow-through: brake and hold
+        if self.phase_steps > 12:
+            self._done = True
+        return move(ctx, ee, gain=1.0, v_max=0.2)
+
