@@ -1,23 +1,31 @@
-"""The ``airhockey`` command line.
+"""The ``airhockey`` command line (``airhockey COMMAND --help`` lists every option with its default).
 
     airhockey agents                               list the shipped agent versions
-    airhockey match A B [--steps] [--seed] [--realism] [--record DIR]
-    airhockey tournament [VERSIONS...] [--steps] [--workers] [--db PATH] [--resume] [--json PATH] [--ray ADDRESS]
-    airhockey leaderboard [--db PATH] [--json PATH]
-    airhockey replay GAME --video out.mp4 [--db PATH]
+    airhockey match A B [--steps] [--seed] [--realism] [--timeout] [--record DIR]
+    airhockey tournament [VERSIONS...] [--steps] [--seed] [--realism] [--timeout] [--workers] [--ray ADDRESS]
+                         [--db PATH] [--resume] [--tournament ID] [--json PATH] [--quiet]
+    airhockey leaderboard [--db PATH] [--tournament ID] [--json PATH]
+    airhockey replay GAME --video out.mp4 [--db PATH] [--tournament ID]
     airhockey fsm VERSION [--mermaid]              the strategy's states, transitions and guards
     airhockey evaluate AGENT --task defend [--episodes] [--robot] [--realism] [--workers] [--seed] [--json]
 
+``tournament --resume`` continues a stored tournament with the participants, steps, seed, realism and timeout read
+from its database, as chess-engine tournament managers recover from their own state: an option given with
+``--resume`` must agree with the stored one, an option left out takes the stored value.
+
 Errors in what the user gave (an unknown version, a malformed YAML, a checkpoint whose sha256 differs, an
-unreadable database) print one line and exit with status 2; nothing is half-written.
+unreadable database, a resume that conflicts with the stored tournament) print one line and exit with status 2;
+nothing is half-written.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -25,10 +33,22 @@ from rich.console import Console
 from rich.table import Table
 
 from agent.versions import AgentVersionError, registered_versions, resolve_participant
+from arena.evaluation import evaluate
+from arena.match import DEFAULT_MATCH_STEPS
+from arena.realism import load_realism
+from arena.render import write_video
+from arena.specs import ROBOTS
+from arena.tasks import TASK_NAMES
+from tournament.game import HARD_TIMEOUT_S, play_game, run_match
+from tournament.runner import TournamentError, run_tournament, tournament_to_resume
 
 DEFAULT_DB = "results/tournament.sqlite"
 #: the README's quick tournament: one minute of game time per game
 QUICK_STEPS = 3000
+#: the seed of a match or tournament when none is given
+DEFAULT_SEED = 0
+#: local game workers: two by default (a game runs two agent processes), fewer on a one-core machine
+DEFAULT_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 # Piped output (CI logs, files) would otherwise be cut to 80 columns and truncate the standings.
 console = Console() if sys.stdout.isatty() else Console(width=150)
@@ -36,6 +56,19 @@ console = Console() if sys.stdout.isatty() else Console(width=150)
 
 class UsageError(Exception):
     """A problem with what the user asked for: reported as one line, exit status 2."""
+
+
+def _keyword_defaults(fn: Callable[..., Any]) -> dict[str, Any]:
+    """The keyword defaults of ``fn``: the CLI shows and uses the library's own defaults instead of copies."""
+    return {name: p.default for name, p in inspect.signature(fn).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+MATCH_DEFAULTS = _keyword_defaults(run_match)
+EVALUATE_DEFAULTS = _keyword_defaults(evaluate)
+VIDEO_DEFAULTS = _keyword_defaults(write_video)
+#: replays show every second control step by default: half the frames, the same motion
+REPLAY_EVERY = 2
 
 
 def _write_json(path: str | None, payload: Any) -> None:
@@ -66,12 +99,13 @@ def _validate_participants(names: list[str]) -> list[str]:
 
 
 def cmd_match(args: argparse.Namespace) -> int:
-    from tournament.game import run_match, save_recording
+    from tournament.game import save_recording
 
     _validate_participants([args.home, args.away])
+    load_realism(args.realism)  # a bad profile is one line here, not a failed game
     with console.status(f"{args.home} vs {args.away}, {args.steps} steps"):
         match, failed, reason = run_match(args.home, args.away, args.steps, args.seed, realism=args.realism,
-                                          record=args.record is not None)
+                                          record=args.record is not None, timeout_s=args.timeout)
     if match is None:
         console.print(f"[red]{failed} agent failed to start: {reason.splitlines()[0]}")
         return 1
@@ -100,25 +134,70 @@ def _standings_payload(results: list, participants: list[str], steps: int) -> tu
     payload = standings_json(rows)
     payload["games"] = [{"index": r.index, "home": r.home, "away": r.away, "score": [r.home_goals, r.away_goals],
                          "result": r.result, "penalties": [r.home_penalty, r.away_penalty], "forfeit": r.forfeit,
-                         "seed": r.seed} for r in results]
+                         "forfeit_reason": r.forfeit_reason, "seed": r.seed} for r in results]
     return rows, payload
 
 
+def _stored_settings(config: dict[str, Any]) -> dict[str, Any]:
+    """A stored tournament's settings by CLI option; an option an older database lacks has the game's default."""
+    options = config.get("options", {})
+    return {"versions": list(config["participants"]), "steps": int(config["steps"]), "seed": int(config["seed"]),
+            "realism": options.get("realism", MATCH_DEFAULTS["realism"]),
+            "timeout": float(options.get("timeout_s", HARD_TIMEOUT_S))}
+
+
+def _resume_settings(args: argparse.Namespace) -> tuple[int, dict[str, Any], dict[str, Any]]:
+    """The tournament to continue, its settings by CLI option and its stored game options, read from the database.
+
+    An option given on the command line must agree with the stored one; an option left out takes the stored value.
+    """
+    info = tournament_to_resume(args.db, args.tournament)
+    stored = _stored_settings(info.config)
+    given = {"versions": args.versions or None, "steps": args.steps, "seed": args.seed, "realism": args.realism,
+             "timeout": args.timeout}
+    conflicts = [f"{'VERSIONS' if option == 'versions' else '--' + option} {_shown(value)} (stored: "
+                 f"{_shown(stored[option])})" for option, value in given.items()
+                 if value is not None and value != stored[option]]
+    if conflicts:
+        raise UsageError(f"cannot resume tournament {info.id}: {'; '.join(conflicts)} differ from the stored "
+                         "tournament; leave them out to use the stored ones")
+    return info.id, stored, dict(info.config.get("options", {}))
+
+
+def _shown(value: Any) -> str:
+    return " ".join(value) if isinstance(value, list) else str(value)
+
+
+def _new_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """A new tournament's settings: the options given, the defaults for the rest."""
+    return {"versions": args.versions or sorted(registered_versions()),
+            "steps": QUICK_STEPS if args.steps is None else args.steps,
+            "seed": DEFAULT_SEED if args.seed is None else args.seed,
+            "realism": MATCH_DEFAULTS["realism"] if args.realism is None else args.realism,
+            "timeout": HARD_TIMEOUT_S if args.timeout is None else args.timeout}
+
+
 def cmd_tournament(args: argparse.Namespace) -> int:
-    from tournament.game import play_game
-    from tournament.runner import run_tournament
     from tournament.standings import standings_table
 
-    participants = args.versions or sorted(registered_versions())
+    if args.resume:
+        tournament_id, settings, options = _resume_settings(args)
+    else:
+        if args.tournament is not None:
+            raise UsageError("--tournament selects a stored tournament to continue; add --resume")
+        tournament_id, settings = None, _new_settings(args)
+        options = {"realism": settings["realism"], "timeout_s": settings["timeout"]}
+    participants = settings["versions"]
     if len(set(participants)) != len(participants) or len(participants) < 2:
         raise UsageError("a tournament needs at least two distinct participants")
     _validate_participants(participants)
-    options = {"realism": args.realism}
-    tid, results = run_tournament(participants, play_game, args.db, steps=args.steps, seed=args.seed,
-                                  workers=args.workers, resume=args.resume, options=options,
-                                  progress=not args.quiet, ray_address=args.ray)
-    rows, payload = _standings_payload(results, participants, args.steps)
-    console.print(standings_table(rows, title=f"Tournament {tid} ({len(results)} games, {args.steps} steps each)"))
+    load_realism(settings["realism"])  # a bad profile is one line here, not an error row for every game
+    tid, results = run_tournament(participants, play_game, args.db, steps=settings["steps"], seed=settings["seed"],
+                                  workers=args.workers, resume=args.resume, tournament_id=tournament_id,
+                                  options=options, progress=not args.quiet, ray_address=args.ray)
+    rows, payload = _standings_payload(results, participants, settings["steps"])
+    title = f"Tournament {tid} ({len(results)} games, {settings['steps']} steps each)"
+    console.print(standings_table(rows, title=title))
     _write_json(args.json, payload)
     return 0
 
@@ -140,7 +219,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
             raise UsageError(f"{args.db} holds no tournament")
         info = db.tournament(tid)
         results = db.results(tid)
-    rows, payload = _standings_payload(results, list(info.participants), int(info.config.get("steps", 45_000)))
+    rows, payload = _standings_payload(results, list(info.participants), int(info.config["steps"]))
     console.print(standings_table(rows, title=f"Tournament {tid}: {len(results)} games"))
     _write_json(args.json, payload)
     return 0
@@ -150,7 +229,6 @@ def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a recorded match directory, or re-simulate a stored tournament game from its seed."""
     import numpy as np
 
-    from arena.render import write_video
     from arena.world import AirHockeyWorld
 
     source = Path(args.game)
@@ -160,28 +238,29 @@ def cmd_replay(args: argparse.Namespace) -> int:
             raise UsageError(f"{source} has no states.npy (record a match with --record DIR)")
         states = np.load(states_file)
     else:
-        from tournament.game import run_match
-
         try:
             index = int(args.game)
         except ValueError:
             raise UsageError(f"GAME must be a recording directory or a game index, got {args.game!r}") from None
         with _open_db(args.db) as db:
-            tid = db.latest_tournament()
-            games = {r.index: r for r in db.results(tid)} if tid is not None else {}
-            steps = db.tournament(tid).config.get("steps") if tid is not None else None
+            tid = args.tournament if args.tournament is not None else db.latest_tournament()
+            if tid is None:
+                raise UsageError(f"{args.db} holds no tournament")
+            games = {r.index: r for r in db.results(tid)}
+            settings = _stored_settings(db.tournament(tid).config)
         if index not in games:
             raise UsageError(f"game {index} is not among the finished games of tournament {tid}")
         game = games[index]
         with console.status(f"re-simulating game {index}: {game.home} vs {game.away}"):
-            match, _, _ = run_match(game.home, game.away, int(steps), int(game.seed), record=True)
+            # the game's own realism and timeout, so that it replays as it was played
+            match, _, _ = run_match(game.home, game.away, settings["steps"], int(game.seed),
+                                    realism=settings["realism"], record=True, timeout_s=settings["timeout"])
         if match is None:
             raise UsageError("an agent failed to start; cannot replay")
         states = match.recording
     world = AirHockeyWorld("iiwa14", 2)
-    every = max(1, args.every)
-    with console.status(f"rendering {len(states[::every])} frames"):
-        path = write_video(world.model, states, args.video, every=every, width=args.width, height=args.height)
+    with console.status(f"rendering {len(states[::args.every])} frames"):
+        path = write_video(world.model, states, args.video, every=args.every, width=args.width, height=args.height)
     console.print(f"wrote {path}")
     return 0
 
@@ -199,8 +278,6 @@ def cmd_fsm(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from arena.evaluation import evaluate
-
     factory = args.agent
     kwargs: dict[str, Any] = {}
     if ":" not in factory:
@@ -225,71 +302,171 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not value > 0.0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return value
+
+
+_REALISM_HELP = "the world's realism profile: ideal, noisy, or a profile YAML file"
+_TIMEOUT_HELP = ("hard limit in seconds for one agent answer (reset or draw_action); beyond it the agent's process "
+                 "is killed and it forfeits the game (the 20 ms rule is the match's)")
+
+
+def _add_game_options(group: argparse._ArgumentGroup, resumable: bool) -> None:
+    """--steps, --seed, --realism, --timeout. For a resumable tournament they default to None, so that a resume
+    tells an option the user gave from one left out; the help states the default a new tournament uses."""
+    def default(value: Any) -> Any:
+        return None if resumable else value
+
+    stored = "; with --resume: the stored value" if resumable else ""
+    group.add_argument("--steps", type=_positive_int, default=default(QUICK_STEPS), metavar="N",
+                       help=f"control steps (20 ms) per game (default: {QUICK_STEPS}, one minute; a challenge game "
+                            f"is {DEFAULT_MATCH_STEPS}{stored})")
+    seeded = "the tournament's seed: each game's seed follows from it and the pair" if resumable else \
+        "the game's seed: serves and realism noise"
+    group.add_argument("--seed", type=int, default=default(DEFAULT_SEED),
+                       help=f"{seeded} (default: {DEFAULT_SEED}{stored})")
+    group.add_argument("--realism", default=default(MATCH_DEFAULTS["realism"]), metavar="PROFILE",
+                       help=f"{_REALISM_HELP} (default: {MATCH_DEFAULTS['realism']}{stored})")
+    group.add_argument("--timeout", type=_positive_float, default=default(HARD_TIMEOUT_S), metavar="SECONDS",
+                       help=f"{_TIMEOUT_HELP} (default: {HARD_TIMEOUT_S:g} s{stored})")
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``airhockey`` parser. Options are grouped like a chess-engine tournament manager's (cutechess-cli,
+    fastchess): participants, games, concurrency, persistence and resume, output."""
     parser = argparse.ArgumentParser(prog="airhockey", description="Robot air hockey lab")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sub.add_parser("agents", help="list the shipped agent versions").set_defaults(fn=cmd_agents)
+    sub.add_parser("agents", help="list the shipped agent versions",
+                   description="List the shipped agent versions.").set_defaults(fn=cmd_agents)
 
-    p = sub.add_parser("match", help="play one game between two agents")
-    p.add_argument("home")
-    p.add_argument("away")
-    p.add_argument("--steps", type=int, default=QUICK_STEPS)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--realism", default="ideal")
-    p.add_argument("--record", metavar="DIR", default=None)
+    p = sub.add_parser("match", help="play one game between two agents",
+                       description="Play one game between two agents, each in its own process.")
+    who = p.add_argument_group("participants")
+    who.add_argument("home", help="agent 1 (at -x): a version name, a version YAML file or module:function")
+    who.add_argument("away", help="agent 2 (at +x), in the same forms")
+    _add_game_options(p.add_argument_group("games"), resumable=False)
+    out = p.add_argument_group("output")
+    out.add_argument("--record", metavar="DIR", default=None,
+                     help="save the states and the match log to DIR, for 'airhockey replay DIR' (default: not saved)")
     p.set_defaults(fn=cmd_match)
 
-    p = sub.add_parser("tournament", help="double round-robin of agent versions (default: all shipped)")
-    p.add_argument("versions", nargs="*")
-    p.add_argument("--steps", type=int, default=QUICK_STEPS)
-    p.add_argument("--workers", type=int, default=max(1, min(2, os.cpu_count() or 1)))
-    p.add_argument("--db", default=DEFAULT_DB)
-    p.add_argument("--resume", action="store_true")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--realism", default="ideal")
-    p.add_argument("--json", default=None)
-    p.add_argument("--ray", metavar="ADDRESS", default=None,
-                   help="play the games on a Ray cluster ('auto', 'local' or ray://host:port; needs the ray extra)")
-    p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("tournament", help="double round-robin of agent versions (default: all shipped)",
+                       description="A home/away double round-robin; every finished game is saved at once, and "
+                                   "--resume continues a stopped tournament from its database.")
+    who = p.add_argument_group("participants")
+    who.add_argument("versions", nargs="*", metavar="VERSIONS",
+                     help="the participants: version names, version YAML files or module:function (default: every "
+                          "shipped version; with --resume: the stored participants)")
+    _add_game_options(p.add_argument_group("games"), resumable=True)
+    run = p.add_argument_group("concurrency")
+    run.add_argument("--workers", type=_positive_int, default=DEFAULT_WORKERS, metavar="N",
+                     help=f"games played at the same time in local worker processes (default: {DEFAULT_WORKERS})")
+    run.add_argument("--ray", metavar="ADDRESS", default=None,
+                     help="play the games as tasks on a Ray cluster instead: 'auto', 'local' or ray://host:port; "
+                          "needs the ray extra (default: local workers)")
+    keep = p.add_argument_group("persistence and resume")
+    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                      help=f"SQLite results database, written after every game (default: {DEFAULT_DB})")
+    keep.add_argument("--resume", action="store_true",
+                      help="continue a stored tournament: its settings come from --db, finished games are kept and "
+                           "the rest are played (default: start a new tournament)")
+    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
+                      help="with --resume: the stored tournament to continue (default: the latest in --db)")
+    out = p.add_argument_group("output")
+    out.add_argument("--json", default=None, metavar="PATH",
+                     help="also write the standings and the games as JSON to PATH (default: not written)")
+    out.add_argument("--quiet", action="store_true", help="no progress bar (default: a progress bar)")
     p.set_defaults(fn=cmd_tournament)
 
-    p = sub.add_parser("leaderboard", help="standings of a stored tournament")
-    p.add_argument("--db", default=DEFAULT_DB)
-    p.add_argument("--tournament", type=int, default=None)
-    p.add_argument("--json", default=None)
+    p = sub.add_parser("leaderboard", help="standings of a stored tournament",
+                       description="The standings of a stored tournament.")
+    keep = p.add_argument_group("persistence")
+    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                      help=f"SQLite results database (default: {DEFAULT_DB})")
+    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
+                      help="the stored tournament (default: the latest in --db)")
+    out = p.add_argument_group("output")
+    out.add_argument("--json", default=None, metavar="PATH",
+                     help="also write the standings and the games as JSON to PATH (default: not written)")
     p.set_defaults(fn=cmd_leaderboard)
 
-    p = sub.add_parser("replay", help="render a recorded match or a stored tournament game to video")
-    p.add_argument("game", help="a directory written by 'match --record', or a game index in --db")
-    p.add_argument("--video", required=True)
-    p.add_argument("--db", default=DEFAULT_DB)
-    p.add_argument("--every", type=int, default=2, help="render every k-th control step")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
+    p = sub.add_parser("replay", help="render a recorded match or a stored tournament game to video",
+                       description="Render a recorded match, or re-simulate a stored tournament game from its seed, "
+                                   "to a video.")
+    what = p.add_argument_group("game")
+    what.add_argument("game", metavar="GAME",
+                      help="a directory written by 'match --record', or a game index of a tournament in --db")
+    keep = p.add_argument_group("persistence")
+    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                      help=f"SQLite results database of a game index (default: {DEFAULT_DB})")
+    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
+                      help="the stored tournament of a game index (default: the latest in --db)")
+    out = p.add_argument_group("output")
+    out.add_argument("--video", required=True, metavar="PATH",
+                     help="the video to write (.mp4, or .gif); required")
+    out.add_argument("--every", type=_positive_int, default=REPLAY_EVERY, metavar="K",
+                     help=f"render every K-th control step (default: {REPLAY_EVERY})")
+    out.add_argument("--width", type=_positive_int, default=VIDEO_DEFAULTS["width"],
+                     help=f"frame width in pixels (default: {VIDEO_DEFAULTS['width']})")
+    out.add_argument("--height", type=_positive_int, default=VIDEO_DEFAULTS["height"],
+                     help=f"frame height in pixels (default: {VIDEO_DEFAULTS['height']})")
     p.set_defaults(fn=cmd_replay)
 
-    p = sub.add_parser("fsm", help="print an agent version's strategy (states, transitions, guards)")
-    p.add_argument("version")
-    p.add_argument("--mermaid", action="store_true", help="a Mermaid stateDiagram instead of text")
+    p = sub.add_parser("fsm", help="print an agent version's strategy (states, transitions, guards)",
+                       description="Print a hierarchical agent version's strategy: states, transitions, guards.")
+    who = p.add_argument_group("participants")
+    who.add_argument("version", help="a version name or version YAML file with a finite-state strategy")
+    out = p.add_argument_group("output")
+    out.add_argument("--mermaid", action="store_true",
+                     help="a Mermaid stateDiagram instead of text (default: text)")
     p.set_defaults(fn=cmd_fsm)
 
-    p = sub.add_parser("evaluate", help="success and deployability of an agent on a task")
-    p.add_argument("agent", help="a registered version or module:function")
-    p.add_argument("--task", required=True, choices=["hit", "defend", "prepare", "counter_attack"])
-    p.add_argument("--episodes", type=int, default=1000)
-    p.add_argument("--robot", default="iiwa14")
-    p.add_argument("--realism", default="ideal")
-    p.add_argument("--workers", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", default=None)
-    p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("evaluate", help="success and deployability of an agent on a task",
+                       description="Success rate (with a 95 % Wilson interval), penalty points and step times of an "
+                                   "agent on seeded episodes of a task.")
+    who = p.add_argument_group("participants")
+    who.add_argument("agent", help="a version name, a version YAML file or module:function")
+    games = p.add_argument_group("episodes")
+    games.add_argument("--task", required=True, choices=sorted(TASK_NAMES), help="the task; required")
+    games.add_argument("--episodes", type=_positive_int, default=EVALUATE_DEFAULTS["episodes"], metavar="N",
+                       help=f"episodes to play (default: {EVALUATE_DEFAULTS['episodes']})")
+    games.add_argument("--robot", default=EVALUATE_DEFAULTS["robot"], choices=sorted(ROBOTS),
+                       help=f"the robot of the task (default: {EVALUATE_DEFAULTS['robot']})")
+    games.add_argument("--realism", default=EVALUATE_DEFAULTS["realism"], metavar="PROFILE",
+                       help=f"{_REALISM_HELP} (default: {EVALUATE_DEFAULTS['realism']})")
+    games.add_argument("--seed", type=int, default=EVALUATE_DEFAULTS["seed"],
+                       help=f"seed of the episodes' initial states (default: {EVALUATE_DEFAULTS['seed']})")
+    run = p.add_argument_group("concurrency")
+    run.add_argument("--workers", type=_positive_int, default=EVALUATE_DEFAULTS["workers"], metavar="N",
+                     help=f"episodes played at the same time in worker processes "
+                          f"(default: {EVALUATE_DEFAULTS['workers']})")
+    out = p.add_argument_group("output")
+    out.add_argument("--json", default=None, metavar="PATH",
+                     help="also write the report as JSON to PATH (default: not written)")
+    out.add_argument("--quiet", action="store_true", help="no progress bar (default: a progress bar)")
     p.set_defaults(fn=cmd_evaluate)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tournament.runner import TournamentError
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
     from tournament.storage import ResultsDBError
 
     args = build_parser().parse_args(argv)

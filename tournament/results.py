@@ -1,7 +1,8 @@
 """The outcome of one tournament game, and the rules that turn scores, penalties and faults into a result.
 
-Result rule (challenge spec §7): the agent with the higher score wins only if its own penalty for the game is at
-most :data:`arena.penalties.MATCH_PENALTY_LIMIT` (135 points = 1.5 x 90 blocks); otherwise the game is a draw.
+Result rule (the challenge's; docs/tournament.md): the agent with the higher score wins only if its own penalty for
+the game is at most :data:`arena.penalties.MATCH_PENALTY_LIMIT` (135 points = 1.5 x 90 blocks); otherwise the game
+is a draw.
 
 Forfeit rule (this project's, applied by the game function through :func:`forfeit_result`): an agent whose process
 fails during a game (fails to build, raises, exceeds the hard time limit, dies, or returns a NaN/inf action or one of

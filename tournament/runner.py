@@ -13,7 +13,8 @@ game function on one GameSpec and returns its GameResult; results are written he
 that fails (its worker died, the game function raised) is an error row, as with local workers.
 
 Resume: the stored config (participants, seed, steps, options, game function) must equal the new one, so the schedule
-and the per-game seeds are the same; finished games are skipped and the rest are played.
+and the per-game seeds are the same; finished games are skipped and the rest are played. :func:`tournament_to_resume`
+reads the stored config, so a caller (the CLI) can take the settings from the database instead of repeating them.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from tournament.results import GameResult
 from tournament.schedule import GameSpec, double_round_robin
-from tournament.storage import ResultsDB
+from tournament.storage import ResultsDB, TournamentInfo
 
 GameFn = Callable[[GameSpec], GameResult]
 SCHEDULE_NAME = "double_round_robin/v1"
@@ -56,6 +57,21 @@ def tournament_config(participants: list[str], game_fn: GameFn, steps: int, seed
 
 def _config_difference(stored: dict[str, Any], new: dict[str, Any]) -> list[str]:
     return sorted(k for k in set(stored) | set(new) if stored.get(k) != new.get(k))
+
+
+def tournament_to_resume(db_path: str | Path, tournament_id: int | None = None) -> TournamentInfo:
+    """The stored tournament a resume continues: ``tournament_id``, or the latest one in ``db_path``.
+
+    Raises :class:`TournamentError` when there is nothing to resume (no database file, or no tournament in it);
+    a missing file is not created.
+    """
+    if not Path(db_path).exists():
+        raise TournamentError(f"nothing to resume: no results database at {db_path}")
+    with ResultsDB(db_path, create=False) as db:
+        tid = tournament_id if tournament_id is not None else db.latest_tournament()
+        if tid is None:
+            raise TournamentError(f"nothing to resume: {db_path} holds no tournament")
+        return db.tournament(tid)
 
 
 def _play_checked(game_fn: GameFn, spec: GameSpec) -> GameResult:
@@ -214,13 +230,11 @@ def run_tournament(participants: list[str], game_fn: GameFn, db_path: str | Path
     except ValueError as exc:
         raise TournamentError(str(exc)) from None
     config = tournament_config(list(participants), game_fn, steps, seed, options)
+    stored = tournament_to_resume(db_path, tournament_id) if resume else None
     with ResultsDB(db_path) as db:
-        if resume:
-            tid = tournament_id if tournament_id is not None else db.latest_tournament()
-            if tid is None:
-                raise TournamentError(f"nothing to resume: {db_path} holds no tournament")
-            stored = db.tournament(tid).config
-            diff = _config_difference(stored, config)
+        if stored is not None:
+            tid = stored.id
+            diff = _config_difference(stored.config, config)
             if diff:
                 raise TournamentError(f"cannot resume tournament {tid}: its {', '.join(diff)} differ from this run's")
         else:

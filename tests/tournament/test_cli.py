@@ -1,11 +1,13 @@
-"""The airhockey command line end to end: real games between shipped agents, and one-line errors for bad input."""
+"""The airhockey command line end to end, through ``main(argv)`` and its real argument parsing: real games between
+shipped agents, resume from the database, the help of every option, and one-line errors for bad input."""
 
+import argparse
 import json
 import sqlite3
 
 import pytest
 
-from tournament.cli import main
+from tournament.cli import build_parser, main
 
 
 def _error_line(capsys) -> str:
@@ -96,38 +98,126 @@ def test_leaderboard_without_database(tmp_path, capsys):
     assert "no results database" in _error_line(capsys)
 
 
-def test_resume_continues_a_stored_tournament(tmp_path, capsys):
+def _games_in(db) -> int:
+    with sqlite3.connect(db) as con:
+        return con.execute("SELECT COUNT(*) FROM games").fetchone()[0]
+
+
+def test_resume_takes_the_settings_from_the_database(tmp_path, capsys):
+    db, full, resumed = tmp_path / "league.sqlite", tmp_path / "full.json", tmp_path / "resumed.json"
+    # none of these is the default, so a resume that fell back to defaults would be refused or play other games
+    settings = ["guard", "statue", "--steps", "100", "--seed", "7", "--timeout", "1.5"]
+    assert main(["tournament", *settings, "--workers", "1", "--db", str(db), "--json", str(full), "--quiet"]) == 0
+    with sqlite3.connect(db) as con:
+        con.execute("DELETE FROM games WHERE idx = 1")
+    assert main(["tournament", "--resume", "--db", str(db), "--json", str(resumed), "--quiet"]) == 0
+    assert _games_in(db) == 2
+    assert json.loads(resumed.read_text()) == json.loads(full.read_text())
+    assert "Tournament 1 (2 games, 100 steps each)" in capsys.readouterr().out
+    # the stored settings given again agree, so the resume goes ahead (nothing is left to play)
+    assert main(["tournament", *settings, "--resume", "--db", str(db), "--quiet"]) == 0
+    assert _games_in(db) == 2
+
+
+def test_resume_refuses_only_a_conflicting_option(tmp_path, capsys):
     db = tmp_path / "league.sqlite"
-    args = ["tournament", "guard", "statue", "--steps", "100", "--workers", "1", "--db", str(db), "--quiet"]
-    assert main(args) == 0
+    assert main(["tournament", "guard", "statue", "--steps", "100", "--seed", "7", "--db", str(db), "--quiet"]) == 0
+    capsys.readouterr()
     with sqlite3.connect(db) as con:
-        con.execute("DELETE FROM games WHERE idx = (SELECT MAX(idx) FROM games)")
-    assert main([*args, "--resume"]) == 0
-    with sqlite3.connect(db) as con:
-        assert con.execute("SELECT COUNT(*) FROM games").fetchone()[0] == 2
+        con.execute("DELETE FROM games")
+    assert main(["tournament", "--resume", "--db", str(db), "--steps", "200", "--seed", "7", "--quiet"]) == 2
+    assert _error_line(capsys) == ("error: cannot resume tournament 1: --steps 200 (stored: 100) differ from the "
+                                   "stored tournament; leave them out to use the stored ones")
+    assert main(["tournament", "guard", "aggressive", "--resume", "--db", str(db), "--realism", "noisy"]) == 2
+    assert _error_line(capsys) == ("error: cannot resume tournament 1: VERSIONS guard aggressive (stored: guard "
+                                   "statue); --realism noisy (stored: ideal) differ from the stored tournament; "
+                                   "leave them out to use the stored ones")
+    assert main(["tournament", "--resume", "--db", str(db), "--tournament", "5"]) == 2
+    assert "has no tournament 5" in _error_line(capsys)
+    assert main(["tournament", "guard", "statue", "--db", str(db), "--tournament", "1"]) == 2
+    assert "add --resume" in _error_line(capsys)
+    assert _games_in(db) == 0  # nothing was played by a refused resume
+    missing = tmp_path / "none.sqlite"
+    assert main(["tournament", "--resume", "--db", str(missing)]) == 2
+    assert _error_line(capsys) == f"error: nothing to resume: no results database at {missing}"
+    assert not missing.exists()
+
+
+def test_unknown_realism_is_one_line_and_writes_nothing(tmp_path, capsys):
+    db = tmp_path / "league.sqlite"
+    assert main(["tournament", "guard", "statue", "--realism", "foggy", "--db", str(db), "--quiet"]) == 2
+    assert "unknown realism profile 'foggy'" in _error_line(capsys)
+    assert not db.exists()
+
+
+def _subcommands() -> dict[str, argparse.ArgumentParser]:
+    (commands,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    return commands.choices
+
+
+def test_every_option_has_help_with_its_default_in_a_named_group():
+    commands = _subcommands()
+    assert set(commands) == {"agents", "match", "tournament", "leaderboard", "replay", "fsm", "evaluate"}
+    problems = []
+    arguments = 0
+    for command, parser in commands.items():
+        for group in parser._action_groups:
+            for action in group._group_actions:
+                if isinstance(action, argparse._HelpAction):
+                    continue
+                arguments += 1
+                label = f"{command} {'/'.join(action.option_strings) or action.dest}"
+                if not action.help:
+                    problems.append(f"{label}: no help")
+                    continue
+                if group.title in ("options", "positional arguments"):
+                    problems.append(f"{label}: in no named group")
+                if action.option_strings and not action.required and "(default: " not in action.help:
+                    problems.append(f"{label}: help does not state the default")
+                if action.default not in (None, False):
+                    shown = f"{action.default:g}" if isinstance(action.default, float) else str(action.default)
+                    if f"(default: {shown}" not in action.help:
+                        problems.append(f"{label}: help states another default than {shown}")
+    assert problems == []
+    assert arguments == sum(len(parser._actions) - 1 for parser in commands.values())  # the groups hold them all
+
+
+def test_tournament_help_lists_the_groups_in_order(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["tournament", "--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    positions = [out.index(f"\n{title}:\n") for title in
+                 ("participants", "games", "concurrency", "persistence and resume", "output")]
+    assert positions == sorted(positions)
+    assert "with --resume: the stored value" in out
 
 
 FA = "tests.tournament.faulty_agents"
 
 
-def test_faulty_agents_forfeit_real_games_and_the_rest_complete(tmp_path):
+def test_faulty_agents_forfeit_real_games_and_the_rest_complete(tmp_path, capsys):
     """Real matches with process-isolated agents: each faulty agent forfeits every game it plays."""
-    from tournament.game import play_game
-    from tournament.runner import run_tournament
-
     faulty = [f"{FA}:raises", f"{FA}:sleeps", f"{FA}:returns_nan", f"{FA}:exits"]
-    participants = ["guard", *faulty]
-    _, results = run_tournament(participants, play_game, tmp_path / "f.sqlite", steps=40, seed=1, workers=2,
-                                progress=False, options={"timeout_s": 0.5})
-    assert len(results) == 20  # every game has a result: none was lost to a crash
-    for r in results:
-        failed = {a for a in (r.home, r.away) if a in faulty}
+    out = tmp_path / "standings.json"
+    assert main(["tournament", "guard", *faulty, "--steps", "40", "--seed", "1", "--workers", "2", "--timeout", "0.5",
+                 "--db", str(tmp_path / "f.sqlite"), "--json", str(out), "--quiet"]) == 0
+    payload = json.loads(out.read_text())
+    games = payload["games"]
+    assert len(games) == 20  # every game has a result: none was lost to a crash
+    for g in games:
+        failed = {a for a in (g["home"], g["away"]) if a in faulty}
         if len(failed) == 2:
-            assert r.forfeit == "both" and r.result == "draw"
+            assert g["forfeit"] == "both" and g["result"] == "draw" and g["score"] == [0, 0]
         else:
-            assert r.forfeit == failed.pop()
-            winner = r.home if r.result == "home" else r.away
-            assert winner == "guard" and r.forfeit_reason
-    kinds = {r.forfeit_reason.split(":")[0].split()[-1] for r in results if r.forfeit not in (None, "both")}
+            assert g["forfeit"] == failed.pop()
+            winner = g["home"] if g["result"] == "home" else g["away"]
+            assert winner == "guard" and max(g["score"]) == 3
+    kinds = {g["forfeit_reason"].split(":")[0].split()[-1] for g in games if g["forfeit"] not in (None, "both")}
     assert kinds == {"exception", "timeout", "invalid_action", "died"}
-    assert sum(r.forfeit == "both" for r in results) == 12  # two faulty agents fail in the same first step
+    assert sum(g["forfeit"] == "both" for g in games) == 12  # two faulty agents fail in the same first step
+    rows = {r["agent"]: r for r in payload["standings"]}
+    assert (rows["guard"]["won"], rows["guard"]["points"], rows["guard"]["forfeits"]) == (8, 24, 0)
+    for name in faulty:
+        assert rows[name]["forfeits"] == rows[name]["played"] == 8
+    assert "guard" in capsys.readouterr().out

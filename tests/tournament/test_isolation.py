@@ -33,7 +33,7 @@ def test_good_agent_with_env_info() -> None:
         agent.reset()
         action, seconds = agent.draw_action(OBS)
         assert action.shape == (2, 3) and np.all(action == 0.25)
-        assert 0.0 <= seconds < 0.5
+        assert 0.0 < seconds < 0.5  # the child's own time for draw_action, measured there
         action, _ = agent.act(OBS)  # the arena.match Player protocol
         assert action.shape == (2, 3)
     assert agent.pid is None and _gone(pid)

@@ -1,9 +1,8 @@
-"""The tournament runner: inline and parallel play, errors, worker death, faulty agents, and SIGKILL + resume.
+"""The tournament runner: inline and parallel play, errors, worker death, resume checks, and SIGKILL + resume.
 
 The game functions here are test doubles for the match (``arena.match`` is not used): ``fake_game`` derives a
-deterministic score from the game's seed; ``agent_game`` really runs both agents through
-:class:`tournament.isolation.AgentProcess` for a few steps and turns their faults into forfeits, as the real game
-function does.
+deterministic score from the game's seed. Faulty agents in real, process-isolated games are tested once, through the
+CLI (``test_cli.py``).
 """
 
 from __future__ import annotations
@@ -19,15 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tournament.isolation import AgentFault, AgentProcess
-from tournament.results import GameResult, decide_result, forfeit_result
+from tournament.results import GameResult, decide_result
 from tournament.runner import TournamentError, run_tournament
 from tournament.schedule import GameSpec
 from tournament.storage import ResultsDB, ResultsDBError
 
 ROOT = Path(__file__).resolve().parents[2]
-#: the faulty test agents, as "module:function" factories
-FA = "tests.tournament.faulty_agents"
 NAMES = ["ann", "bob", "cy", "dee", "eve"]
 
 
@@ -51,36 +47,9 @@ def fake_game(spec: GameSpec) -> GameResult:
                       events=[{"type": "goal", "side": "home"}] * hg + [{"type": "goal", "side": "away"}] * ag)
 
 
-def agent_game(spec: GameSpec) -> GameResult:
-    """Both agents in their own processes for ``spec.steps`` actions; any fault forfeits (both: a 0-0 draw)."""
-    factories = spec.options["agents"]
-    agents: dict[str, AgentProcess] = {}
-    faults: dict[str, AgentFault] = {}
-    try:
-        for rid, name in enumerate((spec.home, spec.away), start=1):
-            agent = AgentProcess(factories[name], {"robot": None, "robot_id": rid, "expected_shape": (2, 3)},
-                                 timeout_s=spec.options.get("timeout_s", 1.0))
-            agents[name] = agent.start(wait=False)
-        for name, agent in agents.items():
-            try:
-                agent.wait_ready().reset()
-            except AgentFault as fault:
-                faults[name] = fault
-        for _ in range(spec.steps):
-            if faults:
-                break
-            for name, agent in agents.items():
-                try:
-                    agent.draw_action(np.zeros(12))
-                except AgentFault as fault:
-                    faults[name] = fault
-    finally:
-        for agent in agents.values():
-            agent.close()
-    if faults:
-        reason = "; ".join(f"{name}: {fault}" for name, fault in faults.items())
-        return forfeit_result(spec.index, spec.home, spec.away, list(faults), reason.splitlines()[0])
-    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=1, away_goals=1,
+def draw_game(spec: GameSpec) -> GameResult:
+    """Another game function: every game a goalless draw (a resume must not switch game functions)."""
+    return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=0, away_goals=0,
                       home_penalty=0.0, away_penalty=0.0, result="draw")
 
 
@@ -130,13 +99,14 @@ def test_resume_checks(tmp_path: Path) -> None:
     db_path = tmp_path / "c.db"
     with pytest.raises(TournamentError, match="nothing to resume"):
         run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    assert not db_path.exists()  # a failed resume creates no database
     run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, progress=False)
     with pytest.raises(TournamentError, match="participants differ"):
         run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
     with pytest.raises(TournamentError, match="seed, steps differ"):
         run_tournament(NAMES[:2], fake_game, db_path, steps=11, seed=2, resume=True, progress=False)
     with pytest.raises(TournamentError, match="game_fn differ"):
-        run_tournament(NAMES[:2], agent_game, db_path, steps=10, seed=1, resume=True, progress=False)
+        run_tournament(NAMES[:2], draw_game, db_path, steps=10, seed=1, resume=True, progress=False)
     # Resuming a complete tournament plays nothing and returns its results.
     _, results = run_tournament(NAMES[:2], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
     assert len(results) == 2
@@ -147,33 +117,6 @@ def test_resume_checks(tmp_path: Path) -> None:
     with pytest.raises(ResultsDBError, match="not an SQLite database"):
         run_tournament(NAMES[:2], fake_game, bad, steps=10, seed=1, progress=False)
     assert bad.read_text() == "not a database"
-
-
-def test_faulty_agents_forfeit_and_the_rest_completes(tmp_path: Path) -> None:
-    agents = {"good1": f"{FA}:good", "good2": f"{FA}:good", "raises": f"{FA}:raises",
-              "sleeps": f"{FA}:sleeps", "nan": f"{FA}:returns_nan", "exits": f"{FA}:exits"}
-    names = list(agents)
-    db_path = tmp_path / "f.db"
-    tid, results = run_tournament(names, agent_game, db_path, steps=3, seed=0, workers=2, progress=False,
-                                  options={"agents": agents, "timeout_s": 0.5})
-    assert len(results) == 30
-    with ResultsDB(db_path) as db:
-        assert db.errors(tid) == {}
-    from tournament.standings import compute_standings
-
-    rows = {r.agent: r for r in compute_standings(results, blocks_per_game=1)}
-    for bad in ("raises", "sleeps", "nan", "exits"):
-        assert rows[bad].forfeits == rows[bad].played == 10
-    assert rows["good1"].forfeits == rows["good2"].forfeits == 0
-    by_pair = {(r.home, r.away): r for r in results}
-    assert by_pair["good1", "good2"].forfeit is None and by_pair["good1", "good2"].result == "draw"
-    assert by_pair["good1", "raises"].forfeit == "raises" and by_pair["good1", "raises"].away_goals == 0
-    assert "exception" in by_pair["good1", "raises"].forfeit_reason
-    assert "timeout" in by_pair["sleeps", "good2"].forfeit_reason
-    assert "invalid_action" in by_pair["good2", "nan"].forfeit_reason
-    assert "died" in by_pair["exits", "good1"].forfeit_reason
-    assert by_pair["raises", "nan"].forfeit == "both" and by_pair["raises", "nan"].result == "draw"
-    assert rows["good1"].won == rows["good2"].won == 8
 
 
 _CHILD = """

@@ -48,7 +48,8 @@ def test_deterministic_order_and_seeds() -> None:
     assert game_seed(3, "red", "blue") != game_seed(3, "blue", "red")
     assert game_seed(3, "red", "blue") != game_seed(4, "red", "blue")
     assert len({g.seed for g in a}) == len(a)
-    assert all(0 <= g.seed < 2**63 for g in a)
+    # sha256 of the tournament seed and the pair: the same value in every Python version and process
+    assert game_seed(3, "red", "blue") == 7226099702710872945
     reordered = double_round_robin(["green", "red", "blue"], seed=3, steps=500)
     assert {(g.home, g.away): g.seed for g in reordered} == {(g.home, g.away): g.seed for g in a}
 

@@ -154,11 +154,19 @@ def test_rating_matches_direct_maximum_likelihood() -> None:
         ll += sum(0.5 * math.log(1 / (1 + math.exp(-x))) + 0.5 * math.log(1 / (1 + math.exp(x))) for x in th)
         return -ll
 
-    best = minimize(neg_loglik, np.zeros(3), method="BFGS", options={"gtol": 1e-10}).x
-    best -= best.mean()
+    optimum = minimize(neg_loglik, np.zeros(3), method="BFGS", options={"gtol": 1e-10}).x
+    best = optimum - optimum.mean()
     assert [theta[n] for n in names] == pytest.approx(list(best), abs=1e-5)
     assert theta["A"] > theta["B"] > theta["C"]  # B drew with A; C took nothing off A
-    assert all(0 < v < 2 for v in se.values())
+    # The standard errors: the inverse of the likelihood's Hessian (here by central differences), centred.
+    h, k = 1e-4, len(names)
+    unit, f = np.eye(k) * h, neg_loglik
+    hessian = np.array([[(f(optimum + unit[i] + unit[j]) - f(optimum + unit[i] - unit[j])
+                          - f(optimum - unit[i] + unit[j]) + f(optimum - unit[i] - unit[j])) / (4 * h * h)
+                         for j in range(k)] for i in range(k)])
+    centring = np.eye(k) - np.full((k, k), 1.0 / k)
+    expected_se = np.sqrt(np.diag(centring @ np.linalg.inv(hessian) @ centring.T))
+    assert [se[name] for name in names] == pytest.approx(list(expected_se), rel=1e-4)
 
 
 def test_json_and_table() -> None:
