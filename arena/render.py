@@ -12,6 +12,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+#: default frame size (pixels)
+WIDTH = 640
+HEIGHT = 360
+
 
 class Recorder:
     """Collects the physics state of a world once per control step."""
@@ -36,16 +40,39 @@ def _camera(name: str) -> str:
     raise ValueError(f"unknown camera {name!r}; choose 'top' or 'side'")
 
 
-def render_frame(model: mujoco.MjModel, data: mujoco.MjData, camera: str = "side", width: int = 640,
-                 height: int = 360) -> np.ndarray:
+class FrameRenderer:
+    """Renders RGB frames of one model's states with one offscreen context, for repeated frames (an env's
+    ``render()``); :meth:`close` frees the context."""
+
+    def __init__(self, model: mujoco.MjModel, camera: str = "side", width: int = WIDTH, height: int = HEIGHT) -> None:
+        self.camera = _camera(camera)
+        self._renderer: mujoco.Renderer | None = mujoco.Renderer(model, height=height, width=width)
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """A (height, width, 3) uint8 frame of ``data``'s current state."""
+        if self._renderer is None:
+            raise RuntimeError("the renderer is closed")
+        self._renderer.update_scene(data, camera=self.camera)
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def render_frame(model: mujoco.MjModel, data: mujoco.MjData, camera: str = "side", width: int = WIDTH,
+                 height: int = HEIGHT) -> np.ndarray:
     """One RGB frame (height, width, 3) of the current state."""
-    with mujoco.Renderer(model, height=height, width=width) as renderer:
-        renderer.update_scene(data, camera=_camera(camera))
-        return renderer.render().copy()
+    renderer = FrameRenderer(model, camera, width, height)
+    try:
+        return renderer.render(data)
+    finally:
+        renderer.close()
 
 
-def render_states(model: mujoco.MjModel, states: Iterable[np.ndarray], camera: str = "side", width: int = 640,
-                  height: int = 360) -> list[np.ndarray]:
+def render_states(model: mujoco.MjModel, states: Iterable[np.ndarray], camera: str = "side", width: int = WIDTH,
+                  height: int = HEIGHT) -> list[np.ndarray]:
     """Frames of a sequence of qpos vectors."""
     data = mujoco.MjData(model)
     frames = []
@@ -59,7 +86,7 @@ def render_states(model: mujoco.MjModel, states: Iterable[np.ndarray], camera: s
 
 
 def write_video(model: mujoco.MjModel, states: Iterable[np.ndarray], path: str | Path, fps: int = 50,
-                camera: str = "side", width: int = 640, height: int = 360, every: int = 1) -> Path:
+                camera: str = "side", width: int = WIDTH, height: int = HEIGHT, every: int = 1) -> Path:
     """Render recorded states to ``path``: MP4 (by extension .mp4) or GIF (.gif). ``every`` skips frames."""
     import imageio.v2 as imageio
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from arena.env_info import task_env_name
 from arena.penalties import KIND_POINTS
+from arena.render import FrameRenderer
 from arena.specs import CONTROL_DT, PUCK, TABLE
 from arena.tasks.observations import LearningLayout, challenge_space
 from arena.tasks.opponent import OPPONENT_INTERPOLATION_ORDER, ScriptedHitOpponent
@@ -33,6 +34,9 @@ from arena.world import AirHockeyWorld
 
 HORIZON = 500
 OBSERVATIONS = ("learning", "challenge")
+RENDER_CAMERAS = ("side", "top")
+#: one rendered frame per control step
+RENDER_FPS = int(round(1 / CONTROL_DT))
 #: the agent's actions are order-3 [q; dq] segments (the reference's default order)
 AGENT_INTERPOLATION_ORDER = 3
 #: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
@@ -45,7 +49,7 @@ FAR_RIM_BOUNCE_ZONE = 0.12
 class TaskEnv(gym.Env):
     """A single-robot air hockey task as a Gymnasium environment (see the module docstring)."""
 
-    metadata: ClassVar[dict] = {"render_modes": []}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
     task: ClassVar[str] = ""
     features: ClassVar[tuple[str, ...]] = ()
     default_weights: ClassVar[dict[str, float]] = {}
@@ -53,10 +57,18 @@ class TaskEnv(gym.Env):
     def __init__(self, robot: str = "iiwa14", observation: str = "learning", realism: str = "ideal",
                  reward_weights: Mapping[str, float] | None = None,
                  task_ranges: TaskRanges | Mapping[str, Any] | None = None, horizon: int = HORIZON,
-                 observe_weights: bool = False, controller_mode: str = "fast") -> None:
+                 observe_weights: bool = False, controller_mode: str = "fast", render_mode: str | None = None,
+                 render_camera: str = "side") -> None:
         super().__init__()
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if render_camera not in RENDER_CAMERAS:
+            raise ValueError(f"render_camera must be one of {RENDER_CAMERAS}, got {render_camera!r}")
+        self.render_mode = render_mode
+        self.render_camera = render_camera
+        self._renderer: FrameRenderer | None = None
         if not isinstance(horizon, int) or horizon < 1:
             raise ValueError(f"horizon must be a positive int, got {horizon!r}")
         self.robot = robot
@@ -244,6 +256,21 @@ class TaskEnv(gym.Env):
             info["success"] = bool(success)
             info["is_success"] = bool(success)
         return self._observation(obs_raw), reward, terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: a (360, 640, 3) uint8 frame of the current state from the
+        ``render_camera`` (offscreen; set ``MUJOCO_GL=egl`` without a display). Without a render mode: None."""
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            self._renderer = FrameRenderer(self.world.model, self.render_camera)
+        return self._renderer.render(self.world.data)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        super().close()
 
     def mallet_contact(self) -> bool:
         """Puck-mallet contact at any millisecond of the last step (``world.puck_mallet_contact(1)``)."""

@@ -8,16 +8,45 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from .helpers import ROBOTS, TASK_IDS, make
+from arena.tasks.tasks import HitEnv
+
+from .helpers import ROBOTS, TASK_IDS, hold, make
 
 
+# The raw joint command is bounded by the joint limits on purpose (control.envs.AtacomAction gives the learners a
+# normalised space), so gymnasium's advice to normalise the Box is expected here and only here.
+@pytest.mark.filterwarnings("ignore:.*we recommend using a symmetric and normalized space:UserWarning")
 @pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("task_id", TASK_IDS)
 def test_check_env_joint(task_id, robot):
     env = make(task_id, robot=robot)
-    gym_check_env(env, skip_render_check=True)
+    # the render check builds the env again through its spec for each declared render mode ("rgb_array")
+    gym_check_env(env, skip_render_check=False)
     sb3_check_env(env, warn=False)
     env.close()
+
+
+def test_rgb_array_render_shows_the_moving_scene():
+    env = make("AirHockey/Defend-v0", render_mode="rgb_array", render_camera="top")
+    assert env.metadata["render_fps"] == 50
+    env.reset(seed=0, options={"initial_state": {"position": (0.5, 0.0), "velocity": (-2.0, 0.0, 0.0)}})
+    first = env.render()
+    assert first.shape == (360, 640, 3) and first.dtype == np.uint8
+    for _ in range(10):
+        env.step(hold(env))
+    later = env.render()
+    # the puck travelled 0.4 m: the frames differ where it was and where it is, and nearly nowhere else
+    changed = np.abs(first.astype(int) - later.astype(int)).max(axis=2) > 30
+    assert 0.0005 < changed.mean() < 0.05
+    env.close()
+
+
+def test_render_without_a_mode_gives_nothing_and_a_bad_mode_is_refused():
+    assert make("AirHockey/Hit-v0", robot="planar3").render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        HitEnv(render_mode="ansi")
+    with pytest.raises(ValueError, match="render_camera"):
+        HitEnv(render_mode="rgb_array", render_camera="front")
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
