@@ -32,7 +32,7 @@ from agent.strategy import STATES, Strategy, StrategyParams
 from arena.specs import CONTROL_DT
 from control.atacom import AtacomController, load_atacom_config
 from control.latency import ObservationDelayEstimator
-from control.params import ParamError, from_mapping
+from control.params import ParamError, from_mapping, markdown_table
 from control.puck_filter import X_CENTER, DampingEstimator, PuckFilter, PuckFilterParams
 from policies.counter_attack import CounterAttackParams, CounterAttackSkill
 from policies.defend import DefendParams, DefendSkill
@@ -83,6 +83,13 @@ def resolve_only_tactic(only_tactic: str | None, env_info: Mapping[str, Any]) ->
     if only_tactic == "auto":
         return TASK_TACTICS.get(str(env_info.get("env_name", "")))
     return only_tactic
+
+
+def parameter_tables() -> str:
+    """The Markdown tables of every section's parameters, made from the dataclasses (docs/agent.md holds them)."""
+    sections = [PuckFilterParams, StrategyParams, *(params_cls for _, params_cls in SKILL_CLASSES.values()),
+                LearnedSkillParams]
+    return "\n\n".join(markdown_table(cls) for cls in sections)
 
 
 def baseline_params() -> dict[str, Any]:

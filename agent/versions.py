@@ -6,7 +6,7 @@ A version file (``agent/versions/<name>.yaml``)::
     version: 1                     # a positive integer, bumped when behaviour changes
     description: Guards its goal line
     factory: agent.simple:build_goal_guard   # module:function(env_info, **params) -> challenge-style agent
-    interpolation_order: 3         # the command format the agent emits (spec §3)
+    interpolation_order: 3         # the command format the agent emits ([q; dq], docs/tournament.md)
     params: {line_x: 0.70}         # keyword arguments of the factory (strategy thresholds, skills, ...)
     checkpoints:                   # files the agent loads, verified by sha256 before a game
       - {path: policies/checkpoints/defend.zip, sha256: 3f...}

@@ -1,14 +1,25 @@
-"""Agent version files: the registry, validation errors, sha256-checked checkpoints, the simple agents."""
+"""Agent version files: the registry, validation errors, sha256-checked checkpoints, the hierarchical agent's
+params (only differences from the defaults, every key validated, only_tactic from the env name), the simple agents."""
 
+import dataclasses
 import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from agent import hierarchical
 from agent.simple import GoalGuardAgent, predict_crossing_y
 from agent.versions import AgentVersionError, build_agent, load_version_file, registered_versions, resolve_participant
 from arena.match import LocalPlayer, play_match
 from arena.world import AirHockeyWorld
+from control.params import ParamError, differences
+
+
+def _env_info(env_name: str) -> dict:
+    """A hand-made env_info with what the hierarchical agent reads (the challenge's observation layout)."""
+    return {"env_name": env_name, "robot": {"n_joints": 7}, "joint_pos_ids": list(range(6, 13)),
+            "joint_vel_ids": list(range(13, 20)), "opponent_ee_ids": list(range(20, 23))}
 
 
 def test_shipped_versions_load_and_build():
@@ -91,3 +102,82 @@ def test_two_guards_play_without_penalties():
     players = (LocalPlayer(GoalGuardAgent(world.env_info(1))), LocalPlayer(GoalGuardAgent(world.env_info(2))))
     result = play_match(players, steps=400, seed=2)
     assert result.penalty_points == [0.0, 0.0] and result.forfeit is None
+
+
+@pytest.mark.parametrize(("params", "message"), [
+    ({"skills": {"hit": {"hit_speed": 5.0}}}, r"skills\.hit\.hit_speed must be in \[0\.1, 3\.0\], got 5\.0"),
+    ({"skills": {"hit": {"timing": "yes"}}}, r"skills\.hit\.timing must be true or false, got 'yes'"),
+    ({"skills": {"prepare": {"push_ratioo": 1.0}}}, r"unknown parameter 'skills\.prepare\.push_ratioo'"),
+    ({"skills": {"dance": {}}}, r"unknown parameter 'skills\.dance'"),
+    ({"skills": {"home": [0.7]}}, r"skills\.home must be a mapping"),
+    ({"filter": {"latency_steps": 1.0}}, r"filter\.latency_steps must be an integer, got 1\.0"),
+    ({"filter": {"estimate_latency": 1}}, r"filter\.estimate_latency must be true or false"),
+    ({"strategy": {"fault_time": 15.0}}, r"strategy\.fault_time must be in \[1\.0, 14\.9\], got 15\.0"),
+    ({"strategy": 3}, r"parameter 'strategy' must be a mapping"),
+    ({"learned": {"hit": {"done_after": 1.0}}}, r"learned\.hit\.checkpoint is required"),
+    ({"learned": {"hit": {"checkpoint": "a.zip", "done_after": 0.0}}}, r"learned\.hit\.done_after must be in"),
+    ({"learned": {"hit": {"checkpoint": "a.zip", "every": 1}}}, r"unknown parameter 'learned\.hit\.every'"),
+    ({"atacom_config": {"ee_x_upperr": 1.4}}, r"atacom_config.*ee_x_upperr"),
+    ({"atacom_config": 3}, r"atacom_config' must be a path or a mapping"),
+    ({"only_tactic": "dance"}, r"only_tactic' must be null or one of \['auto', 'defend'"),
+    ({"thresholds": {}}, r"unknown parameter 'thresholds'"),
+])
+def test_agent_params_name_the_bad_key(params: dict, message: str) -> None:
+    with pytest.raises(ParamError, match=message):
+        hierarchical.validate_params(params)
+
+
+def test_shipped_hierarchical_versions_hold_only_their_differences() -> None:
+    defaults = hierarchical.AgentParams()
+    for version in registered_versions().values():
+        if version.factory != "agent.hierarchical:build_agent":
+            continue
+        params = hierarchical.validate_params(version.params)
+        for section in ("filter", "strategy"):
+            given = version.params.get(section) or {}
+            assert differences(getattr(params, section)) == given, (version.name, section)
+        for state, given in (version.params.get("skills") or {}).items():
+            assert differences(params.skills[state]) == given, (version.name, state)
+            assert given, f"{version.name}: skills.{state} is empty"
+    assert hierarchical.validate_params(registered_versions()["baseline"].params) == defaults
+
+
+def test_complete_params_and_only_the_differences_build_the_same_agent() -> None:
+    """Every key written out at its default, and nothing at all, give equal params and equal commands."""
+    defaults = hierarchical.AgentParams()
+    complete = {"filter": dataclasses.asdict(defaults.filter), "strategy": dataclasses.asdict(defaults.strategy),
+                "skills": {k: dataclasses.asdict(v) for k, v in defaults.skills.items()},
+                "atacom_config": dict(defaults.atacom_config), "only_tactic": "auto"}
+    assert hierarchical.validate_params(complete) == defaults
+    aggressive = registered_versions()["aggressive"].params
+    assert hierarchical.validate_params(aggressive).skills["hit"] == dataclasses.replace(
+        defaults.skills["hit"], hit_speed=0.9, backoff=0.15)
+    info = _env_info("tournament")
+    a, b = hierarchical.build_agent(info), hierarchical.build_agent(info, **complete)
+    obs = np.zeros(23)
+    obs[0:2] = (1.0, 0.1)
+    obs[6:13] = (0.0, 0.7, 0.0, -1.4, 0.0, 1.0, 0.0)
+    for _ in range(3):
+        assert np.array_equal(a.draw_action(obs), b.draw_action(obs))
+
+
+@pytest.mark.parametrize(("env_name", "only_tactic", "expected"), [
+    ("7dof-defend", "auto", "defend"),
+    ("3dof-defend", "auto", "defend"),
+    ("7dof-prepare", "auto", "prepare"),
+    ("7dof-hit", "auto", None),
+    ("3dof-hit", "auto", None),
+    ("tournament", "auto", None),
+    ("7dof-defend", None, None),
+    ("tournament", "hit", "hit"),
+])
+def test_only_tactic_follows_the_env_name_unless_the_version_forces_it(env_name, only_tactic, expected) -> None:
+    assert hierarchical.resolve_only_tactic(only_tactic, {"env_name": env_name}) == expected
+    agent = hierarchical.build_agent(_env_info(env_name), only_tactic=only_tactic)
+    assert agent.strategy.only_tactic == expected
+    assert hierarchical.resolve_only_tactic("auto", {}) is None  # no env name: the full machine
+
+
+def test_docs_list_every_parameter_as_the_dataclasses_define_it() -> None:
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "agent.md").read_text()
+    assert hierarchical.parameter_tables() in docs, "regenerate the tables in docs/agent.md (command in the file)"
