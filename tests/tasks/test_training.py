@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from arena.evaluation import draw_initial_states, evaluate, wilson_interval
@@ -27,17 +26,17 @@ def test_sac_smoke_on_defend():
 
 def test_evaluate_hold_agent_on_defend():
     result = evaluate("arena.evaluation:hold_agent", "defend", episodes=6, robot="iiwa14", seed=3, progress=False)
-    assert result["episodes"] == 6 and 0.0 <= result["success_rate"] <= 1.0
+    # holding q0, the arm stops one of these six seeded pucks (deterministic physics, deterministic agent)
+    assert result["episodes"] == 6 and result["success_rate"] == 1 / 6
+    assert result["success_ci95"] == list(wilson_interval(1, 6))
+    assert result["mean_episode_steps"] == pytest.approx(898 / 6, abs=1e-9)
     points = result["penalty_points"]
     assert all(points[k] == 0.0 for k in ("joint_pos", "joint_vel", "ee", "link"))
     # holding q0 costs nothing; only a scheduler hiccup over 20 ms on a loaded machine could charge time points
     if result["step_ms_max"] <= 20.0:
         assert points["total"] == 0.0
     assert points["total"] == points["computation_time"] and result["deployability"] == "deployable"
-    lo, hi = result["success_ci95"]
-    assert lo <= result["success_rate"] <= hi
-    for key in ("step_ms_median", "step_ms_p99", "step_ms_max"):
-        assert result[key] >= 0.0
+    assert 0.0 < result["step_ms_median"] <= result["step_ms_p99"] <= result["step_ms_max"]
     again = evaluate("arena.evaluation:hold_agent", "defend", episodes=6, robot="iiwa14", seed=3, progress=False)
     assert again["success_rate"] == result["success_rate"]
 
@@ -46,7 +45,8 @@ def test_evaluate_with_two_workers_matches_one():
     kw = dict(task="defend", episodes=12, robot="planar3", seed=5, progress=False)
     one = evaluate("arena.evaluation:hold_agent", workers=1, **kw)
     two = evaluate("arena.evaluation:hold_agent", workers=2, **kw)
-    assert one["success_rate"] == two["success_rate"] and one["mean_episode_steps"] == two["mean_episode_steps"]
+    assert one["success_rate"] == two["success_rate"] == 1 / 12
+    assert one["mean_episode_steps"] == two["mean_episode_steps"] == pytest.approx(1364 / 12, abs=1e-9)
 
 
 def test_initial_states_depend_only_on_seed():
@@ -62,6 +62,9 @@ def test_evaluate_validation_and_wilson():
         evaluate(lambda info: None, "defend", episodes=1, workers=2)
     with pytest.raises(ValueError, match="cannot load"):
         evaluate("arena.evaluation:nope", "defend", episodes=1)
-    lo, hi = wilson_interval(50, 100)
-    assert lo == pytest.approx(0.4038, abs=1e-3) and hi == pytest.approx(0.5962, abs=1e-3)
-    assert wilson_interval(0, 10)[0] == 0.0 and np.isclose(wilson_interval(10, 10)[1], 1.0)
+    # known values (z = 1.96): 50 of 100; 1 of 6; none of 10 reaches z^2 / (n + z^2), all of 10 starts at n / (n + z^2)
+    assert wilson_interval(50, 100) == pytest.approx((0.403832, 0.596168), abs=1e-6)
+    assert wilson_interval(1, 6) == pytest.approx((0.030053, 0.563503), abs=1e-6)
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.277533), abs=1e-6)
+    assert wilson_interval(10, 10) == pytest.approx((0.722467, 1.0), abs=1e-6)
+    assert wilson_interval(0, 0) == (0.0, 1.0)  # no episodes: nothing is known
