@@ -1,11 +1,14 @@
-"""The optional Ray backend plays the same games as local workers (skipped without the 'ray' extra)."""
+"""The Ray backend plays the same games as local workers, on a local cluster the runner starts itself.
+
+``ray`` is in the ``test`` extra, so this runs wherever the tests do (CI included): a missing ray is a broken test
+setup and fails here instead of skipping.
+"""
 
 import pytest
+import ray
 
 from tournament.game import play_game
 from tournament.runner import TournamentError, run_tournament
-
-ray = pytest.importorskip("ray")
 
 
 def _outcomes(results):
@@ -17,6 +20,7 @@ def test_ray_local_cluster_matches_inline_games(tmp_path):
     _, inline = run_tournament(["guard", "statue"], play_game, tmp_path / "a.sqlite", **kwargs)
     _, on_ray = run_tournament(["guard", "statue"], play_game, tmp_path / "b.sqlite", ray_address="local", **kwargs)
     assert _outcomes(on_ray) == _outcomes(inline)
+    assert not ray.is_initialized()  # the runner shut down the cluster it started
 
 
 def test_unreachable_ray_cluster_is_a_clear_error(tmp_path):
