@@ -10,11 +10,15 @@ order 3, built from ``env_info``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 
 from arena.agents import HoldAgent
 from arena.kinematics import RobotModel, inverse_kinematics
 from arena.specs import PUCK, TABLE, robot_spec
+from control.params import check_fields, from_mapping, number, param
 
 GOAL_HALF_WIDTH = TABLE.goal_half_width
 #: the table's half width minus the puck radius, in the robot frame |y|: where the puck centre bounces
@@ -36,22 +40,37 @@ def predict_crossing_y(x: float, y: float, vx: float, vy: float, line_x: float) 
     return (z if z <= 2 * BOUNCE_Y else period - z) - BOUNCE_Y
 
 
+@dataclass(frozen=True)
+class GoalGuardParams:
+    """Settings of :class:`GoalGuardAgent` (the ``params`` of the ``guard`` version)."""
+
+    section: ClassVar[str] = "params"
+
+    line_x: float = param(0.70, number(0.6, 1.2), "[m] the guard line (robot frame x)")
+    reach: float = param(0.08, number(0.0, 0.4), "[m] the mallet moves up to the goal's half width plus this")
+    max_speed: float = param(0.8, number(0.05, 3.0), "[m/s] EE speed along the line")
+    velocity_margin: float = param(0.8, number(0.05, 1.0), "share of the joint velocity limit the commands use")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
 class GoalGuardAgent:
     """Guards the goal: the mallet moves on a line x = ``line_x`` (robot frame), limited to the goal's width
     plus ``reach``, toward the puck's predicted crossing point, at most ``max_speed`` m/s."""
 
-    def __init__(self, env_info: dict, line_x: float = 0.70, reach: float = 0.08, max_speed: float = 0.8,
-                 velocity_margin: float = 0.8) -> None:
+    def __init__(self, env_info: dict, params: GoalGuardParams | None = None) -> None:
+        params = params or GoalGuardParams()
         robot = env_info["robot"]
         if robot["n_joints"] != 7:
             raise ValueError("GoalGuardAgent is written for the iiwa14")
         self.model = RobotModel("iiwa14")
         self.height = robot["ee_desired_height"]
-        self.line_x = line_x
-        self.y_limit = GOAL_HALF_WIDTH + reach
-        self.max_step = max_speed * env_info["dt"]
+        self.line_x = params.line_x
+        self.y_limit = GOAL_HALF_WIDTH + params.reach
+        self.max_step = params.max_speed * env_info["dt"]
         self.dt = env_info["dt"]
-        self.v_max = velocity_margin * robot["joint_vel_limit"][1]
+        self.v_max = params.velocity_margin * robot["joint_vel_limit"][1]
         self.q0 = robot_spec("iiwa14").q0.copy()
         self.reset()
 
@@ -78,8 +97,12 @@ class GoalGuardAgent:
 
 
 def build_hold_agent(env_info: dict, **kwargs: object) -> HoldAgent:
+    """The statue (``agent.simple:build_hold_agent``): keeps its initial pose; it takes no parameters."""
+    if kwargs:
+        raise ValueError(f"the hold agent takes no parameters, got {sorted(kwargs)}")
     return HoldAgent(env_info)
 
 
-def build_goal_guard(env_info: dict, **kwargs: float) -> GoalGuardAgent:
-    return GoalGuardAgent(env_info, **kwargs)
+def build_goal_guard(env_info: dict, **params: float) -> GoalGuardAgent:
+    """The goal guard (``agent.simple:build_goal_guard``): defaults updated by ``params``, validated."""
+    return GoalGuardAgent(env_info, from_mapping(GoalGuardParams, params))

@@ -100,6 +100,8 @@ class HitSkill(Skill):
         return self.phase == "strike"
 
     def _direction(self, puck: np.ndarray, shot: Shot | None = None) -> np.ndarray:
+        """Unit direction of ``shot`` (default: the planned one) from ``puck``: at its point of the goal mouth, or
+        off the rim it banks on."""
         shot = shot if shot is not None else self.shot
         kind = shot.kind if shot is not None else "direct"
         if kind == "direct":

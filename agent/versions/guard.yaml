@@ -3,7 +3,4 @@ version: 1
 description: Guards its goal line, following the puck's predicted crossing point; never attacks.
 factory: agent.simple:build_goal_guard
 interpolation_order: 3
-params:
-  line_x: 0.70
-  reach: 0.08
-  max_speed: 0.8
+params: {}   # agent.simple.GoalGuardParams at their defaults

@@ -181,3 +181,17 @@ def test_only_tactic_follows_the_env_name_unless_the_version_forces_it(env_name,
 def test_docs_list_every_parameter_as_the_dataclasses_define_it() -> None:
     docs = (Path(__file__).resolve().parents[2] / "docs" / "agent.md").read_text()
     assert hierarchical.parameter_tables() in docs, "regenerate the tables in docs/agent.md (command in the file)"
+
+
+def test_simple_agents_validate_their_params() -> None:
+    from agent.simple import GoalGuardParams, build_goal_guard, build_hold_agent
+
+    info = AirHockeyWorld("iiwa14", 1).env_info(1)
+    assert build_goal_guard(info, line_x=0.75).line_x == 0.75
+    assert build_goal_guard(info).line_x == GoalGuardParams().line_x
+    with pytest.raises(ParamError, match=r"params\.line_x must be in \[0\.6, 1\.2\], got 2\.0"):
+        build_goal_guard(info, line_x=2.0)
+    with pytest.raises(ParamError, match=r"unknown parameter 'params\.lines'"):
+        build_goal_guard(info, lines=1.0)
+    with pytest.raises(ValueError, match=r"the hold agent takes no parameters, got \['speed'\]"):
+        build_hold_agent(info, speed=1.0)
