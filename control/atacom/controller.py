@@ -3,7 +3,8 @@
 The policy's action a in [-1, 1]^m' is a coordinate in an orthonormal basis of the tangent space of the constraint
 manifold {k_tilde(s) + mu = 0, l(s) = 0}; the controller maps it to a joint acceleration (or velocity) that keeps every
 constraint row satisfied, integrates that exactly over the 20 ms control step and returns the (2, n) [q; dq] command
-for the arena's cubic interpolation (order 3). See docs/atacom.md and /work/shared/spec/atacom.md for the formulas.
+for the arena's cubic interpolation (order 3). The formulas, the constraint rows and the measured figures are in
+docs/atacom.md.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from control.atacom.rows import ConstraintRows, RowSet
 
 #: exponent cap for the exp / soft_corner slack (exp(50) is far beyond 1/tol for any sane tol)
 _MAX_EXPONENT = 50.0
-#: re-solves that bind again released rows the final command approaches (two suffice in the spec tests)
+#: re-solves that bind again released rows the final command approaches (two suffice in tests/control/test_atacom.py)
 _MAX_RELEASE_ROUNDS = 3
 #: damping (m^2) of the EE Jacobian's pseudo-inverse and ridge of the skills' action least squares
 _PINV_DAMPING = 1e-8
@@ -148,6 +149,25 @@ class AtacomController:
         self.last_info: StepInfo | None = None
         #: (q, dq, solve) of the last project_* call, reused by the next step when it starts from that state
         self._pending: tuple[np.ndarray, np.ndarray, StepInfo] | None = None
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Run each solve path once at q0, so that an episode's first step costs what the later ones do.
+
+        The first call of each LAPACK wrapper, MuJoCo function and of BVLS in a process costs more than the later
+        ones (the first step after the constructor took 0.7 ms against 0.2 ms; docs/atacom.md). The warm-up leaves
+        no trace: the counters, the pending projection and the last solve are cleared, and every result depends only
+        on the arguments of the later calls.
+        """
+        q, dq = self.spec.q0.copy(), np.zeros(self.n)
+        action = self.project_ee_velocity(q, dq, np.zeros(2))
+        info = self.solve(q, dq, action)
+        self._box_correction(info.J_u, np.zeros(info.J_u.shape[0]), info.low, info.high)
+        for key in self.warnings:
+            self.warnings[key] = 0
+        self._pending = None
+        self.last_info = None
+        self.rows.forget_cached_state()
 
     def _reference_basis(self, width: int) -> np.ndarray:
         """T0: the fixed frame the tangent basis is aligned to, one joint axis per action entry.
@@ -291,8 +311,8 @@ class AtacomController:
             released = np.zeros(n_ineq, dtype=bool)
         else:
             # A row near its boundary has a tiny slack gain, which also blocks motion *away* from it (a "sticky"
-            # boundary, spec pitfall 2): a joint at its limit could never leave. Satisfied rows that the intended
-            # command moves away from are decoupled from u for this step.
+            # boundary): a joint at its limit could never leave. Satisfied rows that the intended command moves away
+            # from are decoupled from u for this step.
             if intended_u is None:
                 intended_u = np.zeros(self.n)
                 intended_u[: self.action_dim] = action
@@ -321,8 +341,8 @@ class AtacomController:
         """One least-norm solve, null-space basis and tangent scaling inside the command box, for given released rows.
 
         The box is the action box intersected with the safety bounds (see :meth:`_command_box`), so that the safety
-        net never clips the solve's command: a clipped command breaks the rows' linear prediction (spec test 3 with
-        constant actions failed by up to 8 cm that way).
+        net never clips the solve's command: a clipped command breaks the rows' linear prediction (the forward
+        invariance test with constant actions failed by up to 8 cm that way; docs/atacom.md).
         """
         cfg = self.cfg
         J_u = self._J_u
@@ -349,15 +369,20 @@ class AtacomController:
         if (u_aux < low).any() or (u_aux > high).any():
             # the least-norm correction leaves the box: the best correction inside it (box-constrained least squares)
             self.warnings["box_solve"] += 1
-            fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
-                             bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
-            u_aux = _clip(fit.x[: self.n], low, high)
+            u_aux = self._box_correction(J_u, rhs, low, high)
         u_tan, scale, u = self._tangent_command(u_aux, B, action, low, high)
         if scale < 1.0:
             self.warnings["tangent_scaled"] += 1
         command = self.gain * u
         return StepInfo(residual, residual, residual, psi, J_u.copy(), B, u_aux, u_tan, scale, u, command, rank,
                         low, high, released, JG, psi)
+
+    def _box_correction(self, J_u: np.ndarray, rhs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+        """The joint part of the w closest to J_u w = rhs (ridge-regularised) with the joint part inside [low, high]
+        and the slack rates free (BVLS)."""
+        fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
+                         bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
+        return _clip(fit.x[: self.n], low, high)
 
     def _tangent_command(self, u_aux: np.ndarray, B: np.ndarray, action: np.ndarray, low: np.ndarray,
                          high: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:

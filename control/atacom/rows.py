@@ -7,7 +7,10 @@ Two kinds of rows, all normalised so that slack and tolerance act on comparable 
 * velocity rows h(dq) <= 0 (joint velocities, acceleration level only), with dh/ddq.
 
 Cartesian rows are in metres of the robot frame; joint rows are quadratic, ((q - c) / delta)^2 - 1, dimensionless.
-The kinematics come from one :class:`arena.kinematics.RobotModel` whose ``MjData`` is reused for every call.
+The kinematics come from one :class:`arena.kinematics.RobotModel` whose ``MjData`` is reused for every call. Only
+MuJoCo functions that MuJoCo 3.1.1 (the reference framework's pin) already has are used: J_dot dq is the bias
+acceleration of the body's point, read from ``mj_rnePostConstraint``'s ``cacc`` at zero joint acceleration
+(``mj_jacDot``, newer, gives the same to 1e-15; docs/atacom.md).
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import numpy as np
 from arena.constraints import EE_X_LOWER, EE_Y_BOUND, LIMIT_FRACTION, LINK_MIN_HEIGHT
 from arena.kinematics import RobotModel
 from control.atacom.config import AtacomConfig
+
+_XBODY = int(mujoco.mjtObj.mjOBJ_XBODY)
 
 
 @dataclass
@@ -63,8 +68,11 @@ class ConstraintRows:
         self.link_min = LINK_MIN_HEIGHT + cfg.link_margin
         self.n_links = len(kinematics.link_ids)
         model = kinematics.model
+        if model.opt.gravity.any() and not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY):
+            # cacc starts from -gravity at the world body: with gravity it would not be J_dot dq
+            raise ValueError("ConstraintRows needs a RobotModel without gravity (RobotModel(kind, gravity=False))")
         self._jac = np.zeros((3, model.nv))
-        self._jac_dot = np.zeros((3, model.nv))
+        self._acceleration = np.zeros(6)
         # bodies whose position, Jacobian and J_dot dq are needed: the EE first, then the links
         self.body_ids = [kinematics.ee_id, *kinematics.link_ids]
         names = [f"joint_pos_{i + 1}" for i in range(self.n)] + ["ee_x_lower"]
@@ -101,6 +109,10 @@ class ConstraintRows:
         self._cartesian_key: tuple[bytes, bytes] | None = None
         self._cartesian: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0), np.zeros(0))
 
+    def forget_cached_state(self) -> None:
+        """Drop the kept result of :meth:`cartesian` (the next call evaluates the kinematics again)."""
+        self._cartesian_key = None
+
     @property
     def n_inequality(self) -> int:
         return len(self.inequality_names)
@@ -126,15 +138,19 @@ class ConstraintRows:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_comVel(m, d)
+        # body accelerations at ddq = 0: cacc = sum of cdof_dot dq along each chain (cfrc_* are computed too, unused)
+        d.qacc[:] = 0.0
+        mujoco.mj_rnePostConstraint(m, d)
         nb = len(self.body_ids)
         pos = d.xpos[self.body_ids].copy()
         jac = np.empty((nb, 3, self.n))
         acc = np.empty((nb, 3))
         for i, body in enumerate(self.body_ids):
             mujoco.mj_jacBody(m, d, self._jac, None, body)
-            mujoco.mj_jacDot(m, d, self._jac_dot, None, pos[i], body)
             jac[i] = self._jac[:, : self.n]
-            acc[i] = self._jac_dot[:, : self.n] @ dq
+            # the classical linear acceleration of the body origin (Coriolis term w x v added): J_dot dq
+            mujoco.mj_objectAcceleration(m, d, _XBODY, body, self._acceleration, 0)
+            acc[i] = self._acceleration[3:]
         for array in (pos, jac, acc):
             array.flags.writeable = False
         self._cartesian_key, self._cartesian = key, (pos, jac, acc)

@@ -1,4 +1,6 @@
-"""Tests of the ATACOM controller on the real iiwa14 model (spec atacom.md §5, tests 1-9; timing is a benchmark).
+"""Tests of the ATACOM controller on the real iiwa14 model: the method's nine properties (structure, tangent and
+forward invariance, error correction, braking, basis continuity, authority, height band, Jacobians; docs/atacom.md),
+J_dot dq against MuJoCo, the warm-up and the API. Timing is a benchmark (benchmarks/atacom.py).
 
 Rollouts here integrate the controller's own command (perfect tracking), so they test the method itself; the arena
 with its PD tracking and filtered velocities is tested in test_atacom_arena.py. All randomness is seeded.
@@ -8,13 +10,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
 from arena.constraints import ConstraintList
+from arena.kinematics import RobotModel
 from arena.specs import IIWA14, PLANAR3
 from control.atacom import AtacomConfig, AtacomController, load_atacom_config
+from control.atacom.rows import ConstraintRows
 
 N = IIWA14.n_joints
 H = IIWA14.ee_desired_height
@@ -136,7 +141,50 @@ def test_skill_projections_move_the_right_way(ctrl: AtacomController) -> None:
     assert info.command[0] > 1.5 and np.abs(info.command[1:]).max() < 1.5
 
 
-# ---------------------------------------------------------------------------------------------- spec §5
+@pytest.mark.skipif(not hasattr(mujoco, "mj_jacDot"), reason="mj_jacDot is newer than MuJoCo 3.1.1")
+def test_bias_acceleration_equals_mujoco_jac_dot(ctrl: AtacomController) -> None:
+    """J_dot dq of the rows (from mj_rnePostConstraint's cacc, which MuJoCo 3.1.1 has) is mj_jacDot's J_dot times dq
+    to rounding (measured worst 3.6e-15 m/s^2 over these 300 states, where |J_dot dq| reaches 18 m/s^2)."""
+    model, data = ctrl.kin.model, ctrl.kin.data
+    jac_dot = np.zeros((3, model.nv))
+    rng = np.random.default_rng(12)
+    low, high = IIWA14.joint_pos_limit
+    worst = 0.0
+    for _ in range(300):
+        q = rng.uniform(low, high)
+        dq = rng.uniform(-1.0, 1.0, N) * IIWA14.joint_vel_limit[1]
+        pos, _, acc = ctrl.rows.cartesian(q, dq)  # leaves data after mj_kinematics, mj_comPos, mj_comVel at (q, dq)
+        for i, body in enumerate(ctrl.rows.body_ids):
+            mujoco.mj_jacDot(model, data, jac_dot, None, pos[i], body)
+            worst = max(worst, float(np.abs(acc[i] - jac_dot[:, :N] @ dq).max()))
+    assert worst < 1e-12, worst
+
+
+def test_rows_refuse_a_model_with_gravity() -> None:
+    # cacc starts from -gravity: with gravity the bias acceleration would not be J_dot dq
+    with pytest.raises(ValueError, match="without gravity"):
+        ConstraintRows(RobotModel("iiwa14", gravity=True), load_atacom_config())
+
+
+def test_constructor_warm_up_leaves_no_trace() -> None:
+    """The constructor runs a projection and a solve at q0 (the first calls of LAPACK, MuJoCo and BVLS are slow) and
+    forgets them: a new controller has zero counters and no last solve, and stepping it from q0 at rest without a
+    reset gives exactly the commands of a controller that has played an episode and been reset there."""
+    fresh = AtacomController("iiwa14", load_atacom_config())
+    assert not any(fresh.warnings.values()) and fresh.last_info is None
+    used = AtacomController("iiwa14", load_atacom_config())
+    rng = np.random.default_rng(13)
+    rollout(used, rng.uniform(-1, 1, (60, N)), IIWA14.q0.copy(), np.zeros(N))
+    used.reset(IIWA14.q0.copy(), np.zeros(N))
+    states = [(IIWA14.q0.copy(), np.zeros(N))] * 2
+    for _ in range(20):
+        a = rng.uniform(-1, 1, N)
+        commands = [c.step(a, *state) for c, state in zip((fresh, used), states, strict=True)]
+        np.testing.assert_array_equal(commands[0], commands[1])
+        states = [(cmd[0], cmd[1]) for cmd in commands]
+
+
+# ------------------------------------------------------------------------------------------ the method's properties
 def test_1_structure(ctrl: AtacomController) -> None:
     rng = np.random.default_rng(11)
     K = ctrl.n_slack
