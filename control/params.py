@@ -21,25 +21,42 @@ class ParamError(ValueError):
 
 @dataclass(frozen=True)
 class Rule:
-    """What a field accepts: ``kind`` (float, int, bool or str), a closed range [low, high] for numbers, the
-    allowed ``choices`` for strings (none: any non-empty string, e.g. a path); ``nullable`` also accepts None."""
+    """What a field accepts: ``kind`` (float, int, bool or str), a range [low, high] for numbers (``open_low`` /
+    ``open_high`` exclude that end), the allowed ``choices`` for strings (none: any non-empty string, e.g. a path);
+    ``nullable`` also accepts None."""
 
     kind: type
     low: float | None = None
     high: float | None = None
     choices: tuple[str, ...] = ()
     nullable: bool = False
+    open_low: bool = False
+    open_high: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in (float, int, bool, str):
+            raise TypeError(f"a rule's kind is float, int, bool or str, got {self.kind!r}")
+        if self.kind in (float, int) and (self.low is None or self.high is None or self.low > self.high):
+            raise TypeError(f"a number rule needs low <= high, got [{self.low}, {self.high}]")
 
     def describe(self) -> str:
         """The rule in words, as the error messages and docs tables state it."""
         if self.kind is bool:
-            text = "true or false"
+            words = "true or false"
         elif self.kind is str:
-            text = "one of " + ", ".join(repr(c) for c in self.choices) if self.choices else "a non-empty string"
+            words = "one of " + ", ".join(repr(c) for c in self.choices) if self.choices else "a non-empty string"
         else:
             name = "an integer" if self.kind is int else "a number"
-            text = f"{name} in [{self.low}, {self.high}]"
-        return f"null or {text}" if self.nullable else text
+            words = f"{name} in {self._interval()}"
+        return f"null or {words}" if self.nullable else words
+
+    def _interval(self) -> str:
+        return f"{'(' if self.open_low else '['}{self.low}, {self.high}{')' if self.open_high else ']'}"
+
+    def _inside(self, value: float) -> bool:
+        above = value > self.low if self.open_low else value >= self.low
+        below = value < self.high if self.open_high else value <= self.high
+        return above and below
 
     def check(self, name: str, value: Any) -> Any:
         """``value`` if it satisfies the rule (an int given for a float field becomes a float), else ParamError."""
@@ -60,14 +77,15 @@ class Rule:
         if isinstance(value, bool) or not isinstance(value, numeric):
             kind = "an integer" if self.kind is int else "a number"
             raise ParamError(f"{name} must be {kind}, got {value!r}")
-        if not math.isfinite(value) or not (self.low <= value <= self.high):
-            raise ParamError(f"{name} must be in [{self.low}, {self.high}], got {value!r}")
+        if not math.isfinite(value) or not self._inside(value):
+            raise ParamError(f"{name} must be in {self._interval()}, got {value!r}")
         return float(value) if self.kind is float else value
 
 
-def number(low: float, high: float, nullable: bool = False) -> Rule:
-    """A float in [low, high]."""
-    return Rule(float, low, high, nullable=nullable)
+def number(low: float, high: float, nullable: bool = False, open_low: bool = False,
+           open_high: bool = False) -> Rule:
+    """A float in [low, high] (an open end excluded)."""
+    return Rule(float, low, high, nullable=nullable, open_low=open_low, open_high=open_high)
 
 
 def integer(low: int, high: int) -> Rule:

@@ -10,6 +10,7 @@ import pytest
 from control.params import (
     REQUIRED,
     ParamError,
+    Rule,
     check_fields,
     choice,
     differences,
@@ -35,6 +36,7 @@ class Example:
     enabled: bool = param(True, flag(), "a switch")
     mode: str = param("fast", choice("fast", "slow"), "a mode")
     limit: float | None = param(None, number(0.0, 1.0, nullable=True), "an optional bound")
+    share: float = param(1.0, number(0.0, 1.0, open_low=True), "a positive share")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -54,6 +56,7 @@ class Example:
     ({"path": ""}, r"example\.path must be a non-empty string"),
     ({"path": 3}, r"example\.path must be a non-empty string"),
     ({"limit": 1.5}, r"example\.limit must be in \[0\.0, 1\.0\]"),
+    ({"share": 0.0}, r"example\.share must be in \(0\.0, 1\.0\], got 0\.0"),
 ])
 def test_each_rule_refuses_with_the_key_and_the_value(values: dict, message: str) -> None:
     with pytest.raises(ParamError, match=message):
@@ -80,9 +83,13 @@ def test_accepted_values_an_int_for_a_float_and_the_differences() -> None:
         Example("a.zip", steps=0)  # direct construction is checked the same way
 
 
-def test_a_default_outside_its_own_rule_is_refused_at_definition() -> None:
+def test_a_default_outside_its_own_rule_and_a_malformed_rule_are_refused_at_definition() -> None:
     with pytest.raises(ParamError, match="default must be in"):
         param(5.0, number(0.0, 1.0), "out of range")
+    with pytest.raises(TypeError, match="low <= high"):
+        number(1.0, 0.0)
+    with pytest.raises(TypeError, match="kind is float, int, bool or str"):
+        Rule(list)
 
 
 def test_markdown_table_lists_every_field_with_its_rule() -> None:
@@ -92,4 +99,5 @@ def test_markdown_table_lists_every_field_with_its_rule() -> None:
     assert "| `speed` | 0.5 | a number in [0.0, 2.0] | [m/s] a speed |" in table
     assert "| `enabled` | true | true or false | a switch |" in table
     assert "| `limit` | null | null or a number in [0.0, 1.0] | an optional bound |" in table
-    assert len(table.splitlines()) == 4 + 6
+    assert "| `share` | 1.0 | a number in (0.0, 1.0] | a positive share |" in table
+    assert len(table.splitlines()) == 4 + 7
