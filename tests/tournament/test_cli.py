@@ -120,11 +120,15 @@ def test_resume_takes_the_settings_from_the_database(tmp_path, capsys):
 
 
 def test_resume_refuses_only_a_conflicting_option(tmp_path, capsys):
+    from tournament.game import HARD_TIMEOUT_S, play_game
+    from tournament.runner import tournament_config
+    from tournament.storage import ResultsDB
+
     db = tmp_path / "league.sqlite"
-    assert main(["tournament", "guard", "statue", "--steps", "100", "--seed", "7", "--db", str(db), "--quiet"]) == 0
-    capsys.readouterr()
-    with sqlite3.connect(db) as con:
-        con.execute("DELETE FROM games")
+    # a tournament stored before --timeout existed: its options hold the realism only
+    with ResultsDB(db) as store:
+        store.create_tournament(tournament_config(["guard", "statue"], play_game, 100, 7, {"realism": "ideal"}),
+                                ["guard", "statue"])
     assert main(["tournament", "--resume", "--db", str(db), "--steps", "200", "--seed", "7", "--quiet"]) == 2
     assert _error_line(capsys) == ("error: cannot resume tournament 1: --steps 200 (stored: 100) differ from the "
                                    "stored tournament; leave them out to use the stored ones")
@@ -136,11 +140,15 @@ def test_resume_refuses_only_a_conflicting_option(tmp_path, capsys):
     assert "has no tournament 5" in _error_line(capsys)
     assert main(["tournament", "guard", "statue", "--db", str(db), "--tournament", "1"]) == 2
     assert "add --resume" in _error_line(capsys)
-    assert _games_in(db) == 0  # nothing was played by a refused resume
+    assert _games_in(db) == 0  # a refused resume plays nothing
     missing = tmp_path / "none.sqlite"
     assert main(["tournament", "--resume", "--db", str(missing)]) == 2
     assert _error_line(capsys) == f"error: nothing to resume: no results database at {missing}"
     assert not missing.exists()
+    # the game's own default timeout agrees with the old tournament, which then plays its two games
+    timeout = f"{HARD_TIMEOUT_S:g}"
+    assert main(["tournament", "--resume", "--db", str(db), "--timeout", timeout, "--seed", "7", "--quiet"]) == 0
+    assert _games_in(db) == 2
 
 
 def test_unknown_realism_is_one_line_and_writes_nothing(tmp_path, capsys):
