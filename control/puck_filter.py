@@ -272,11 +272,10 @@ class PuckFilter:
         self.dt = dt
         self.latency_steps = params.latency_steps
         self.gate_sigma = params.gate_sigma
-        position_std, accel_std, gate_sigma = params.position_std, params.accel_std, params.gate_sigma
-        self.R = np.eye(2) * position_std**2
+        self.R = np.eye(2) * params.position_std**2
         self.set_damping(self.model.damping)
         # white acceleration noise (discretised)
-        q = accel_std**2
+        q = params.accel_std**2
         g = np.array([0.5 * dt * dt, dt])
         block = q * np.outer(g, g)
         self.Q = np.zeros((4, 4))
@@ -285,7 +284,7 @@ class PuckFilter:
         self.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
         self._q = tuple(float(v) for v in block.ravel())
         self._r = (float(self.R[0, 0]), float(self.R[1, 1]))
-        self._gate2 = gate_sigma**2
+        self._gate2 = params.gate_sigma**2
         self.x = np.zeros(4)
         #: per axis (x, y) the covariance block of (position, velocity) as (p00, p01, p10, p11)
         self._cov = [(1.0, 0.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0)]
