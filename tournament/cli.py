@@ -159,8 +159,9 @@ def _resume_settings(args: argparse.Namespace) -> tuple[int, dict[str, Any], dic
                  f"{_shown(stored[option])})" for option, value in given.items()
                  if value is not None and value != stored[option]]
     if conflicts:
-        raise UsageError(f"cannot resume tournament {info.id}: {'; '.join(conflicts)} differ from the stored "
-                         "tournament; leave them out to use the stored ones")
+        verb, them = ("differs", "it") if len(conflicts) == 1 else ("differ", "them")
+        raise UsageError(f"cannot resume tournament {info.id}: {'; '.join(conflicts)} {verb} from the stored "
+                         f"tournament; leave {them} out to use the stored {'value' if them == 'it' else 'values'}")
     return info.id, stored, dict(info.config.get("options", {}))
 
 

@@ -130,12 +130,12 @@ def test_resume_refuses_only_a_conflicting_option(tmp_path, capsys):
         store.create_tournament(tournament_config(["guard", "statue"], play_game, 100, 7, {"realism": "ideal"}),
                                 ["guard", "statue"])
     assert main(["tournament", "--resume", "--db", str(db), "--steps", "200", "--seed", "7", "--quiet"]) == 2
-    assert _error_line(capsys) == ("error: cannot resume tournament 1: --steps 200 (stored: 100) differ from the "
-                                   "stored tournament; leave them out to use the stored ones")
+    assert _error_line(capsys) == ("error: cannot resume tournament 1: --steps 200 (stored: 100) differs from the "
+                                   "stored tournament; leave it out to use the stored value")
     assert main(["tournament", "guard", "aggressive", "--resume", "--db", str(db), "--realism", "noisy"]) == 2
     assert _error_line(capsys) == ("error: cannot resume tournament 1: VERSIONS guard aggressive (stored: guard "
                                    "statue); --realism noisy (stored: ideal) differ from the stored tournament; "
-                                   "leave them out to use the stored ones")
+                                   "leave them out to use the stored values")
     assert main(["tournament", "--resume", "--db", str(db), "--tournament", "5"]) == 2
     assert "has no tournament 5" in _error_line(capsys)
     assert main(["tournament", "guard", "statue", "--db", str(db), "--tournament", "1"]) == 2
