@@ -22,6 +22,8 @@ from tournament.schedule import GameSpec
 #: hard limit for one reset/draw_action answer; beyond it the agent's process is killed and the game forfeited
 HARD_TIMEOUT_S = 2.0
 BUILD_TIMEOUT_S = 120.0
+#: the tournament options a game passes on to :func:`run_match`
+MATCH_OPTIONS = ("realism", "timeout_s")
 
 
 def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TIMEOUT_S) -> AgentProcess:
@@ -66,12 +68,11 @@ def run_match(home: str, away: str, steps: int, seed: int, realism: str = "ideal
 
 
 def play_game(spec: GameSpec) -> GameResult:
-    """The tournament's game function. ``spec.options`` may set 'realism' and 'timeout_s'."""
+    """The tournament's game function. ``spec.options`` may set :data:`MATCH_OPTIONS` ('realism', 'timeout_s');
+    those it leaves out take :func:`run_match`'s defaults."""
     started = time.perf_counter()
-    options: dict[str, Any] = dict(spec.options)
-    match, failed, reason = run_match(spec.home, spec.away, spec.steps, spec.seed,
-                                      realism=options.get("realism", "ideal"),
-                                      timeout_s=float(options.get("timeout_s", HARD_TIMEOUT_S)))
+    options: dict[str, Any] = {key: spec.options[key] for key in MATCH_OPTIONS if key in spec.options}
+    match, failed, reason = run_match(spec.home, spec.away, spec.steps, spec.seed, **options)
     wall = time.perf_counter() - started
     if match is None:
         name = spec.home if failed == "home" else spec.away
