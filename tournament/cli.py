@@ -35,7 +35,7 @@ from rich.table import Table
 from agent.versions import AgentVersionError, registered_versions, resolve_participant
 from arena.evaluation import evaluate
 from arena.match import DEFAULT_MATCH_STEPS
-from arena.realism import load_realism
+from arena.realism import PROFILES, load_realism
 from arena.render import write_video
 from arena.specs import ROBOTS
 from arena.tasks import TASK_NAMES
@@ -323,7 +323,7 @@ def _positive_float(text: str) -> float:
     return value
 
 
-_REALISM_HELP = "the world's realism profile: ideal, noisy, or a profile YAML file"
+_REALISM_HELP = f"the world's realism profile: {', '.join(PROFILES)}, or a profile YAML file"
 _TIMEOUT_HELP = ("hard limit in seconds for one agent answer (reset or draw_action); beyond it the agent's process "
                  "is killed and it forfeits the game (the 20 ms rule is the match's)")
 
