@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -131,9 +131,10 @@ def _visits(states: list[str], serves: list[int]) -> list[_Visit]:
 class _StatueMatch:
     seed: int
     result: MatchResult
-    visits: list[_Visit] = field(default_factory=list)
-    min_dwell_steps: int = 0
-    fault_time: float = 0.0
+    visits: list[_Visit]
+    #: the agent's own strategy config: steps a state is held before it may be left, and the fault rule's time
+    min_dwell_steps: int
+    fault_time: float
 
 
 def _play_the_statue(env_info: dict, seed: int) -> _StatueMatch:
