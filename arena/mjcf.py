@@ -158,6 +158,8 @@ def planar_body_xml(prefix: str, pos: str, quat: str, *, with_mallet: bool, with
 
 
 _BODY_BUILDERS = {"iiwa14": iiwa_body_xml, "planar3": planar_body_xml}
+#: the goal-mouth corners (posts and bar) override the rims' sticking friction (see _table_xml)
+POST_FRICTION = 'friction="0 0 0"'
 
 
 def _table_xml() -> str:
@@ -185,12 +187,16 @@ def _table_xml() -> str:
         for sy, side in ((1, "left"), (-1, "right")):
             parts.append(f'<geom name="rim_{end}_{side}" type="box" size="{thick} {block_hy:.6g} 0.015" '
                          f'pos="{cx:.6g} {sy * block_cy:.6g} 0.005" {rim}/>')
-            # Rounded goal-mouth end: two 5 mm posts at the inner and outer corners, a bar between them.
-            for x_c in (x_in + corner_r, x_in + 2 * thick - corner_r):
-                parts.append(f'<geom type="cylinder" size="{corner_r} 0.015" '
-                             f'pos="{sx * x_c:.6g} {sy * block_lo:.6g} 0.005" {rim}/>')
-            parts.append(f'<geom type="box" size="{thick - corner_r:.6g} {corner_r} 0.015" '
-                         f'pos="{cx:.6g} {sy * block_lo:.6g} 0.005" {rim}/>')
+            # Rounded goal-mouth end: two 5 mm posts at the inner and outer corners, a bar between them. They are
+            # frictionless: a puck at the corner touches a post and the block's face at once, and two sticking
+            # contacts with different normals on a 3-DoF puck throw it out faster than it came, spinning at up to
+            # 1000 rad/s (docs/arena.md, "Goal posts").
+            for x_c, where in ((x_in + corner_r, "inner"), (x_in + 2 * thick - corner_r, "outer")):
+                parts.append(f'<geom name="post_{end}_{side}_{where}" type="cylinder" size="{corner_r} 0.015" '
+                             f'pos="{sx * x_c:.6g} {sy * block_lo:.6g} 0.005" {rim} {POST_FRICTION}/>')
+            parts.append(f'<geom name="post_{end}_{side}_bar" type="box" '
+                         f'size="{thick - corner_r:.6g} {corner_r} 0.015" '
+                         f'pos="{cx:.6g} {sy * block_lo:.6g} 0.005" {rim} {POST_FRICTION}/>')
     parts.append('<body name="puck" pos="0 0 0">')
     parts.append(f'<inertial pos="0 0 0" mass="{p.mass}" diaginertia="2.5e-6 2.5e-6 5e-6"/>')
     parts.append(f'<joint name="puck_x" type="slide" axis="1 0 0" damping="{p.linear_damping}" limited="false"/>')
