@@ -1,7 +1,8 @@
 """Benchmark of the ATACOM controller: time of one step and the safety of a random-action rollout in the arena.
 
 Times ``AtacomController.step`` (kinematics included) over uniform random actions in AirHockeyWorld('iiwa14', 1),
-and reports the rollout's worst constraint value per kind (> 0 = violated) and the arena's penalty points.
+the first step of each episode apart (the first after the constructor included), and reports the rollout's worst
+constraint value per kind (> 0 = violated) and the arena's penalty points.
 
     .venv/bin/python benchmarks/atacom.py [--episodes 10] [--steps 500] [--robot iiwa14] [--json PATH]
 """
@@ -27,24 +28,28 @@ from control.atacom import AtacomController, load_atacom_config  # noqa: E402
 def run(robot: str, episodes: int, steps: int, config: str | None, seed: int) -> dict:
     """Roll out random actions; return the timing figures, the worst values per kind and the penalty points."""
     world = AirHockeyWorld(robot, 1)
+    start = time.perf_counter()
     ctrl = AtacomController(robot, load_atacom_config(config))
+    constructor_ms = (time.perf_counter() - start) * 1e3
     account = PenaltyAccount()
     rng = np.random.default_rng(seed)
     times = []
+    first_times = []
     for _ in range(episodes):
         world.reset()
         q, dq = world.joint_state(1)
         ctrl.reset(q, dq)
-        for _ in range(steps):
+        for k in range(steps):
             action = rng.uniform(-1.0, 1.0, ctrl.action_dim)
             start = time.perf_counter()
             command = ctrl.step(action, q, dq)
-            times.append(time.perf_counter() - start)
+            (times if k else first_times).append(time.perf_counter() - start)
             world.step([command])
             q, dq = world.joint_state(1)
             account.record_step(world.constraint_worst(1))
         account.end_episode()
     step_ms = np.array(times) * 1e3
+    first_ms = np.array(first_times) * 1e3
     kinds = account.report()["kinds"]
     return {
         "robot": robot,
@@ -53,6 +58,10 @@ def run(robot: str, episodes: int, steps: int, config: str | None, seed: int) ->
         "step_ms_median": float(np.median(step_ms)),
         "step_ms_p99": float(np.percentile(step_ms, 99)),
         "step_ms_max": float(step_ms.max()),
+        "constructor_ms": constructor_ms,
+        "first_step_ms_mean": float(first_ms.mean()),
+        "first_step_ms_max": float(first_ms.max()),
+        "first_step_after_constructor_ms": float(first_ms[0]),
         "penalty_points": account.total_points,
         "worst_by_kind": {k: v["worst_value"] for k, v in kinds.items() if k != "computation_time"},
         "warnings": dict(ctrl.warnings),
@@ -71,7 +80,11 @@ def main() -> None:
     result = run(args.robot, args.episodes, args.steps, args.config, args.seed)
     print(f"ATACOM step ({result['robot']}, {result['episodes']} x {result['steps']} random-action steps): "
           f"median {result['step_ms_median']:.3f} ms, p99 {result['step_ms_p99']:.3f} ms, "
-          f"max {result['step_ms_max']:.3f} ms")
+          f"max {result['step_ms_max']:.3f} ms (first steps of the episodes apart)")
+    print(f"first step of an episode: mean {result['first_step_ms_mean']:.3f} ms, "
+          f"max {result['first_step_ms_max']:.3f} ms; "
+          f"the first after the constructor {result['first_step_after_constructor_ms']:.3f} ms "
+          f"(constructor {result['constructor_ms']:.1f} ms, warm-up included)")
     print("worst constraint value per kind (> 0 = violated): "
           + ", ".join(f"{k} {v:+.4f}" for k, v in result["worst_by_kind"].items() if v is not None))
     print(f"penalty points {result['penalty_points']}; warnings {result['warnings']}")
