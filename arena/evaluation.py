@@ -1,4 +1,4 @@
-"""Challenge-style evaluation of an agent on a task (challenge spec §4, §8).
+"""Challenge-style evaluation of an agent on a task (docs/tasks.md, "Evaluation").
 
 :func:`evaluate` pre-draws the episodes' initial states from the seed (the same seed gives the same episodes to
 every agent), splits them over worker processes (multiprocessing, spawn), and in each episode runs an agent built

@@ -38,7 +38,7 @@ STUCK_ABS_X = 0.15
 STUCK_ABS_VX = 0.025
 MAX_PUCK_SPEED = 100.0
 STEP_TIME_LIMIT_S = 0.02
-#: serve area (world x on the serving side, |y|): spec §7
+#: serve area of the reference (world x on the serving side, |y|)
 SERVE_X = (0.2, 0.7)
 SERVE_Y = TABLE.half_width - PUCK.radius - 2 * MALLET.radius  # 0.39105
 

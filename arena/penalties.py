@@ -1,4 +1,4 @@
-"""Penalty points and deployability (challenge spec §4): one accounting module for tasks and matches.
+"""Penalty points and deployability (docs/arena.md): one accounting module for tasks and matches.
 
 An *episode* is a task episode, or a 500-step block of a match. Within an episode every constraint kind costs
 its points at most once; computation time costs 0.5 / 1 / 2 points by the slowest (and the mean) step. Points

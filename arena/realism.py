@@ -1,4 +1,4 @@
-"""Realism profiles: what separates the public simulator from the challenge servers (spec §6).
+"""Realism profiles: what separates the public simulator from the challenge servers (docs/arena.md).
 
 The challenge servers were known to add observation error and a model gap without publishing magnitudes, so
 these are our choices, documented in docs/arena.md:

@@ -66,7 +66,7 @@ class _Robot:
 class AirHockeyWorld:
     """A table with a puck and one or two robots of one kind, stepped at 50 Hz.
 
-    ``interpolation_orders``: one order for all robots, or one per robot (spec §3, default 3).
+    ``interpolation_orders``: one order for all robots, or one per robot (default 3; docs/arena.md).
     ``realism``: a profile name ('ideal', 'noisy'), a :class:`RealismProfile` or a YAML path.
     ``controller_mode``: 'fast' (default) writes each control step's 20 motor commands into MuJoCo's actuator
     history and lets MuJoCo run the 20 millisecond steps alone, with the PD's D term on the simulator's joint
@@ -374,7 +374,7 @@ class AirHockeyWorld:
 
     # ------------------------------------------------------------------------------------------------ observe
     def true_observation(self, robot_id: int) -> np.ndarray:
-        """The observation without realism perturbations (spec §3 layout, own frame)."""
+        """The observation without realism perturbations (the reference layout, own frame; docs/arena.md)."""
         r = self.robots[robot_id - 1]
         n = self.spec.n_joints
         d = self.data

@@ -24,7 +24,7 @@ TASK_NAMES: dict[str, str] = {"hit": "AirHockey/Hit-v0", "defend": "AirHockey/De
 
 for _id, _entry in TASK_IDS.items():
     if _id not in registry:
-        # max_episode_steps is left out: the env truncates at its own horizon (500 steps, spec §5)
+        # max_episode_steps is left out: the env truncates at its own horizon (500 steps, as the reference)
         register(id=_id, entry_point=_entry)
 
 __all__ = ["TASK_IDS", "TASK_NAMES", "InitialState", "TaskRanges", "default_ranges"]

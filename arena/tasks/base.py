@@ -3,7 +3,7 @@
 :class:`TaskEnv` owns an :class:`arena.world.AirHockeyWorld`, draws the initial puck state from its
 :class:`arena.tasks.ranges.TaskRanges`, maps actions through the chosen interface, builds the chosen observation,
 tracks the episode's events (first hit, goals, far-end rim) and computes the reward features. A task subclass only
-says which features it uses, when its episode ends and what counts as success (challenge spec §5).
+says which features it uses, when its episode ends and what counts as success (docs/tasks.md).
 
 The action is the raw order-3 command [q; dq] flattened to 2n values; the Box is bounded by the joint position and
 velocity limits (not clipped: the world's safety limiter treats it like the reference). The ATACOM action space of
@@ -39,7 +39,7 @@ RENDER_CAMERAS = ("side", "top")
 RENDER_FPS = int(round(1 / CONTROL_DT))
 #: the agent's actions are order-3 [q; dq] segments (the reference's default order)
 AGENT_INTERPOLATION_ORDER = 3
-#: generic ends (spec §5): the puck leaves the playing area or moves implausibly fast
+#: generic ends of every task: the puck leaves the playing area or moves implausibly fast
 MAX_PUCK_SPEED = 100.0
 #: puck-centre x at which it touches the opponent's end rim, and how far back a bounce inside one step may leave it
 FAR_RIM_X = TABLE.half_length - PUCK.radius - 0.005

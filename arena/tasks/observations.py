@@ -1,12 +1,12 @@
 """Observation layouts of the task environments.
 
-- ``challenge``: exactly :meth:`arena.world.AirHockeyWorld.observe` (spec §3; 12 planar, 20 iiwa, 23 with the
+- ``challenge``: exactly :meth:`arena.world.AirHockeyWorld.observe` (reference layout; 12 planar, 20 iiwa, 23 with the
   hit opponent), as float64. The Gymnasium space uses the declared puck bounds and generous joint bounds; the
   returned vector is clipped into it (only a pathological state is changed; ``env.unwrapped.last_raw_observation``
   keeps the unclipped one).
 - ``learning`` (thesis §5.1.2, joint-centric): [puck x, y, puck vx, vy, q, dq, EE x, y, z, EE vx, vy, vz,
   collision flag], robot frame, each scaled to [-1, 1] by the fixed ranges below and clipped; float32. With
-  ``observe_weights`` the task's importance coefficients are appended before the flag (§5.4.4).
+  ``observe_weights`` the task's importance coefficients are appended before the flag (thesis §5.4.4).
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ EE_Z_HALF = 0.2
 
 
 def challenge_space(spec: RobotSpec, with_opponent: bool) -> gym.spaces.Box:
-    """Declared puck bounds (spec §3) and joint bounds wider than the limits (the measured state may overshoot)."""
+    """The reference's declared puck bounds, and joint bounds wider than the limits (the measured state may
+    overshoot)."""
     q_lim = spec.joint_pos_limit + np.array([[-0.5], [0.5]])
     v_lim = 3.0 * spec.joint_vel_limit
     low, high = observation_bounds(q_lim, v_lim, with_opponent)

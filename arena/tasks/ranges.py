@@ -1,4 +1,4 @@
-"""Initial-state distributions of the tasks (challenge spec §5) as ranges a curriculum can move between episodes.
+"""Initial-state distributions of the tasks (docs/tasks.md) as ranges a curriculum can move between episodes.
 
 A :class:`TaskRanges` describes uniform ranges of the puck's initial world-frame position, speed, launch angle and
 spin. The velocity is ``(-cos(angle), sin(angle)) * speed`` (the reference's convention: angle 0 = straight toward
@@ -23,7 +23,7 @@ Range = tuple[float, float]
 #: the puck centre must start on the table, clear of the rims
 X_LIMIT = TABLE.half_length - PUCK.radius
 Y_LIMIT = TABLE.half_width - PUCK.radius
-#: 0.519 - r_puck - 2 r_mallet: the hit/prepare y bound (spec §5)
+#: 0.519 - r_puck - 2 r_mallet: the hit/prepare y bound of the reference
 Y_HIT = 0.39105
 #: 0.519 - r_puck - 0.002: the prepare task's outer |y| bound
 Y_PREPARE = 0.48535
@@ -136,7 +136,7 @@ class TaskRanges:
         return pos_ok and inside(speed, self.speed) and angle_ok and inside(w, self.spin)
 
 
-#: challenge distributions (spec §5), by task and robot
+#: the reference's distributions (docs/tasks.md), by task and robot
 HIT_PLANAR = TaskRanges(x=(-0.7, -0.2), y=(-Y_HIT, Y_HIT))
 HIT_IIWA = TaskRanges(x=(-0.7, -0.2), y=(-Y_HIT, Y_HIT), speed=(0.0, 0.5),
                       angle=(-math.pi / 2 - 0.1, math.pi / 2 + 0.1), spin=(-2.0, 2.0))

@@ -17,7 +17,7 @@ Features (values as documented in docs/tasks.md):
   outside the goal mouth (Eq. 5.6); P_puck = (0.974, y) is the rim point it hit, P_goal = (0.974, 0).
 - ``counter_conceded``: -100 on the step the puck enters our goal.
 - ``ee_progress``: before the first hit, the EE displacement along the unit vector from the episode's initial EE
-  position to the puck, over v_max * dt (§5.4.4).
+  position to the puck, over v_max * dt (thesis §5.4.4).
 - ``puck_progress``: after the first hit, the puck displacement along the unit vector from the puck's position at
   the hit to the opponent's goal centre, over v_max * dt.
 - ``ee_speed``: ||v_ee|| / v_max.

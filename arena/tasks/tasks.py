@@ -1,4 +1,4 @@
-"""The four single-robot tasks: episode ends and success tests (challenge spec §5, thesis §4.3.4), world frame.
+"""The four single-robot tasks: episode ends and success tests (docs/tasks.md, thesis §4.3.4), world frame.
 
 Every task also ends when the puck leaves the playing area (|x| > 0.974 or |y| > 0.519, i.e. a goal) or moves
 faster than 100 m/s, and after 500 steps (truncation). Success is tested on the last step.
@@ -24,7 +24,7 @@ def stopped_in_own_half(puck: np.ndarray, v: np.ndarray) -> bool:
 
 class HitEnv(TaskEnv):
     """Hit: shoot the puck into the opponent's goal. Ends when the puck is back in our half moving toward us
-    (x > 0 and vx < 0 after crossing). The 7-DoF version has the scripted moving opponent (spec §2)."""
+    (x > 0 and vx < 0 after crossing). The 7-DoF version has the scripted moving opponent (arena.tasks.opponent)."""
 
     task = "hit"
     features = ("ee_progress", "puck_progress", "ee_speed", "goal", "constraint")

@@ -1,4 +1,4 @@
-"""Constraint kinds on crafted states and the penalty arithmetic of spec §4."""
+"""Constraint kinds on crafted states and the penalty arithmetic (docs/arena.md)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The command path: interpolation orders, safety limiter, PD with feed-forward, initial pose (spec §2, §3)."""
+"""The command path: interpolation orders, safety limiter, PD with feed-forward, initial pose (docs/arena.md)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Referee rules on scripted puck trajectories, and matches between simple in-process agents (spec §7, §4)."""
+"""Referee rules on scripted puck trajectories, and matches between simple in-process agents (docs/arena.md)."""
 
 import time
 

@@ -1,4 +1,4 @@
-"""Initial-state distributions: defaults (spec §5), containment over many draws, the curriculum interface."""
+"""Initial-state distributions: the reference defaults, containment over many draws, the curriculum interface."""
 
 from __future__ import annotations
 

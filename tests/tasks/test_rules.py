@@ -1,4 +1,4 @@
-"""Episode ends and success tests (challenge spec §5) on crafted puck trajectories, robot holding q0."""
+"""Episode ends and success tests (docs/tasks.md) on crafted puck trajectories, robot holding q0."""
 
 from __future__ import annotations
 
