@@ -100,9 +100,10 @@ def expected_shape(order: int | None, n: int) -> tuple[int, ...]:
 
 
 def _check_values(arr: np.ndarray) -> None:
-    if not np.isfinite(arr).all():
-        raise ValueError("action contains NaN or infinite values")
-    if np.abs(arr).max(initial=0.0) > MAX_COMMAND_MAGNITUDE:
+    # one reduction on the usual path: NaN fails the comparison like a value that is too large
+    if arr.size and not np.abs(arr).max() <= MAX_COMMAND_MAGNITUDE:
+        if not np.isfinite(arr).all():
+            raise ValueError("action contains NaN or infinite values")
         raise ValueError(f"action has values beyond +-{MAX_COMMAND_MAGNITUDE:g} (largest {np.abs(arr).max():.3g})")
 
 
@@ -224,6 +225,7 @@ class JointController:
         self.segment = SegmentState(np.zeros(n), np.zeros(n), np.zeros(n))
         self.prev_cmd = np.zeros(n)
         self.torque_bound = command_torque_bound(spec)
+        self._torque_floor = -self.torque_bound
 
     def reset(self, q: np.ndarray, dq: np.ndarray | None = None) -> None:
         """Restart the segment and the limiter from the true state."""
@@ -244,4 +246,5 @@ class JointController:
         mass, bias = self.dynamics.dynamics_terms()
         # rows: Kp q_c + Kd dq_c + M acc + c (M is symmetric, so acc_i^T M = (M acc_i)^T)
         base = self.spec.kp * q_c + self.spec.kd * dq_c + acc @ mass + bias
-        return np.clip(base, -self.torque_bound, self.torque_bound, out=base)
+        np.minimum(base, self.torque_bound, out=base)
+        return np.maximum(base, self._torque_floor, out=base)
