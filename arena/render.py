@@ -12,6 +12,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+#: the scene's named cameras (arena.mjcf)
+CAMERAS = ("side", "top")
 #: default frame size (pixels)
 WIDTH = 640
 HEIGHT = 360
@@ -34,10 +36,9 @@ class Recorder:
 
 
 def _camera(name: str) -> str:
-    """The scene's named cameras (arena.mjcf): 'top' and 'side'."""
-    if name in ("top", "side"):
+    if name in CAMERAS:
         return name
-    raise ValueError(f"unknown camera {name!r}; choose 'top' or 'side'")
+    raise ValueError(f"unknown camera {name!r}; choose one of {CAMERAS}")
 
 
 class FrameRenderer:

@@ -24,7 +24,7 @@ import numpy as np
 
 from arena.env_info import task_env_name
 from arena.penalties import KIND_POINTS
-from arena.render import FrameRenderer
+from arena.render import CAMERAS, FrameRenderer
 from arena.specs import CONTROL_DT, PUCK, TABLE
 from arena.tasks.observations import LearningLayout, challenge_space
 from arena.tasks.opponent import OPPONENT_INTERPOLATION_ORDER, ScriptedHitOpponent
@@ -34,7 +34,6 @@ from arena.world import AirHockeyWorld
 
 HORIZON = 500
 OBSERVATIONS = ("learning", "challenge")
-RENDER_CAMERAS = ("side", "top")
 #: one rendered frame per control step
 RENDER_FPS = int(round(1 / CONTROL_DT))
 #: the agent's actions are order-3 [q; dq] segments (the reference's default order)
@@ -64,8 +63,8 @@ class TaskEnv(gym.Env):
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_camera not in RENDER_CAMERAS:
-            raise ValueError(f"render_camera must be one of {RENDER_CAMERAS}, got {render_camera!r}")
+        if render_camera not in CAMERAS:
+            raise ValueError(f"render_camera must be one of {CAMERAS}, got {render_camera!r}")
         self.render_mode = render_mode
         self.render_camera = render_camera
         self._renderer: FrameRenderer | None = None
