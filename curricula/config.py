@@ -1,0 +1,267 @@
+"""The training config of a skill (RL-Zoo style YAML), validated when loaded.
+
+Keys (docs/training.md has the full table)::
+
+    skill: defend                  # task: hit, defend, prepare, counter_attack
+    robot: iiwa14
+    algorithm: SAC
+    algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
+    env: {realism: ideal, observe_weights: false}   # task env kwargs
+    atacom: {}                     # AtacomConfig overrides of control/atacom/default.yaml
+    reward_scale: 0.001            # training reward = task reward x reward_scale
+    constraint_weight: 1.0         # raw weight of the constraint feature in reward stage 3
+    n_envs: 1
+    vec_env: dummy                 # dummy | subproc
+    total_steps: 300000
+    torch_threads: 1
+    schedule: ../schedules/defend-reverse.yaml   # path (relative to this file) or an inline schedule mapping
+    curriculum_update_steps: 1000  # how often the schedule's point is sent to the env copies
+    evaluation: {episodes: 100, seed: 10000, every_steps: 25000, realism: ideal}
+    checkpoint: {every_steps: 25000, replay_buffer: true}
+    init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
+
+Every error is a :class:`ConfigError` that names the key.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from arena.realism import PROFILES
+from arena.tasks import TASK_NAMES
+from control.atacom import AtacomConfig, load_atacom_config
+from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
+from curricula.schedule import Schedule, ScheduleError
+
+ALGORITHMS = ("SAC",)
+ROBOTS = ("iiwa14", "planar3")
+VEC_ENVS = ("dummy", "subproc")
+#: SAC arguments the trainer sets itself
+RESERVED_ALGORITHM_KWARGS = ("policy", "env", "tensorboard_log", "verbose", "seed", "device", "_init_setup_model")
+#: task env kwargs the trainer sets itself
+RESERVED_ENV_KWARGS = ("robot", "observation", "task_ranges", "reward_weights", "render_mode")
+
+
+class ConfigError(ValueError):
+    """A training config that cannot be used (the message names the key)."""
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """Every ``every_steps`` env steps, ``episodes`` episodes of the task's challenge distribution drawn from
+    ``seed`` (the same episodes each time) under ``realism``."""
+
+    episodes: int = 100
+    seed: int = 10_000
+    every_steps: int = 25_000
+    realism: str = "ideal"
+
+
+@dataclass(frozen=True)
+class CheckpointConfig:
+    """A checkpoint every ``every_steps`` env steps; ``replay_buffer``: save the replay buffer with it (the last one
+    only), so that a resumed run continues with the same experience."""
+
+    every_steps: int = 25_000
+    replay_buffer: bool = True
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A validated training config; :func:`load_config` builds it from YAML."""
+
+    skill: str
+    schedule: Schedule
+    total_steps: int
+    robot: str = "iiwa14"
+    algorithm: str = "SAC"
+    algorithm_kwargs: dict[str, Any] = field(default_factory=dict)
+    env: dict[str, Any] = field(default_factory=dict)
+    atacom: AtacomConfig = field(default_factory=load_atacom_config)
+    atacom_overrides: dict[str, Any] = field(default_factory=dict)
+    reward_scale: float = 1.0
+    constraint_weight: float = DEFAULT_CONSTRAINT_WEIGHT
+    n_envs: int = 1
+    vec_env: str = "dummy"
+    torch_threads: int = 1
+    curriculum_update_steps: int = 1000
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    init_from: Path | None = None
+    #: the YAML as read (with the schedule inlined), stored beside the run
+    raw: dict[str, Any] = field(default_factory=dict)
+
+
+_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "atacom", "reward_scale", "constraint_weight",
+             "n_envs", "vec_env", "total_steps", "torch_threads", "schedule", "curriculum_update_steps",
+             "evaluation", "checkpoint", "init_from")
+
+
+def load_config(path: str | Path) -> TrainConfig:
+    """Read and validate a training config; relative paths in it resolve from the file's folder."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config {path} is not valid YAML: {exc}") from None
+    return config_from_mapping(raw, base_dir=path.parent)
+
+
+def config_from_mapping(raw: Any, base_dir: Path = Path(".")) -> TrainConfig:
+    """Validate the YAML form (see the module docstring)."""
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"a training config must be a mapping, got {type(raw).__name__}")
+    unknown = sorted(set(raw) - set(_TOP_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown config key {unknown[0]!r}; valid: {', '.join(_TOP_KEYS)}")
+    for key in ("skill", "total_steps", "schedule"):
+        if key not in raw:
+            raise ConfigError(f"config key {key!r} is required")
+    skill = raw["skill"]
+    if skill not in TASK_NAMES:
+        raise ConfigError(f"skill must be one of {sorted(TASK_NAMES)}, got {skill!r}")
+    robot = raw.get("robot", "iiwa14")
+    if robot not in ROBOTS:
+        raise ConfigError(f"robot must be one of {ROBOTS}, got {robot!r}")
+    algorithm = raw.get("algorithm", "SAC")
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    algorithm_kwargs = _algorithm_kwargs(raw.get("algorithm_kwargs") or {})
+    env = _mapping("env", raw.get("env") or {})
+    reserved = sorted(set(env) & set(RESERVED_ENV_KWARGS))
+    if reserved:
+        raise ConfigError(f"env.{reserved[0]} is set by the trainer (robot: the top-level key; ranges and weights: "
+                          "the schedule)")
+    atacom_overrides = _mapping("atacom", raw.get("atacom") or {})
+    try:
+        atacom = load_atacom_config(None, **atacom_overrides)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"atacom: {exc}") from None
+    schedule_raw = raw["schedule"]
+    if isinstance(schedule_raw, str):
+        schedule_path = (base_dir / schedule_raw).resolve()
+        try:
+            schedule_raw = yaml.safe_load(schedule_path.read_text())
+        except OSError as exc:
+            raise ConfigError(f"schedule: cannot read {schedule_path}: {exc}") from None
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"schedule: {schedule_path} is not valid YAML: {exc}") from None
+    try:
+        schedule = Schedule.from_mapping(skill, robot, schedule_raw)
+    except ScheduleError as exc:
+        raise ConfigError(f"schedule: {exc}") from None
+    init_from = raw.get("init_from")
+    if init_from is not None:
+        if not isinstance(init_from, str):
+            raise ConfigError(f"init_from must be a path to an SB3 checkpoint .zip, got {init_from!r}")
+        init_from = (base_dir / init_from).resolve()
+    evaluation = _section("evaluation", raw.get("evaluation") or {}, EvaluationConfig)
+    if evaluation.realism not in PROFILES:
+        raise ConfigError(f"evaluation.realism must be one of {sorted(PROFILES)}, got {evaluation.realism!r}")
+    checkpoint = _section("checkpoint", raw.get("checkpoint") or {}, CheckpointConfig)
+    config = TrainConfig(
+        skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
+        env=env, atacom=atacom, atacom_overrides=atacom_overrides,
+        total_steps=_positive_int("total_steps", raw["total_steps"]),
+        reward_scale=_positive_float("reward_scale", raw.get("reward_scale", 1.0)),
+        constraint_weight=_non_negative_float("constraint_weight",
+                                              raw.get("constraint_weight", DEFAULT_CONSTRAINT_WEIGHT)),
+        n_envs=_positive_int("n_envs", raw.get("n_envs", 1)),
+        vec_env=_choice("vec_env", raw.get("vec_env", "dummy"), VEC_ENVS),
+        torch_threads=_positive_int("torch_threads", raw.get("torch_threads", 1)),
+        curriculum_update_steps=_positive_int("curriculum_update_steps", raw.get("curriculum_update_steps", 1000)),
+        evaluation=evaluation, checkpoint=checkpoint, init_from=init_from,
+        raw={**dict(raw), "schedule": schedule_raw})
+    return config
+
+
+def _algorithm_kwargs(value: Any) -> dict[str, Any]:
+    from stable_baselines3 import SAC
+
+    kwargs = dict(_mapping("algorithm_kwargs", value))
+    valid = set(inspect.signature(SAC.__init__).parameters) - {"self", *RESERVED_ALGORITHM_KWARGS}
+    for key in kwargs:
+        if key in RESERVED_ALGORITHM_KWARGS:
+            raise ConfigError(f"algorithm_kwargs.{key} is set by the trainer (seed and device: command-line options)")
+        if key not in valid:
+            raise ConfigError(f"unknown algorithm_kwargs key {key!r} for SAC; valid: {', '.join(sorted(valid))}")
+    if isinstance(kwargs.get("train_freq"), list):  # YAML has no tuples: [4, step] -> (4, "step")
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    policy_kwargs = kwargs.get("policy_kwargs")
+    if policy_kwargs is not None:
+        policy_kwargs = dict(_mapping("algorithm_kwargs.policy_kwargs", policy_kwargs))
+        arch = policy_kwargs.get("net_arch")
+        if arch is not None and not (isinstance(arch, list) and arch and all(
+                isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in arch)):
+            raise ConfigError(f"algorithm_kwargs.policy_kwargs.net_arch must be a list of positive layer sizes, got "
+                              f"{arch!r}")
+        kwargs["policy_kwargs"] = policy_kwargs
+    return kwargs
+
+
+def _section(name: str, value: Any, cls: type) -> Any:
+    value = _mapping(name, value)
+    defaults = cls()
+    known = set(defaults.__dataclass_fields__)
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ConfigError(f"unknown key {name}.{unknown[0]}; valid: {', '.join(sorted(known))}")
+    checked: dict[str, Any] = {}
+    for key, item in value.items():
+        default = getattr(defaults, key)
+        label = f"{name}.{key}"
+        if isinstance(default, bool):
+            if not isinstance(item, bool):
+                raise ConfigError(f"{label} must be true or false, got {item!r}")
+            checked[key] = item
+        elif isinstance(default, int):
+            checked[key] = _positive_int(label, item) if key != "seed" else _non_negative_int(label, item)
+        else:
+            if not isinstance(item, str) or not item:
+                raise ConfigError(f"{label} must be a non-empty string, got {item!r}")
+            checked[key] = item
+    return cls(**checked)
+
+
+def _mapping(name: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{name} must be a mapping, got {value!r}")
+    return value
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+    return value
+
+
+def _non_negative_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(f"{name} must be an integer >= 0, got {value!r}")
+    return value
+
+
+def _positive_float(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ConfigError(f"{name} must be a number > 0, got {value!r}")
+    return float(value)
+
+
+def _non_negative_float(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+        raise ConfigError(f"{name} must be a number >= 0, got {value!r}")
+    return float(value)
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ConfigError(f"{name} must be one of {choices}, got {value!r}")
+    return value

@@ -1,0 +1,219 @@
+"""The trainer: SAC on a skill's ATACOM training env under its curriculum, with logs, checkpoints and resume.
+
+A run folder holds::
+
+    run.json                      config, seed, device and one entry per start (fresh or resumed)
+    logs/progress.csv, logs/events.out.tfevents.*   SB3 logger (CSV and TensorBoard)
+    evaluations.jsonl             one evaluation result per line
+    checkpoints/model_<N>_steps.zip, checkpoints/replay_buffer.pkl, checkpoints/latest.json
+    best/model.zip, best/best.json     the policy of the best evaluation so far
+
+``resume=True`` loads ``checkpoints/latest.json``: the model (its step count), the replay buffer if it was saved,
+and cuts the CSV back to the checkpoint's step (the steps after it are trained again); the schedule, evaluation and
+checkpoint grids follow from the step count.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import importlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoardOutputFormat
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from arena.tasks import TASK_NAMES
+from arena.tasks.rewards import normalise_weights
+from curricula.callbacks import (
+    LATEST,
+    CurriculumCallback,
+    EvaluationCallback,
+    ProgressCallback,
+    RunCheckpointCallback,
+    write_json_atomic,
+)
+from curricula.config import ConfigError, TrainConfig
+from curricula.rewards import stage_weights
+from curricula.wrappers import make_training_env
+
+DEVICES = ("cpu", "cuda")
+#: episodes between two SB3 log dumps (training return and success rate over the last 100 episodes)
+LOG_INTERVAL_EPISODES = 10
+#: the CSV column of the env step of each logged row
+STEP_COLUMN = "time/total_timesteps"
+
+
+class RunError(RuntimeError):
+    """A run folder that cannot be started or resumed as asked."""
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What one call of :func:`train` did."""
+
+    out_dir: Path
+    start_steps: int
+    end_steps: int
+    wall_s: float
+    last_evaluation: dict[str, Any] | None
+
+    @property
+    def steps_per_s(self) -> float:
+        return (self.end_steps - self.start_steps) / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def task_class(task: str) -> type:
+    """The task env class of a short task name (its reward features and default weights)."""
+    entry_point = gym.spec(TASK_NAMES[task]).entry_point
+    if callable(entry_point):
+        return entry_point
+    module, _, name = entry_point.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def build_vec_env(config: TrainConfig) -> VecEnv:
+    """The VecEnv of ``config.n_envs`` training env copies (DummyVecEnv or SubprocVecEnv)."""
+    env_kwargs = {**config.env, "robot": config.robot}
+    make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
+                             config.reward_scale)
+    fns = [make] * config.n_envs
+    return SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
+
+
+def observed_weights(config: TrainConfig) -> np.ndarray | None:
+    """The coefficients a policy trained with ``observe_weights`` is evaluated with: those of the schedule's final
+    reward stage (None without ``observe_weights``)."""
+    if not config.env.get("observe_weights", False):
+        return None
+    cls = task_class(config.skill)
+    final_stage = config.schedule.at(config.schedule.total_steps).reward_stage
+    raw = stage_weights(cls.features, cls.default_weights, final_stage, config.constraint_weight)
+    coefficients = normalise_weights(raw, cls.features)
+    return np.array([coefficients[k] for k in cls.features])
+
+
+class _ResumableCSV(CSVOutputFormat):
+    """SB3's CSV writer continuing an existing file: its columns are kept and rows after ``keep_until`` (the
+    checkpoint's step) are dropped, because those steps are trained again."""
+
+    def __init__(self, filename: str, keep_until: int | None) -> None:
+        path = Path(filename)
+        if keep_until is None or not path.exists() or path.stat().st_size == 0:
+            super().__init__(filename)
+            return
+        with path.open(newline="") as f:
+            rows = list(csv.reader(f))
+        header, body = rows[0], rows[1:]
+        col = header.index(STEP_COLUMN) if STEP_COLUMN in header else None
+        kept = [r for r in body if col is None or (r[col] != "" and float(r[col]) <= keep_until)]
+        with path.open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(header)
+            writer.writerows(kept)
+        self.file = path.open("r+")
+        self.file.seek(0, 2)
+        self.keys = list(header)
+        self.separator = ","
+        self.quotechar = '"'
+
+
+def make_logger(log_dir: Path, keep_until: int | None) -> Logger:
+    log_dir.mkdir(parents=True, exist_ok=True)
+    return Logger(str(log_dir), [_ResumableCSV(str(log_dir / "progress.csv"), keep_until),
+                                 TensorBoardOutputFormat(str(log_dir))])
+
+
+def _load_init_weights(model: SAC, path: Path) -> None:
+    """Start the policy (actor and critics) from another run's checkpoint: its tensors only (no pickled objects
+    are loaded), which must match this model's network shapes."""
+    if not path.exists():
+        raise ConfigError(f"init_from: {path} does not exist")
+    try:
+        _, params, _ = load_from_zip_file(path, load_data=False, device=model.device)
+    except Exception as exc:  # a file that is not an SB3 zip: say which and why
+        raise ConfigError(f"init_from: cannot read {path} as an SB3 checkpoint: {exc}") from None
+    if not params or "policy" not in params:
+        raise ConfigError(f"init_from: {path} holds no policy parameters")
+    own = model.policy.state_dict()
+    theirs = params["policy"]
+    mismatched = [k for k in own if k not in theirs or theirs[k].shape != own[k].shape]
+    if mismatched or set(theirs) - set(own):
+        detail = mismatched[0] if mismatched else sorted(set(theirs) - set(own))[0]
+        raise ConfigError(f"init_from: {path} has another network (first difference: {detail}); the observation "
+                          "size, action size and net_arch must match")
+    model.policy.load_state_dict(theirs)
+
+
+def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None = None, resume: bool = False,
+          device: str = "cpu", progress: bool = True) -> TrainResult:
+    """Train (or, with ``resume``, continue) the skill of ``config`` into ``out_dir`` until ``steps`` env steps
+    (default ``config.total_steps``) in total."""
+    out = Path(out_dir)
+    total = config.total_steps if steps is None else steps
+    if isinstance(total, bool) or not isinstance(total, int) or total < 1:
+        raise ValueError(f"steps must be a positive integer, got {total!r}")
+    if device not in DEVICES:
+        raise ValueError(f"device must be one of {DEVICES}, got {device!r}")
+    if device == "cuda" and not torch.cuda.is_available():
+        raise RunError("--device cuda: torch sees no CUDA device here")
+    latest_path = out / "checkpoints" / LATEST
+    latest = None
+    if resume:
+        if not latest_path.exists():
+            raise RunError(f"--resume: {out} has no checkpoint ({latest_path} is missing)")
+        latest = json.loads(latest_path.read_text())
+        if latest["num_timesteps"] >= total:
+            raise RunError(f"--resume: {out} is at step {latest['num_timesteps']}, not below the {total} asked for")
+    elif latest_path.exists() or (out / "run.json").exists():
+        raise RunError(f"{out} holds a run already; pass --resume to continue it or choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(config.torch_threads)
+
+    run_path = out / "run.json"
+    run_info = json.loads(run_path.read_text()) if resume and run_path.exists() else {
+        "skill": config.skill, "robot": config.robot, "seed": seed, "config": config.raw, "starts": []}
+    run_info["starts"].append({"time": time.time(), "device": device, "from_steps": 0 if latest is None
+                               else latest["num_timesteps"], "target_steps": total,
+                               "torch": torch.__version__})
+    write_json_atomic(run_path, run_info)
+
+    vec_env = build_vec_env(config)
+    try:
+        if latest is None:
+            model = SAC("MlpPolicy", vec_env, seed=seed, device=device, verbose=0, **config.algorithm_kwargs)
+            if config.init_from is not None:
+                _load_init_weights(model, config.init_from)
+        else:
+            model = SAC.load(out / "checkpoints" / latest["model"], env=vec_env, device=device)
+            if latest.get("replay_buffer"):
+                model.load_replay_buffer(out / "checkpoints" / latest["replay_buffer"])
+        model.set_logger(make_logger(out / "logs", None if latest is None else latest["num_timesteps"]))
+        start_steps = model.num_timesteps
+        cls = task_class(config.skill)
+        curriculum = CurriculumCallback(config.schedule, cls.features, dict(cls.default_weights),
+                                        config.constraint_weight, config.curriculum_update_steps)
+        ev = config.evaluation
+        evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
+                                        ev.every_steps, ev.realism, observed_weights(config))
+        checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer)
+        callbacks: list[BaseCallback] = [curriculum, evaluation, checkpoint]
+        if progress:
+            callbacks.append(ProgressCallback(total, curriculum, evaluation))
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=total - start_steps, callback=CallbackList(callbacks),
+                    log_interval=LOG_INTERVAL_EPISODES, reset_num_timesteps=False)
+        wall = time.perf_counter() - t0
+    finally:
+        vec_env.close()
+    return TrainResult(out, start_steps, model.num_timesteps, wall, evaluation.last_result)
