@@ -22,7 +22,9 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import multiprocessing as mp
+import os
 import pickle
+import socket
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -38,6 +40,10 @@ from tournament.storage import ResultsDB, TournamentInfo
 
 GameFn = Callable[[GameSpec], GameResult]
 SCHEDULE_NAME = "double_round_robin/v1"
+#: the CPUs a Ray task asks for per game: the game runs two agent processes
+GAME_CPUS = 2
+#: how long a cluster address may take to accept a TCP connection (Ray's client itself retries for 30 s)
+RAY_CONNECT_TIMEOUT_S = 3.0
 
 
 class TournamentError(RuntimeError):
@@ -177,6 +183,17 @@ def _play_alone(game_fn: GameFn, spec: GameSpec, ctx: Any, rec: _Recorder) -> No
             rec.failed(spec, _error_text(exc))
 
 
+def _check_listening(address: str) -> None:
+    """Fail at once, in one line, when nothing listens at a ``host:port`` or ``ray://host:port`` address."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return  # 'auto', 'local' or a form Ray parses itself
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise TournamentError(f"cannot connect to Ray at {address!r}: {exc.strerror or exc}") from None
+
+
 def _play_ray(game_fn: GameFn, specs: list[GameSpec], address: str, rec: _Recorder) -> None:
     """Each game as a Ray task on the cluster at ``address`` ('auto', 'local' or 'ray://host:port')."""
     try:
@@ -185,13 +202,16 @@ def _play_ray(game_fn: GameFn, specs: list[GameSpec], address: str, rec: _Record
         raise TournamentError("the Ray backend needs the 'ray' extra: pip install 'airhockey[ray]'") from None
     started_here = not ray.is_initialized()
     if started_here:
+        _check_listening(address)
         try:
-            ray.init(address=None if address == "local" else address, include_dashboard=False,
-                     log_to_driver=False)
+            # A local cluster gets at least one game's CPUs, so that a one-core machine does not wait forever for
+            # a task it can never schedule (Ray's CPUs are a logical count).
+            local = {"num_cpus": max(GAME_CPUS, os.cpu_count() or 1)} if address == "local" else {}
+            ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
         except Exception as exc:  # a wrong address or an unreachable cluster: one clear line
             raise TournamentError(f"cannot connect to Ray at {address!r}: {_error_text(exc)}") from None
     try:
-        remote = ray.remote(num_cpus=2)(_play_checked)  # a game runs two agent processes
+        remote = ray.remote(num_cpus=GAME_CPUS)(_play_checked)
         pending = {remote.remote(game_fn, spec): spec for spec in specs}
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)

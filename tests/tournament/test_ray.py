@@ -24,6 +24,7 @@ def test_ray_local_cluster_matches_inline_games(tmp_path):
 
 
 def test_unreachable_ray_cluster_is_a_clear_error(tmp_path):
-    with pytest.raises(TournamentError, match="cannot connect to Ray"):
+    # refused at once (Ray's own client would retry for 30 s), in one line
+    with pytest.raises(TournamentError, match=r"^cannot connect to Ray at 'ray://127.0.0.1:1': Connection refused$"):
         run_tournament(["guard", "statue"], play_game, tmp_path / "c.sqlite", steps=10, seed=0, progress=False,
                        ray_address="ray://127.0.0.1:1")
