@@ -48,6 +48,10 @@ RESERVED_ALGORITHM_KWARGS = ("policy", "env", "tensorboard_log", "verbose", "see
 RESERVED_ENV_KWARGS = ("robot", "observation", "task_ranges", "reward_weights", "render_mode")
 
 
+#: env steps between two curriculum updates sent to the env copies (a move along the sigmoid goes in such steps)
+DEFAULT_CURRICULUM_UPDATE_STEPS = 1000
+
+
 class ConfigError(ValueError):
     """A training config that cannot be used (the message names the key)."""
 
@@ -90,12 +94,14 @@ class TrainConfig:
     n_envs: int = 1
     vec_env: str = "dummy"
     torch_threads: int = 1
-    curriculum_update_steps: int = 1000
+    curriculum_update_steps: int = DEFAULT_CURRICULUM_UPDATE_STEPS
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     init_from: Path | None = None
     #: the YAML as read (with the schedule inlined), stored beside the run
     raw: dict[str, Any] = field(default_factory=dict)
+    #: the config's name (its file's stem): runs of one config form one group in the plots
+    name: str = ""
 
 
 _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "atacom", "reward_scale", "constraint_weight",
@@ -112,10 +118,10 @@ def load_config(path: str | Path) -> TrainConfig:
         raise ConfigError(f"cannot read config {path}: {exc}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"config {path} is not valid YAML: {exc}") from None
-    return config_from_mapping(raw, base_dir=path.parent)
+    return config_from_mapping(raw, base_dir=path.parent, name=path.stem)
 
 
-def config_from_mapping(raw: Any, base_dir: Path = Path(".")) -> TrainConfig:
+def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") -> TrainConfig:
     """Validate the YAML form (see the module docstring)."""
     if not isinstance(raw, Mapping):
         raise ConfigError(f"a training config must be a mapping, got {type(raw).__name__}")
@@ -128,10 +134,10 @@ def config_from_mapping(raw: Any, base_dir: Path = Path(".")) -> TrainConfig:
     skill = raw["skill"]
     if skill not in TASK_NAMES:
         raise ConfigError(f"skill must be one of {sorted(TASK_NAMES)}, got {skill!r}")
-    robot = raw.get("robot", "iiwa14")
+    robot = raw.get("robot", _default("robot"))
     if robot not in ROBOTS:
         raise ConfigError(f"robot must be one of {ROBOTS}, got {robot!r}")
-    algorithm = raw.get("algorithm", "SAC")
+    algorithm = raw.get("algorithm", _default("algorithm"))
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     algorithm_kwargs = _algorithm_kwargs(raw.get("algorithm_kwargs") or {})
@@ -171,16 +177,22 @@ def config_from_mapping(raw: Any, base_dir: Path = Path(".")) -> TrainConfig:
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, atacom=atacom, atacom_overrides=atacom_overrides,
         total_steps=_positive_int("total_steps", raw["total_steps"]),
-        reward_scale=_positive_float("reward_scale", raw.get("reward_scale", 1.0)),
+        reward_scale=_positive_float("reward_scale", raw.get("reward_scale", _default("reward_scale"))),
         constraint_weight=_non_negative_float("constraint_weight",
-                                              raw.get("constraint_weight", DEFAULT_CONSTRAINT_WEIGHT)),
-        n_envs=_positive_int("n_envs", raw.get("n_envs", 1)),
-        vec_env=_choice("vec_env", raw.get("vec_env", "dummy"), VEC_ENVS),
-        torch_threads=_positive_int("torch_threads", raw.get("torch_threads", 1)),
-        curriculum_update_steps=_positive_int("curriculum_update_steps", raw.get("curriculum_update_steps", 1000)),
+                                              raw.get("constraint_weight", _default("constraint_weight"))),
+        n_envs=_positive_int("n_envs", raw.get("n_envs", _default("n_envs"))),
+        vec_env=_choice("vec_env", raw.get("vec_env", _default("vec_env")), VEC_ENVS),
+        torch_threads=_positive_int("torch_threads", raw.get("torch_threads", _default("torch_threads"))),
+        curriculum_update_steps=_positive_int(
+            "curriculum_update_steps", raw.get("curriculum_update_steps", _default("curriculum_update_steps"))),
         evaluation=evaluation, checkpoint=checkpoint, init_from=init_from,
-        raw={**dict(raw), "schedule": schedule_raw})
+        raw={**dict(raw), "schedule": schedule_raw}, name=name or skill)
     return config
+
+
+def _default(name: str) -> Any:
+    """The default of a TrainConfig field (one place for each default)."""
+    return TrainConfig.__dataclass_fields__[name].default
 
 
 def _algorithm_kwargs(value: Any) -> dict[str, Any]:

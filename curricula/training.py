@@ -182,7 +182,10 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
 
     run_path = out / "run.json"
     run_info = json.loads(run_path.read_text()) if resume and run_path.exists() else {
-        "skill": config.skill, "robot": config.robot, "seed": seed, "config": config.raw, "starts": []}
+        "name": config.name, "skill": config.skill, "robot": config.robot, "seed": seed, "config": config.raw,
+        "starts": []}
+    if run_info["seed"] != seed:
+        raise RunError(f"--resume: {out} was started with seed {run_info['seed']}, not {seed}")
     run_info["starts"].append({"time": time.time(), "device": device, "from_steps": 0 if latest is None
                                else latest["num_timesteps"], "target_steps": total,
                                "torch": torch.__version__})
@@ -216,4 +219,6 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         wall = time.perf_counter() - t0
     finally:
         vec_env.close()
+    run_info["starts"][-1].update({"end_steps": model.num_timesteps, "wall_s": wall})
+    write_json_atomic(run_path, run_info)
     return TrainResult(out, start_steps, model.num_timesteps, wall, evaluation.last_result)

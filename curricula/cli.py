@@ -1,0 +1,85 @@
+"""The ``airhockey train`` and ``airhockey plot`` commands (wired into ``tournament.cli``).
+
+``train_main(argv)`` / ``plot_main(argv)`` return the exit status: 0 done, 2 for a bad config, run folder or
+option (one line on stderr naming the problem).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from curricula.config import ConfigError, load_config
+from curricula.schedule import ScheduleError
+from curricula.training import DEVICES, RunError, train
+
+#: where ``--config`` is looked up when not given: curricula/configs/SKILL.yaml
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+DEFAULT_PLOT = "training.png"
+
+
+def build_train_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="airhockey train", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Train a skill with SAC on the ATACOM action space under its curriculum (docs/training.md).")
+    parser.add_argument("skill", metavar="SKILL", help="the skill (task) to train: defend, counter_attack, ...; must "
+                        "match the config's 'skill'")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="training config YAML (default: curricula/configs/SKILL.yaml)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the networks, the replay and the env copies")
+    parser.add_argument("--out", type=Path, required=True, help="run folder (logs, checkpoints, evaluations)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="total env steps of the run (default: the config's total_steps)")
+    parser.add_argument("--resume", action="store_true", default=False,
+                        help="continue the run in --out from its last checkpoint")
+    parser.add_argument("--device", choices=DEVICES, default="cpu", help="torch device of the networks")
+    parser.add_argument("--no-progress", dest="progress", action="store_false", default=True,
+                        help="no progress bar (for logs of background runs)")
+    return parser
+
+
+def train_main(argv: list[str]) -> int:
+    args = build_train_parser().parse_args(argv)
+    config_path = args.config if args.config is not None else CONFIG_DIR / f"{args.skill}.yaml"
+    try:
+        config = load_config(config_path)
+        if config.skill != args.skill:
+            raise ConfigError(f"{config_path} trains {config.skill!r}, not {args.skill!r}")
+        result = train(config, args.seed, args.out, steps=args.steps, resume=args.resume, device=args.device,
+                       progress=args.progress)
+    except (ConfigError, ScheduleError, RunError, ValueError) as exc:
+        print(f"airhockey train: error: {exc}", file=sys.stderr)
+        return 2
+    last = result.last_evaluation
+    summary = "no evaluation" if last is None else (
+        f"last evaluation at {last['num_timesteps']}: success {last['success_rate']:.3f} "
+        f"[{last['success_ci95'][0]:.3f}, {last['success_ci95'][1]:.3f}] on {last['episodes']} episodes")
+    print(f"{result.out_dir}: steps {result.start_steps} -> {result.end_steps} in {result.wall_s:.0f} s "
+          f"({result.steps_per_s:.1f} steps/s); {summary}")
+    return 0
+
+
+def build_plot_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="airhockey plot", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Plot training runs: return and success against steps with the curriculum phases shaded, and "
+                    "the initial-state ranges over time; runs of one config are drawn with their mean and min-max "
+                    "band.")
+    parser.add_argument("runs", metavar="RUN", nargs="+", type=Path, help="run folders written by airhockey train")
+    parser.add_argument("--out", type=Path, default=Path(DEFAULT_PLOT), help="PNG file to write")
+    parser.add_argument("--title", default=None, help="figure title (default: the skills and configs)")
+    return parser
+
+
+def plot_main(argv: list[str]) -> int:
+    args = build_plot_parser().parse_args(argv)
+    from curricula.plot import PlotError, plot_runs
+
+    try:
+        path = plot_runs(args.runs, args.out, title=args.title)
+    except PlotError as exc:
+        print(f"airhockey plot: error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0

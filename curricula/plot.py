@@ -1,0 +1,196 @@
+"""Figures of training runs (``airhockey plot``): like the seed's Fig. 6.1 / 6.2.
+
+The top row holds the training return (``rollout/ep_rew_mean``, the Monitor's return in the task's units over the
+last 100 episodes) and the success rate (the evaluation's on fixed episodes, solid; the training episodes', dotted)
+against env steps; the bottom row the initial-state ranges the curriculum sent (x, speed, angle, spin; from the
+run's schedule at its update steps). The phases of
+the first run's schedule are shaded (holds grey, moves lighter). Runs of one config (``run.json`` ``name``) form
+one group: each run is a thin line, the group's mean a thick one and the band spans its runs' minimum to maximum.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from curricula.config import DEFAULT_CURRICULUM_UPDATE_STEPS
+from curricula.schedule import Schedule, ScheduleError
+
+#: the CSV column of the env step of each row
+STEP_COLUMN = "time/total_timesteps"
+RETURN = "rollout/ep_rew_mean"
+TRAIN_SUCCESS = "rollout/success_rate"
+EVAL_SUCCESS = "eval/success_rate"
+RANGE_PANELS = (("x", "puck x [m]"), ("speed", "speed [m/s]"), ("angle", "angle [rad]"), ("spin", "spin [rad/s]"))
+
+
+class PlotError(ValueError):
+    """A run folder that cannot be plotted (the message names it)."""
+
+
+@dataclass
+class Run:
+    """One run folder's logged series: column -> (steps, values), rows where the column is empty left out."""
+
+    path: Path
+    name: str
+    schedule: Schedule | None
+    #: env steps between two curriculum updates of the run (its config's curriculum_update_steps)
+    update_steps: int
+    series: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def get(self, column: str) -> tuple[np.ndarray, np.ndarray] | None:
+        return self.series.get(column)
+
+
+def read_run(path: Path) -> Run:
+    """Read ``run.json`` and ``logs/progress.csv`` of a run folder."""
+    info_path, csv_path = path / "run.json", path / "logs" / "progress.csv"
+    if not info_path.exists() or not csv_path.exists():
+        raise PlotError(f"{path} is not a training run folder (needs run.json and logs/progress.csv)")
+    info = json.loads(info_path.read_text())
+    schedule = None
+    try:
+        schedule = Schedule.from_mapping(info["skill"], info["robot"], info["config"]["schedule"])
+    except (KeyError, ScheduleError):
+        schedule = None
+    with csv_path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or STEP_COLUMN not in rows[0]:
+        raise PlotError(f"{csv_path} has no logged rows with {STEP_COLUMN}")
+    update_steps = int(info.get("config", {}).get("curriculum_update_steps", DEFAULT_CURRICULUM_UPDATE_STEPS))
+    run = Run(path, str(info.get("name") or info.get("skill", path.name)), schedule, update_steps)
+    for column in rows[0]:
+        pairs = [(float(r[STEP_COLUMN]), float(r[column])) for r in rows
+                 if r.get(column) not in (None, "") and r.get(STEP_COLUMN) not in (None, "")]
+        if pairs:
+            pairs.sort()
+            steps, values = (np.array(v) for v in zip(*pairs, strict=True))
+            run.series[column] = (steps, values)
+    return run
+
+
+def applied_ranges(schedule: Schedule, update_steps: int, end: float) -> tuple[np.ndarray,
+                                                                              dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """The ranges the curriculum callback sent, as steps (every ``update_steps`` and each phase boundary, up to
+    ``end``) and per plotted field the low and high bound from each step on."""
+    grid = set(range(0, int(end) + 1, update_steps)) | {b for b in schedule.boundaries if b <= end}
+    steps = np.array(sorted(grid), dtype=float)
+    points = [schedule.at(int(s)).ranges for s in steps]
+    ranges = {name: (np.array([getattr(p, name)[0] for p in points]), np.array([getattr(p, name)[1] for p in points]))
+              for name, _ in RANGE_PANELS}
+    return steps, ranges
+
+
+def group_mean_band(curves: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                           np.ndarray]:
+    """The steps, mean, minimum and maximum of curves resampled (linear interpolation) on the union of their steps
+    inside the span all of them cover."""
+    start = max(float(s[0]) for s, _ in curves)
+    end = min(float(s[-1]) for s, _ in curves)
+    grid = np.unique(np.concatenate([s for s, _ in curves]))
+    grid = grid[(grid >= start) & (grid <= end)]
+    if grid.size == 0:
+        grid = np.array([start]) if start == end else np.array([], dtype=float)
+    values = np.array([np.interp(grid, s, v) for s, v in curves])
+    return grid, values.mean(axis=0), values.min(axis=0), values.max(axis=0)
+
+
+def _shade_phases(ax: object, schedule: Schedule) -> None:
+    for i, phase in enumerate(schedule.phases):
+        lo, hi = schedule.boundaries[i], schedule.boundaries[i + 1]
+        ax.axvspan(lo, hi, color="0.85" if phase.target is None else "0.93", zorder=0, lw=0)  # type: ignore[attr-defined]
+
+
+def _phase_labels(ax: object, schedule: Schedule, limit: float) -> None:
+    for i, phase in enumerate(schedule.phases):
+        lo = schedule.boundaries[i]
+        if lo >= limit:
+            break
+        label = phase.start if phase.target is None else f"{phase.start}\u2192{phase.target}"
+        ax.annotate(label, (lo, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -2),  # type: ignore[attr-defined]
+                    textcoords="offset points", va="top", fontsize=7, color="0.35")
+
+
+def _draw_group(ax: object, curves: list[tuple[np.ndarray, np.ndarray]], color: str, label: str | None,
+                style: str = "-") -> None:
+    for steps, values in curves:
+        ax.plot(steps, values, style, color=color, lw=0.6, alpha=0.45)  # type: ignore[attr-defined]
+    grid, mean, low, high = group_mean_band(curves)
+    if grid.size:
+        ax.plot(grid, mean, style, color=color, lw=1.8, label=label)  # type: ignore[attr-defined]
+        if len(curves) > 1:
+            ax.fill_between(grid, low, high, color=color, alpha=0.18, lw=0)  # type: ignore[attr-defined]
+
+
+def plot_runs(paths: list[Path], out: Path, title: str | None = None) -> Path:
+    """Write the figure of the runs in ``paths`` to ``out`` (PNG); returns ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not paths:
+        raise PlotError("no run folders given")
+    runs = [read_run(Path(p)) for p in paths]
+    groups: dict[str, list[Run]] = {}
+    for run in runs:
+        groups.setdefault(run.name, []).append(run)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = plt.figure(figsize=(13, 7), constrained_layout=True)
+    grid = fig.add_gridspec(2, 4, height_ratios=[1.6, 1.0])
+    ax_return = fig.add_subplot(grid[0, :2])
+    ax_success = fig.add_subplot(grid[0, 2:], sharex=ax_return)
+    range_axes = [fig.add_subplot(grid[1, k], sharex=ax_return) for k in range(len(RANGE_PANELS))]
+    last_step = max(float(r.get(STEP_COLUMN)[1][-1]) if r.get(STEP_COLUMN) else 0.0 for r in runs)
+    schedule = runs[0].schedule
+    if schedule is not None:
+        for ax in (ax_return, ax_success, *range_axes):
+            _shade_phases(ax, schedule)
+        _phase_labels(ax_return, schedule, last_step)
+    for k, (name, members) in enumerate(groups.items()):
+        color = colors[k % len(colors)]
+        label = f"{name} ({len(members)} run{'s' if len(members) > 1 else ''})"
+        returns = [c for c in (r.get(RETURN) for r in members) if c is not None]
+        if returns:
+            _draw_group(ax_return, returns, color, label)
+        evals = [c for c in (r.get(EVAL_SUCCESS) for r in members) if c is not None]
+        trains = [c for c in (r.get(TRAIN_SUCCESS) for r in members) if c is not None]
+        if evals:
+            _draw_group(ax_success, evals, color, f"{label}, evaluation")
+        if trains:
+            _draw_group(ax_success, trains, color, f"{label}, training", style=":")
+        first = members[0]
+        if first.schedule is not None:
+            steps, ranges = applied_ranges(first.schedule, first.update_steps, last_step)
+            for ax, (field_name, _) in zip(range_axes, RANGE_PANELS, strict=True):
+                low, high = ranges[field_name]
+                ax.fill_between(steps, low, high, step="post", color=color, alpha=0.3, lw=0)
+                ax.plot(steps, low, color=color, lw=0.8, drawstyle="steps-post")
+                ax.plot(steps, high, color=color, lw=0.8, drawstyle="steps-post")
+    ax_return.set_ylabel("training return (last 100 episodes)")
+    ax_success.set_ylabel("success rate")
+    ax_success.set_ylim(-0.02, 1.02)
+    for ax, (_, label) in zip(range_axes, RANGE_PANELS, strict=True):
+        ax.set_ylabel(label)
+        ax.set_xlabel("env steps")
+    for ax in (ax_return, ax_success):
+        handles, _ = ax.get_legend_handles_labels()
+        if handles:
+            ax.legend(fontsize=7, loc="lower right")
+        ax.grid(alpha=0.3)
+    if not math.isfinite(last_step) or last_step <= 0:
+        raise PlotError("the runs have no logged steps")
+    ax_return.set_xlim(0, last_step)
+    skills = sorted({json.loads((r.path / "run.json").read_text())["skill"] for r in runs})
+    fig.suptitle(title or f"{', '.join(skills)}: {', '.join(groups)}")
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
