@@ -7,7 +7,9 @@ A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interp
     strategy: {key: value}   overrides of agent.strategy.StrategyParams
     skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}
               overrides of each skill's params (policies.home.HomeParams, ...)
-    learned:  {<state>: {checkpoint: path, done_after: s}}  (replace a scripted skill by an SB3 SAC policy)
+    learned:  {<state>: {checkpoint: dir, done_after: s}}  (replace a scripted skill by a learned actor: a
+              weights-only checkpoint of policies.learned, relative to the project root, trained with exactly
+              this agent's atacom_config)
     atacom_config: path | {key: value}   (an ATACOM YAML file, or overrides of the agent's ATACOM settings)
     only_tactic: auto | null | <state>   (auto: from env_info["env_name"], like the reference's builder)
 
@@ -29,6 +31,7 @@ import numpy as np
 import yaml
 
 from agent.strategy import STATES, Strategy, StrategyParams
+from agent.versions import PROJECT_ROOT
 from arena.specs import CONTROL_DT
 from control.atacom import AtacomController, load_atacom_config
 from control.latency import ObservationDelayEstimator
@@ -39,9 +42,10 @@ from policies.defend import DefendParams, DefendSkill
 from policies.geometry import R_CONTACT
 from policies.hit import HitParams, HitSkill
 from policies.home import HomeParams, HomeSkill
+from policies.learned import LearnedSkill, LearnedSkillParams
 from policies.opponent import OpponentTracker
 from policies.prepare import PrepareParams, PrepareSkill
-from policies.skill import LearnedSkill, LearnedSkillParams, Skill, SkillContext
+from policies.skill import Skill, SkillContext
 
 BASELINE_YAML = Path(__file__).resolve().parent / "versions" / "baseline.yaml"
 #: each state's scripted skill and its parameter dataclass
@@ -175,8 +179,8 @@ class HierarchicalAgent:
         self.skills: dict[str, Skill] = {}
         for state, (skill_cls, _) in SKILL_CLASSES.items():
             if state in params.learned:
-                spec = params.learned[state]
-                self.skills[state] = LearnedSkill(state, spec)
+                # refused here (CheckpointError) unless made for this state, robot and ATACOM config
+                self.skills[state] = LearnedSkill(state, params.learned[state], self.ctrl, PROJECT_ROOT)
             else:
                 self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)

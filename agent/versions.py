@@ -9,7 +9,12 @@ A version file (``agent/versions/<name>.yaml``)::
     interpolation_order: 3         # the command format the agent emits ([q; dq], docs/tournament.md)
     params: {line_x: 0.70}         # keyword arguments of the factory (strategy thresholds, skills, ...)
     checkpoints:                   # files the agent loads, verified by sha256 before a game
-      - {path: policies/checkpoints/defend.zip, sha256: 3f...}
+      - {path: policies/checkpoints/defend/manifest.json, sha256: 3f...}
+
+Checkpoint paths are resolved from the project root. A hierarchical version's learned skill
+(``params: {learned: {defend: {checkpoint: policies/checkpoints/defend}}}``, a weights-only checkpoint directory of
+``policies.learned``) must have its directory's ``manifest.json`` listed under ``checkpoints``: the manifest holds
+the sha256 of the weights, and :meth:`AgentVersion.verify_checkpoints` checks both before a game.
 
 A participant can also be given as ``module:function`` (an agent written for the reference framework's
 ``build_agent(env_info, **kwargs)`` interface) or as a path to a version file outside the registry.
@@ -18,6 +23,7 @@ A participant can also be given as ``module:function`` (an agent written for the
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,11 +32,14 @@ from typing import Any
 import yaml
 
 from arena.control import INTERPOLATION_ORDERS
+from policies.learned import MANIFEST_FILE, CheckpointError, read_checkpoint
 
 REGISTRY_DIR = Path(__file__).resolve().parent / "versions"
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
 _KEYS = {"name", "version", "description", "factory", "interpolation_order", "params", "checkpoints"}
+#: the factory whose params may name learned skills (``params.learned.<state>.checkpoint``)
+HIERARCHICAL_FACTORY = "agent.hierarchical:build_agent"
 
 
 class AgentVersionError(ValueError):
@@ -42,9 +51,24 @@ class Checkpoint:
     path: str
     sha256: str
 
-    def resolve(self, base: Path = PROJECT_ROOT) -> Path:
-        p = Path(self.path)
-        return p if p.is_absolute() else base / p
+    def resolve(self) -> Path:
+        return resolve_path(self.path)
+
+
+def resolve_path(path: str) -> Path:
+    """A version file's path: absolute as given, relative from the project root."""
+    p = Path(path)
+    return p if p.is_absolute() else PROJECT_ROOT / p
+
+
+def learned_checkpoints(factory: str, params: Any) -> dict[str, str]:
+    """The checkpoint directory of each learned skill a hierarchical version's params name (state -> path as
+    written); the params' other problems are the factory's to report."""
+    learned = params.get("learned") if factory == HIERARCHICAL_FACTORY and isinstance(params, dict) else None
+    if not isinstance(learned, dict):
+        return {}
+    return {state: spec["checkpoint"] for state, spec in learned.items()
+            if isinstance(spec, dict) and isinstance(spec.get("checkpoint"), str)}
 
 
 @dataclass(frozen=True)
@@ -59,7 +83,8 @@ class AgentVersion:
     source: str = ""
 
     def verify_checkpoints(self) -> None:
-        """Raise AgentVersionError if a checkpoint is missing or its sha256 differs from the version file's."""
+        """Raise AgentVersionError if a checkpoint is missing or its sha256 differs from the version file's, or a
+        learned skill's checkpoint directory is refused (its weights' sha256 against the manifest's, its format)."""
         for ckpt in self.checkpoints:
             path = ckpt.resolve()
             if not path.is_file():
@@ -68,6 +93,11 @@ class AgentVersion:
             if digest != ckpt.sha256:
                 raise AgentVersionError(f"agent {self.name}: checkpoint {ckpt.path} has sha256 {digest[:12]}..., "
                                         f"the version file expects {ckpt.sha256[:12]}...")
+        for state, directory in learned_checkpoints(self.factory, self.params).items():
+            try:
+                read_checkpoint(resolve_path(directory))
+            except CheckpointError as exc:
+                raise AgentVersionError(f"agent {self.name}: learned.{state}: {exc}") from None
 
     def isolation_request(self, robot_id: int) -> dict[str, Any]:
         """What a tournament.isolation.AgentProcess needs to build this agent for robot ``robot_id``."""
@@ -118,6 +148,13 @@ def parse_version(raw: Any, source: str) -> AgentVersion:
         if not re.fullmatch(r"[0-9a-f]{64}", str(c["sha256"])):
             raise bad(f"checkpoints[{i}].sha256 must be 64 lowercase hex digits")
         ckpts.append(Checkpoint(str(c["path"]), str(c["sha256"])))
+    listed = {os.path.normpath(c.resolve()) for c in ckpts}
+    for state, directory in learned_checkpoints(raw["factory"], params).items():
+        manifest = os.path.normpath(resolve_path(directory) / MANIFEST_FILE)
+        if manifest not in listed:
+            shown = Path(directory) / MANIFEST_FILE
+            raise bad(f"params.learned.{state}.checkpoint {directory} is not under the sha256 check: list "
+                      f"{{path: {shown}, sha256: ...}} under checkpoints")
     return AgentVersion(name=raw["name"], factory=raw["factory"], version=version,
                         description=str(raw.get("description", "")), interpolation_order=order, params=params,
                         checkpoints=tuple(ckpts), source=source)

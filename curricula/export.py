@@ -1,0 +1,99 @@
+"""Export a trained SB3 SAC model as a weights-only skill checkpoint (the format of :mod:`policies.learned`).
+
+Only the deterministic actor is kept: SB3's ``Actor`` maps the (flattened) observation through the ``latent_pi``
+MLP to the Gaussian mean ``mu`` and squashes it with tanh; the log-std head, the critics and the replay buffer are
+what training needs, not play. The observations must be the task env's own ``learning`` vectors (no
+``VecNormalize`` or other rescaling wrapper): the layout scales them itself, and the checkpoint records its scaling.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3 import SAC
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from torch import nn
+
+from control.atacom import AtacomConfig, AtacomController
+from policies.learned import CheckpointError, ObservationSpec, write_checkpoint
+
+#: the torch activation classes the checkpoint format can name
+_ACTIVATION_NAMES: dict[type[nn.Module], str] = {nn.ReLU: "relu", nn.Tanh: "tanh", nn.ELU: "elu"}
+
+
+def _activation_name(module: nn.Module) -> str:
+    name = _ACTIVATION_NAMES.get(type(module))
+    if name is None or (isinstance(module, nn.ELU) and module.alpha != 1.0):
+        raise CheckpointError(f"the actor's activation {module!r} cannot be exported; use one of "
+                              f"{[cls.__name__ for cls in _ACTIVATION_NAMES]} (ELU with alpha 1)")
+    return name
+
+
+def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarray]]:
+    """The hidden sizes, the activation name and the tensors (named as the checkpoint format names them) of the
+    deterministic actor of ``model``; an actor the format cannot express raises CheckpointError."""
+    if not isinstance(model, SAC):
+        raise CheckpointError(f"export_sac_actor takes a stable_baselines3 SAC model, got {type(model).__name__}")
+    actor = model.policy.actor
+    if actor.use_sde:
+        raise CheckpointError("the actor uses gSDE (its deterministic action clips the mean); export a model trained "
+                              "with use_sde=False")
+    if not isinstance(actor.features_extractor, FlattenExtractor):
+        raise CheckpointError(f"the actor's features extractor is {type(actor.features_extractor).__name__}; only "
+                              "the flat observation (FlattenExtractor) can be exported")
+    hidden: list[int] = []
+    activations: set[str] = set()
+    tensors: dict[str, np.ndarray] = {}
+    modules = list(actor.latent_pi)
+    for index, module in enumerate(modules):
+        if isinstance(module, nn.Linear):
+            if index + 1 >= len(modules):
+                raise CheckpointError("the actor's latent_pi ends in a Linear layer without an activation")
+            activations.add(_activation_name(modules[index + 1]))
+            tensors[f"latent.{len(hidden)}.weight"] = module.weight.detach().cpu().numpy()
+            tensors[f"latent.{len(hidden)}.bias"] = module.bias.detach().cpu().numpy()
+            hidden.append(module.out_features)
+        elif index == 0 or not isinstance(modules[index - 1], nn.Linear):
+            raise CheckpointError(f"the actor's latent_pi is not Linear/activation pairs: {actor.latent_pi}")
+    if len(activations) > 1:
+        raise CheckpointError(f"the actor's hidden layers mix activations {sorted(activations)}")
+    if not isinstance(actor.mu, nn.Linear):
+        raise CheckpointError(f"the actor's mean head is {type(actor.mu).__name__}, not a Linear layer")
+    tensors["mu.weight"] = actor.mu.weight.detach().cpu().numpy()
+    tensors["mu.bias"] = actor.mu.bias.detach().cpu().numpy()
+    # with no hidden layer the activation is never applied; SB3's default names it
+    activation = activations.pop() if activations else _activation_name(actor.activation_fn())
+    return tuple(hidden), activation, tensors
+
+
+def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, atacom_config: AtacomConfig,
+                     training: Mapping[str, Any], evaluation: Mapping[str, Any],
+                     observed_weights: Mapping[str, float] | None = None) -> Path:
+    """Write the deterministic actor of a trained SAC ``model`` as a skill checkpoint directory ``out_dir``.
+
+    ``skill`` is the agent state it plays (``defend``, ...), ``robot`` and ``atacom_config`` the task env's robot and
+    the full config of its ATACOM action wrapper, ``training`` (algorithm, hyper-parameters, steps, seed, command)
+    and ``evaluation`` (figures) free-form JSON records, ``observed_weights`` the importance coefficients the actor
+    observes (a model trained with ``observe_weights``), in the env's feature order. Refuses (CheckpointError) a
+    model whose spaces do not match the learning layout and the controller's action dimension.
+    """
+    if not isinstance(atacom_config, AtacomConfig):
+        raise CheckpointError(f"atacom_config must be the AtacomConfig the model was trained with, got "
+                              f"{type(atacom_config).__name__}")
+    hidden, activation, tensors = actor_tensors(model)
+    expected_obs = ObservationSpec.of_layout(robot, observed_weights).size
+    if not isinstance(model.observation_space, spaces.Box) or model.observation_space.shape != (expected_obs,):
+        raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot} has "
+                              f"shape ({expected_obs},)")
+    action_dim = AtacomController(robot, atacom_config).action_dim
+    space = model.action_space
+    if (not isinstance(space, spaces.Box) or space.shape != (action_dim,) or not np.all(space.low == -1.0)
+            or not np.all(space.high == 1.0)):
+        raise CheckpointError(f"the model acts in {space}, the ATACOM action space is Box(-1, 1, ({action_dim},))")
+    return write_checkpoint(out_dir, skill=skill, robot=robot, atacom_config=atacom_config, hidden_sizes=hidden,
+                            activation=activation, tensors=tensors, training=training, evaluation=evaluation,
+                            observed_weights=observed_weights)

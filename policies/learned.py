@@ -1,0 +1,468 @@
+"""Learned skills: the weights-only skill checkpoint and :class:`LearnedSkill`, which plays one.
+
+An SB3 ``.zip`` unpickles Python objects when it is loaded, so a checkpoint from someone else could run code. A skill
+checkpoint here is a directory of two files that hold only data:
+
+- ``actor.safetensors``: the deterministic actor's tensors (safetensors: a JSON header and raw float32 arrays);
+- ``manifest.json``: what the actor was trained for and with (skill, robot, observation layout and scaling, action
+  dimension, the full ATACOM config, network architecture and squashing, training and evaluation records) and the
+  sha256 of the weights file.
+
+The format is written by :func:`write_checkpoint` (``curricula.export`` turns a trained SB3 SAC model into it) and
+read by :func:`read_checkpoint`, which checks everything it can without building a network; every problem is one
+:class:`CheckpointError` that names the file. docs/agent.md ("Learned skills") describes each manifest field.
+
+:class:`LearnedSkill` builds the task envs' ``learning`` observation with the same code as the envs
+(:meth:`arena.tasks.observations.LearningLayout.build`) and runs the actor with plain torch, imported only when a
+learned skill is built, so that scripted versions never import it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from arena.kinematics import RobotModel
+from arena.specs import CONTROL_DT, ROBOTS, robot_spec
+from arena.tasks.observations import LearningLayout
+from control.atacom import AtacomConfig, AtacomController
+from control.atacom.config import validate_config_values
+from control.params import REQUIRED, check_fields, number, param, text
+from policies.geometry import R_CONTACT
+from policies.skill import Skill, SkillContext
+
+FORMAT = "airhockey-skill-checkpoint"
+FORMAT_VERSION = 1
+MANIFEST_FILE = "manifest.json"
+WEIGHTS_FILE = "actor.safetensors"
+OBSERVATION_LAYOUT = "learning"
+#: hidden-layer activations the loader can rebuild (SB3's activation_fn classes, by their torch names)
+ACTIVATIONS = ("relu", "tanh", "elu")
+#: SAC's squashing of the Gaussian mean: the deterministic action is tanh(mu)
+SQUASHING = "tanh"
+#: [m] the observed puck counts as touching the mallet within R_CONTACT plus this. The task env's flag is MuJoCo's
+#: puck-mallet contact at any millisecond of the step, which the agent cannot see; on 120 defend episodes (60 with
+#: the arm held, 60 with random actions) 0.005 m flagged 47 of 57 contact steps and 31 of 16,632 steps without one
+#: (0.002 m: 32 of 57 and 10; 0.01 m: 53 of 57 and 74).
+CONTACT_MARGIN = 0.005
+#: a manifest is a few kilobytes; anything much larger is not one
+MAX_MANIFEST_BYTES = 1 << 20
+_SKILL_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+_SHA256 = re.compile(r"^[0-9a-f]{64}$")
+_MANIFEST_KEYS = ("format", "format_version", "skill", "robot", "observation", "action_dim", "atacom_config",
+                  "network", "weights", "training", "evaluation")
+_OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values")
+_NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
+_WEIGHTS_KEYS = ("file", "sha256")
+
+
+class CheckpointError(ValueError):
+    """A skill checkpoint that is refused: not this format (an SB3 .zip, a pickle), malformed, altered or made for
+    another skill, robot, observation or controller."""
+
+
+def file_kind(path: Path) -> str:
+    """What a file that is not a checkpoint directory looks like, from its first bytes (for the refusal)."""
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    if head.startswith(b"PK\x03\x04"):
+        return ("a zip archive (an SB3 .zip or a torch.save file, which unpickle objects when loaded; export the "
+                "model with curricula.export.export_sac_actor)")
+    if head[:1] == b"\x80":
+        return "a pickle file (unpickling runs code)"
+    return "a file"
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """The observation the actor was trained on: the ``learning`` layout, its size and scaling, and the importance
+    coefficients it observes (``observe_weights``: their names in order and the values fed at play time)."""
+
+    size: int
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    weight_names: tuple[str, ...] = ()
+    weight_values: tuple[float, ...] = ()
+    layout: str = OBSERVATION_LAYOUT
+
+    @property
+    def observe_weights(self) -> bool:
+        return bool(self.weight_names)
+
+    @classmethod
+    def of_layout(cls, robot: str, observed_weights: Mapping[str, float] | None = None) -> ObservationSpec:
+        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed)."""
+        weights = dict(observed_weights or {})
+        layout = LearningLayout(robot_spec(robot), len(weights))
+        return cls(size=layout.size, low=tuple(float(v) for v in layout.low),
+                   high=tuple(float(v) for v in layout.high), weight_names=tuple(weights),
+                   weight_values=tuple(float(v) for v in weights.values()))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"layout": self.layout, "size": self.size, "low": list(self.low), "high": list(self.high),
+                "observe_weights": self.observe_weights, "weight_names": list(self.weight_names),
+                "weight_values": list(self.weight_values)}
+
+
+@dataclass(frozen=True)
+class SkillManifest:
+    """The validated contents of ``manifest.json`` (see the module docstring and docs/agent.md)."""
+
+    skill: str
+    robot: str
+    observation: ObservationSpec
+    action_dim: int
+    atacom_config: AtacomConfig
+    hidden_sizes: tuple[int, ...]
+    activation: str
+    weights_sha256: str
+    training: Mapping[str, Any]
+    evaluation: Mapping[str, Any]
+
+    def tensor_shapes(self) -> dict[str, tuple[int, ...]]:
+        """Name and shape of every tensor the weights file must hold: ``latent.<i>.weight`` / ``.bias`` of each
+        hidden layer, then ``mu.weight`` / ``mu.bias`` (the Gaussian mean, before the tanh)."""
+        shapes: dict[str, tuple[int, ...]] = {}
+        width = self.observation.size
+        for i, hidden in enumerate(self.hidden_sizes):
+            shapes[f"latent.{i}.weight"], shapes[f"latent.{i}.bias"] = (hidden, width), (hidden,)
+            width = hidden
+        shapes["mu.weight"], shapes["mu.bias"] = (self.action_dim, width), (self.action_dim,)
+        return shapes
+
+    def to_json(self) -> dict[str, Any]:
+        return {"format": FORMAT, "format_version": FORMAT_VERSION, "skill": self.skill, "robot": self.robot,
+                "observation": self.observation.to_json(), "action_dim": self.action_dim,
+                "atacom_config": asdict(self.atacom_config),
+                "network": {"hidden_sizes": list(self.hidden_sizes), "activation": self.activation,
+                            "squashing": SQUASHING},
+                "weights": {"file": WEIGHTS_FILE, "sha256": self.weights_sha256},
+                "training": dict(self.training), "evaluation": dict(self.evaluation)}
+
+    @classmethod
+    def from_json(cls, raw: Any, source: str) -> SkillManifest:
+        """Validate a parsed manifest; every problem is a CheckpointError naming ``source`` and the field."""
+        def bad(message: str) -> CheckpointError:
+            return CheckpointError(f"{source}: {message}")
+
+        _exact_keys(raw, _MANIFEST_KEYS, "the manifest", bad)
+        if raw["format"] != FORMAT:
+            raise bad(f"format must be {FORMAT!r}, got {raw['format']!r}")
+        if raw["format_version"] != FORMAT_VERSION or isinstance(raw["format_version"], bool):
+            raise bad(f"format_version must be {FORMAT_VERSION}, got {raw['format_version']!r}")
+        skill, robot = raw["skill"], raw["robot"]
+        if not isinstance(skill, str) or not _SKILL_NAME.match(skill):
+            raise bad(f"skill must be a state name matching {_SKILL_NAME.pattern}, got {skill!r}")
+        if robot not in ROBOTS:
+            raise bad(f"robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+        action_dim = _positive_int(raw["action_dim"], "action_dim", bad)
+
+        obs = raw["observation"]
+        _exact_keys(obs, _OBSERVATION_KEYS, "observation", bad)
+        if obs["layout"] != OBSERVATION_LAYOUT:
+            raise bad(f"observation.layout must be {OBSERVATION_LAYOUT!r}, got {obs['layout']!r}")
+        names = obs["weight_names"]
+        if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names) or len(set(names)) != len(
+                names):
+            raise bad(f"observation.weight_names must be a list of distinct names, got {names!r}")
+        if obs["observe_weights"] is not bool(names):
+            raise bad(f"observation.observe_weights must be {bool(names)} with weight_names {names!r}")
+        values = _numbers(obs["weight_values"], len(names), "observation.weight_values", bad)
+        size = _positive_int(obs["size"], "observation.size", bad)
+        n_scaled = size - len(names) - 1  # the scaled entries; then the weights, then the contact flag
+        low = _numbers(obs["low"], n_scaled, "observation.low", bad)
+        high = _numbers(obs["high"], n_scaled, "observation.high", bad)
+        if not all(lo < hi for lo, hi in zip(low, high, strict=True)):
+            raise bad("observation.low must be below observation.high everywhere")
+
+        cfg = raw["atacom_config"]
+        _exact_keys(cfg, tuple(f.name for f in fields(AtacomConfig)), "atacom_config", bad)
+        try:
+            atacom_config = replace(AtacomConfig(), **validate_config_values(cfg))
+        except ValueError as exc:
+            raise bad(f"atacom_config: {exc}") from None
+
+        network = raw["network"]
+        _exact_keys(network, _NETWORK_KEYS, "network", bad)
+        hidden = network["hidden_sizes"]
+        if not isinstance(hidden, list):
+            raise bad(f"network.hidden_sizes must be a list of positive integers, got {hidden!r}")
+        hidden_sizes = tuple(_positive_int(h, "network.hidden_sizes", bad) for h in hidden)
+        if network["activation"] not in ACTIVATIONS:
+            raise bad(f"network.activation must be one of {list(ACTIVATIONS)}, got {network['activation']!r}")
+        if network["squashing"] != SQUASHING:
+            raise bad(f"network.squashing must be {SQUASHING!r}, got {network['squashing']!r}")
+
+        weights = raw["weights"]
+        _exact_keys(weights, _WEIGHTS_KEYS, "weights", bad)
+        if weights["file"] != WEIGHTS_FILE:
+            raise bad(f"weights.file must be {WEIGHTS_FILE!r}, got {weights['file']!r}")
+        if not isinstance(weights["sha256"], str) or not _SHA256.match(weights["sha256"]):
+            raise bad("weights.sha256 must be 64 lowercase hex digits")
+        for key in ("training", "evaluation"):
+            if not isinstance(raw[key], dict):
+                raise bad(f"{key} must be a mapping, got {type(raw[key]).__name__}")
+        return cls(skill=skill, robot=robot,
+                   observation=ObservationSpec(size=size, low=low, high=high, weight_names=tuple(names),
+                                               weight_values=values),
+                   action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
+                   activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
+                   evaluation=raw["evaluation"])
+
+    def check_use(self, skill: str, controller: AtacomController, source: str) -> None:
+        """Refuse to play this checkpoint as ``skill`` through ``controller``: another skill or robot, an action
+        dimension or ATACOM config other than the controller's, an observation other than the learning layout's."""
+        def bad(message: str) -> CheckpointError:
+            return CheckpointError(f"checkpoint {source}: {message}")
+
+        if self.skill != skill:
+            raise bad(f"trained for the skill {self.skill!r}, asked to play {skill!r}")
+        if self.robot != controller.robot:
+            raise bad(f"trained for the robot {self.robot!r}, the agent's robot is {controller.robot!r}")
+        if self.action_dim != controller.action_dim:
+            raise bad(f"action dimension {self.action_dim}, the controller's is {controller.action_dim}")
+        theirs, ours = asdict(self.atacom_config), asdict(controller.cfg)
+        differing = [f"{key}: {theirs[key]!r} (checkpoint) vs {ours[key]!r} (agent)" for key in theirs
+                     if theirs[key] != ours[key]]
+        if differing:
+            raise bad("trained with another ATACOM config (" + "; ".join(differing) + "); give the version the "
+                      "checkpoint's atacom_config")
+        expected = ObservationSpec.of_layout(self.robot, dict(zip(self.observation.weight_names,
+                                                                  self.observation.weight_values, strict=True)))
+        if self.observation.size != expected.size:
+            raise bad(f"observation size {self.observation.size}, the learning layout's is {expected.size}")
+        if (self.observation.low, self.observation.high) != (expected.low, expected.high):
+            raise bad("observation scaling (low/high) differs from the learning layout's constants "
+                      "(arena.tasks.observations)")
+
+
+def _exact_keys(value: Any, keys: tuple[str, ...], where: str, bad: Any) -> None:
+    if not isinstance(value, dict):
+        raise bad(f"{where} must be a mapping, got {type(value).__name__}")
+    missing, unknown = [k for k in keys if k not in value], sorted(set(value) - set(keys))
+    if missing:
+        raise bad(f"{where} lacks {missing}")
+    if unknown:
+        raise bad(f"{where} has unknown keys {unknown}; allowed: {list(keys)}")
+
+
+def _positive_int(value: Any, where: str, bad: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise bad(f"{where} must be a positive integer, got {value!r}")
+    return value
+
+
+def _numbers(value: Any, length: int, where: str, bad: Any) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != length:
+        raise bad(f"{where} must be a list of {length} numbers, got {value!r}")
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        raise bad(f"{where} must hold finite numbers, got {value!r}")
+    return tuple(float(v) for v in value)
+
+
+def _json_value(value: Any) -> Any:
+    """numpy scalars and arrays in training / evaluation records as plain JSON values."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON-serialisable")
+
+
+def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_config: AtacomConfig,
+                     hidden_sizes: tuple[int, ...], activation: str, tensors: Mapping[str, np.ndarray],
+                     training: Mapping[str, Any], evaluation: Mapping[str, Any],
+                     observed_weights: Mapping[str, float] | None = None) -> Path:
+    """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
+
+    ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
+    are the importance coefficients the actor observes (training with ``observe_weights``), in the env's feature
+    order, fed at play time. The manifest is validated before anything is written, then read back.
+    """
+    from safetensors.numpy import save
+
+    arrays = {name: np.ascontiguousarray(value, dtype=np.float32) for name, value in tensors.items()}
+    if "mu.bias" not in arrays or arrays["mu.bias"].ndim != 1:
+        raise CheckpointError(f"the tensors to write need a 1-D mu.bias (the action dimension), got {sorted(arrays)}")
+    action_dim = int(arrays["mu.bias"].shape[0])
+    try:
+        record = json.loads(json.dumps({"training": dict(training), "evaluation": dict(evaluation)},
+                                       default=_json_value, allow_nan=False))
+    except (TypeError, ValueError) as exc:
+        raise CheckpointError(f"training and evaluation records must be JSON-serialisable: {exc}") from None
+    weights = save(dict(sorted(arrays.items())))
+    manifest = SkillManifest(skill=skill, robot=robot, observation=ObservationSpec.of_layout(robot, observed_weights),
+                             action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=tuple(hidden_sizes),
+                             activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
+                             training=record["training"], evaluation=record["evaluation"])
+    raw = manifest.to_json()
+    SkillManifest.from_json(raw, "the manifest to write")
+    _check_tensors(manifest, arrays, "the tensors to write")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / WEIGHTS_FILE).write_bytes(weights)
+    (out / MANIFEST_FILE).write_text(json.dumps(raw, indent=1) + "\n")
+    read_checkpoint(out)
+    return out
+
+
+def _check_tensors(manifest: SkillManifest, tensors: Mapping[str, np.ndarray], source: str) -> None:
+    expected = manifest.tensor_shapes()
+    if set(tensors) != set(expected):
+        raise CheckpointError(f"{source}: tensors {sorted(tensors)}, the manifest's network needs {sorted(expected)}")
+    for name, shape in expected.items():
+        array = tensors[name]
+        if tuple(array.shape) != shape or array.dtype != np.float32:
+            raise CheckpointError(f"{source}: tensor {name} is {array.dtype}{list(array.shape)}, the manifest's "
+                                  f"network needs float32{list(shape)}")
+        if not np.isfinite(array).all():
+            raise CheckpointError(f"{source}: tensor {name} holds non-finite values")
+
+
+def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarray]]:
+    """The manifest and the actor's arrays of the checkpoint directory ``path``, after every check that needs no
+    network: the directory layout, the manifest's fields, the weights file's sha256, the tensors' names, shapes and
+    dtype. Nothing in the files is executed (no pickle is ever read); refusals are CheckpointError."""
+    from safetensors.numpy import load
+
+    path = Path(path)
+    if not path.exists():
+        raise CheckpointError(f"skill checkpoint {path} not found")
+    if not path.is_dir():
+        raise CheckpointError(f"skill checkpoint {path} is {file_kind(path)}; a skill checkpoint is a directory with "
+                              f"{MANIFEST_FILE} and {WEIGHTS_FILE}")
+    manifest_path, weights_path = path / MANIFEST_FILE, path / WEIGHTS_FILE
+    for required in (manifest_path, weights_path):
+        if not required.is_file():
+            raise CheckpointError(f"skill checkpoint {path} lacks {required.name}")
+    if manifest_path.stat().st_size > MAX_MANIFEST_BYTES:
+        raise CheckpointError(f"{manifest_path}: larger than {MAX_MANIFEST_BYTES} bytes, not a manifest")
+    try:
+        raw = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{manifest_path}: malformed manifest (not JSON: {exc})") from None
+    manifest = SkillManifest.from_json(raw, str(manifest_path))
+    data = weights_path.read_bytes()  # hashed and parsed from the same bytes
+    digest = hashlib.sha256(data).hexdigest()
+    if digest != manifest.weights_sha256:
+        raise CheckpointError(f"{weights_path} has sha256 {digest[:12]}..., the manifest expects "
+                              f"{manifest.weights_sha256[:12]}...")
+    try:
+        tensors = load(data)
+    except Exception as exc:  # safetensors' own error type lives in its compiled module
+        raise CheckpointError(f"{weights_path}: not a safetensors file ({exc})") from None
+    _check_tensors(manifest, tensors, str(weights_path))
+    return manifest, tensors
+
+
+class LearnedActor:
+    """The deterministic SAC actor of a checkpoint in plain torch: hidden layers, the mean layer, then tanh."""
+
+    def __init__(self, manifest: SkillManifest, tensors: Mapping[str, np.ndarray]) -> None:
+        import torch
+
+        activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh, "elu": torch.nn.ELU}[manifest.activation]
+        shapes = manifest.tensor_shapes()
+        layers: list[torch.nn.Module] = []
+        prefixes = [f"latent.{i}" for i in range(len(manifest.hidden_sizes))] + ["mu"]
+        for prefix in prefixes:
+            out_width, in_width = shapes[f"{prefix}.weight"]
+            linear = torch.nn.Linear(in_width, out_width)
+            with torch.no_grad():
+                linear.weight.copy_(torch.from_numpy(np.array(tensors[f"{prefix}.weight"])))
+                linear.bias.copy_(torch.from_numpy(np.array(tensors[f"{prefix}.bias"])))
+            layers += [linear, activation()] if prefix != "mu" else [linear, torch.nn.Tanh()]
+        self._torch = torch
+        self.net = torch.nn.Sequential(*layers).eval().requires_grad_(False)
+        self.observation_size = manifest.observation.size
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """The action in [-1, 1]^m for one observation (float32, the manifest's size)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.shape != (self.observation_size,):
+            raise ValueError(f"observation must have shape ({self.observation_size},), got {obs.shape}")
+        with self._torch.inference_mode():
+            action = self.net(self._torch.from_numpy(obs).unsqueeze(0))
+        return action.numpy()[0].astype(float)
+
+
+@dataclass(frozen=True)
+class LearnedSkillParams:
+    """A state played by a learned actor instead of its scripted skill (``learned.<state>`` of a version file)."""
+
+    section: ClassVar[str] = "learned.<state>"
+
+    checkpoint: str = param(REQUIRED, text(), "skill checkpoint directory (manifest.json + actor.safetensors), "
+                                              "relative to the project root")
+    done_after: float = param(2.0, number(0.02, 60.0), "[s] the skill reports done after this long")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class LearnedSkill(Skill):
+    """A skill played by the actor of a weights-only checkpoint (:func:`read_checkpoint`).
+
+    Built for the state ``name`` and the agent's shared ``controller``: the checkpoint must be made for that skill,
+    the controller's robot and action dimension, and exactly the controller's ATACOM config (one controller serves
+    every skill, so a checkpoint trained with other ATACOM settings is refused at build time rather than played
+    through a projection it never saw). Relative checkpoint paths are resolved from ``root``.
+
+    Its observation is the task env's, built by the same :meth:`LearningLayout.build` from what the agent sees:
+    the observed puck and joints (the raw observation, as the env feeds its learners, not the agent's puck filter),
+    the EE from forward kinematics of the observed q, the EE velocity as the env's finite difference of the EE
+    position over one control step (on the skill's first step, which has no previous position: J(q) dq of the
+    observed state), and the contact flag as the observed puck within ``R_CONTACT + CONTACT_MARGIN`` of the EE.
+    """
+
+    def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path) -> None:
+        super().__init__()
+        path = Path(params.checkpoint)
+        path = path if path.is_absolute() else Path(root) / path
+        manifest, tensors = read_checkpoint(path)
+        manifest.check_use(name, controller, str(params.checkpoint))
+        self.name = name
+        self.manifest = manifest
+        self.done_after = params.done_after
+        spec = controller.spec
+        self.layout = LearningLayout(spec, len(manifest.observation.weight_names))
+        self._weights = np.array(manifest.observation.weight_values) if manifest.observation.observe_weights else None
+        self._n = spec.n_joints
+        self._kinematics = RobotModel(controller.robot, gravity=False)
+        self._previous_ee: np.ndarray | None = None
+        self.actor = LearnedActor(manifest, tensors)
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self._previous_ee = None
+
+    def _observe(self, ctx: SkillContext) -> tuple[np.ndarray, np.ndarray]:
+        """The learning observation of this step and the EE position it was built from."""
+        obs = np.asarray(ctx.obs, dtype=float)
+        n = self._n
+        ee = self._kinematics.ee_position(obs[6:6 + n])
+        if self._previous_ee is None:
+            velocity = self._kinematics.jacobian() @ obs[6 + n:6 + 2 * n]
+        else:
+            velocity = (ee - self._previous_ee) / CONTROL_DT
+        contact = float(np.hypot(*(obs[0:2] - ee[:2]))) <= R_CONTACT + CONTACT_MARGIN
+        return self.layout.build(obs, ee, velocity, contact, self._weights), ee
+
+    def observation(self, ctx: SkillContext) -> np.ndarray:
+        """The learning-layout observation of this step (what :meth:`act` feeds the actor); changes nothing."""
+        return self._observe(ctx)[0]
+
+    def act(self, ctx: SkillContext) -> np.ndarray:
+        observation, self._previous_ee = self._observe(ctx)
+        self.steps += 1
+        if self.elapsed >= self.done_after:
+            self._done = True
+        return self.actor(observation)
