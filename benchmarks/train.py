@@ -1,0 +1,150 @@
+"""Benchmark of the training step budget: env steps/s, SAC updates/s and wall time per 100k env steps.
+
+For each variant (network size, batch, update ratio = gradient_steps / (train_freq x n_envs), n_envs) it measures
+on one torch thread:
+
+- ``updates/s``: ``model.train`` on a replay buffer filled with random transitions of the defend training env;
+- ``env steps/s`` of the ATACOM defend training env under random actions (once, it does not depend on the variant);
+- ``learn steps/s``: SB3's ``learn`` end to end (env, policy, updates) after ``learning_starts``;
+- ``s per 100k``: the wall time of 100,000 env steps at the learn rate.
+
+    .venv/bin/python benchmarks/train.py [--variants default,chosen] [--update-seconds 15] [--learn-steps 3000]
+                                         [--threads 1] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path[0] = str(Path(__file__).resolve().parents[1])
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from stable_baselines3 import SAC  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
+
+from curricula.wrappers import make_training_env  # noqa: E402
+
+#: name -> (net_arch, batch_size, train_freq, gradient_steps, n_envs)
+VARIANTS: dict[str, tuple[list[int], int, int, int, int]] = {
+    "default": ([256, 256], 256, 1, 1, 1),  # SB3's SAC defaults
+    "256-b256-r0.5": ([256, 256], 256, 2, 1, 1),
+    "256-b256-r0.25-4envs": ([256, 256], 256, 1, 1, 4),
+    "128-b256": ([128, 128], 256, 1, 1, 1),
+    "128-b128": ([128, 128], 128, 1, 1, 1),
+    "128-b256-r0.5": ([128, 128], 256, 2, 1, 1),
+    "64-b256": ([64, 64], 256, 1, 1, 1),
+}
+LEARNING_STARTS = 1000
+
+
+def env_rate(steps: int, seed: int) -> float:
+    """Env steps/s of the defend training env (ATACOM, learning observation) under random actions."""
+    env = make_training_env("defend", {"robot": "iiwa14"})
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    rate = steps / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def _model(variant: str, seed: int) -> SAC:
+    net, batch, train_freq, gradient_steps, n_envs = VARIANTS[variant]
+    vec = DummyVecEnv([lambda: make_training_env("defend", {"robot": "iiwa14"}, reward_scale=0.001)] * n_envs)
+    return SAC("MlpPolicy", vec, seed=seed, device="cpu", batch_size=batch, train_freq=train_freq,
+               gradient_steps=gradient_steps, learning_starts=LEARNING_STARTS, buffer_size=200_000,
+               policy_kwargs={"net_arch": net})
+
+
+def update_rate(variant: str, seconds: float, seed: int) -> float:
+    """SAC gradient updates/s of a variant (replay buffer of LEARNING_STARTS random steps)."""
+    model = _model(variant, seed)
+    model.learn(total_timesteps=LEARNING_STARTS, log_interval=None)  # fills the buffer, no update yet
+    model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
+    done, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        model.train(gradient_steps=50, batch_size=model.batch_size)
+        done += 50
+    rate = done / (time.perf_counter() - t0)
+    model.get_env().close()
+    return rate
+
+
+class _Timer(BaseCallback):
+    """Time of the learn steps after learning_starts (the updates run from there on)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.t_start: float | None = None
+        self.steps_start = 0
+
+    def _on_step(self) -> bool:
+        if self.t_start is None and self.num_timesteps >= LEARNING_STARTS:
+            self.t_start, self.steps_start = time.perf_counter(), self.num_timesteps
+        return True
+
+
+def learn_rate(variant: str, steps: int, seed: int) -> float:
+    """Env steps/s of SB3's learn loop with the variant's updates."""
+    model = _model(variant, seed)
+    timer = _Timer()
+    model.learn(total_timesteps=LEARNING_STARTS + steps, callback=timer, log_interval=None)
+    rate = (model.num_timesteps - timer.steps_start) / (time.perf_counter() - timer.t_start)
+    model.get_env().close()
+    return rate
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated names of VARIANTS")
+    parser.add_argument("--update-seconds", type=float, default=15.0, help="seconds of model.train per variant")
+    parser.add_argument("--learn-steps", type=int, default=3000, help="learn steps per variant after the warm-up")
+    parser.add_argument("--env-steps", type=int, default=5000, help="random-action env steps")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument("--seed", type=int, default=0, help="seed")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures here")
+    args = parser.parse_args(argv)
+    names = [n for n in args.variants.split(",") if n]
+    unknown = [n for n in names if n not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variant(s) {unknown}; known: {sorted(VARIANTS)}")
+    torch.set_num_threads(args.threads)
+    load = os.getloadavg()[0]
+    env_sps = env_rate(args.env_steps, args.seed)
+    print(f"load {load:.2f}; env (defend, ATACOM, random actions): {env_sps:.0f} steps/s")
+    rows = []
+    print(f"{'variant':24s} {'net':>10s} {'batch':>5s} {'ratio':>5s} {'envs':>4s} {'upd/s':>7s} {'learn st/s':>10s} "
+          f"{'s/100k':>7s}")
+    for name in names:
+        net, batch, train_freq, gradient_steps, n_envs = VARIANTS[name]
+        ratio = gradient_steps / (train_freq * n_envs)
+        ups = update_rate(name, args.update_seconds, args.seed)
+        sps = learn_rate(name, args.learn_steps, args.seed)
+        row = {"variant": name, "net_arch": net, "batch_size": batch, "train_freq": train_freq,
+               "gradient_steps": gradient_steps, "n_envs": n_envs, "update_ratio": ratio, "updates_per_s": ups,
+               "learn_steps_per_s": sps, "s_per_100k": 1e5 / sps}
+        rows.append(row)
+        print(f"{name:24s} {str(net):>10s} {batch:5d} {ratio:5.2f} {n_envs:4d} {ups:7.1f} {sps:10.1f} "
+              f"{1e5 / sps:7.0f}", flush=True)
+    result = {"threads": args.threads, "load_before": load, "load_after": os.getloadavg()[0],
+              "env_steps_per_s": env_sps, "variants": rows, "torch": torch.__version__,
+              "numpy": np.__version__}
+    if args.json is not None:
+        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
