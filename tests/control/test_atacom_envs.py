@@ -15,6 +15,8 @@ from control.envs import AtacomAction, make_atacom_env
 TASKS = ["hit", "defend", "prepare", "counter_attack"]
 
 
+# the wrapper is what learners use, so it is what the checkers must see (gymnasium suggests checking env.unwrapped)
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version:UserWarning")
 @pytest.mark.parametrize("robot", ["iiwa14", "planar3"])
 @pytest.mark.parametrize("task", TASKS)
 def test_check_env_atacom(task, robot):
