@@ -1,19 +1,34 @@
-"""Agent version files: the registry, validation errors, sha256-checked checkpoints, the hierarchical agent's
-params (only differences from the defaults, every key validated, only_tactic from the env name), the simple agents."""
+"""Agent version files: the registry, validation errors, sha256-checked checkpoints (learned skills' checkpoint
+directories included), the hierarchical agent's params (only differences from the defaults, every key validated,
+only_tactic from the env name), the simple agents."""
 
 import dataclasses
 import hashlib
+import os
+import shutil
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3 import SAC
 
 from agent import hierarchical
 from agent.simple import GoalGuardAgent, predict_crossing_y
-from agent.versions import AgentVersionError, build_agent, load_version_file, registered_versions, resolve_participant
+from agent.versions import (
+    PROJECT_ROOT,
+    AgentVersionError,
+    build_agent,
+    file_sha256,
+    load_version_file,
+    registered_versions,
+    resolve_participant,
+)
 from arena.match import LocalPlayer, play_match
 from arena.world import AirHockeyWorld
 from control.params import ParamError, differences
+from policies.learned import CheckpointError, LearnedSkill
+from tests.policies.helpers import export_tiny_defend
 
 
 def _env_info(env_name: str) -> dict:
@@ -101,7 +116,11 @@ def test_two_guards_play_without_penalties():
     world = AirHockeyWorld("iiwa14", 2)
     players = (LocalPlayer(GoalGuardAgent(world.env_info(1))), LocalPlayer(GoalGuardAgent(world.env_info(2))))
     result = play_match(players, steps=400, seed=2)
-    assert result.penalty_points == [0.0, 0.0] and result.forfeit is None
+    assert result.forfeit is None
+    # the constraint kinds only: computation-time points depend on the machine's load, not on the agent
+    for report in result.violations:
+        assert {k: v["points"] for k, v in report.items() if k != "computation_time"} == {
+            "joint_pos": 0.0, "joint_vel": 0.0, "ee": 0.0, "link": 0.0}
 
 
 @pytest.mark.parametrize(("params", "message"), [
@@ -195,3 +214,75 @@ def test_simple_agents_validate_their_params() -> None:
         build_goal_guard(info, lines=1.0)
     with pytest.raises(ValueError, match=r"the hold agent takes no parameters, got \['speed'\]"):
         build_hold_agent(info, speed=1.0)
+
+
+def _learned_version(tmp_path: Path, checkpoint: Path | str, listed: Path | None) -> Path:
+    """A hierarchical version with a learned defend skill; ``listed`` is the file put under the sha256 check."""
+    entries = f"checkpoints: [{{path: {listed}, sha256: {file_sha256(listed)}}}]\n" if listed else ""
+    path = tmp_path / "learned.yaml"
+    path.write_text(f"name: learned-defend\nfactory: agent.hierarchical:build_agent\n"
+                    f"params: {{learned: {{defend: {{checkpoint: {checkpoint}}}}}}}\n{entries}")
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_defend(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return export_tiny_defend(tmp_path_factory.mktemp("learned") / "defend")[1]
+
+
+def test_a_version_with_a_learned_skill_plays_the_defend_task(tmp_path, tiny_defend):
+    version = load_version_file(_learned_version(tmp_path, tiny_defend, tiny_defend / "manifest.json"))
+    env = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge")
+    env.reset(seed=1, options={"initial_state": {"position": (0.3, 0.1), "velocity": (-1.5, 0.0, 0.0)}})
+    task = env.unwrapped
+    agent = build_agent(version, task.env_info())
+    assert isinstance(agent.skills["defend"], LearnedSkill)
+    for _ in range(10):
+        command = agent.draw_action(task.last_raw_observation)
+        assert command.shape == (2, 7) and np.isfinite(command).all()
+        env.step(command.reshape(-1))
+    assert "defend" in agent.trace and agent.skills["defend"].steps == agent.trace.count("defend")
+
+
+def test_a_learned_checkpoint_relative_to_the_project_root(tmp_path, tiny_defend, monkeypatch):
+    relative = Path(os.path.relpath(tiny_defend, PROJECT_ROOT))
+    path = tmp_path / "v.yaml"
+    path.write_text(f"name: learned-defend\nfactory: agent.hierarchical:build_agent\n"
+                    f"params: {{learned: {{defend: {{checkpoint: {relative}}}}}}}\n"
+                    f"checkpoints: [{{path: {relative / 'manifest.json'}, "
+                    f"sha256: {file_sha256(tiny_defend / 'manifest.json')}}}]\n")
+    monkeypatch.chdir(tmp_path)  # not the project root: the paths must not depend on the working directory
+    version = load_version_file(path)
+    version.verify_checkpoints()
+    assert build_agent(version, _env_info("7dof-defend")).skills["defend"].manifest.skill == "defend"
+
+
+def test_a_learned_checkpoint_must_be_under_the_sha256_check(tmp_path, tiny_defend):
+    with pytest.raises(AgentVersionError, match=r"params\.learned\.defend\.checkpoint .* is not under the sha256 "
+                                                 r"check: list \{path: .*defend/manifest\.json, sha256: \.\.\.\}"):
+        load_version_file(_learned_version(tmp_path, tiny_defend, None))
+    with pytest.raises(AgentVersionError, match="is not under the sha256 check"):
+        load_version_file(_learned_version(tmp_path, tiny_defend, tiny_defend / "actor.safetensors"))
+
+
+def test_altered_or_foreign_learned_checkpoints_are_refused_before_a_game(tmp_path, tiny_defend):
+    checkpoint = Path(shutil.copytree(tiny_defend, tmp_path / "defend"))
+    version = load_version_file(_learned_version(tmp_path, checkpoint, checkpoint / "manifest.json"))
+    version.verify_checkpoints()
+    weights = checkpoint / "actor.safetensors"
+    weights.write_bytes(weights.read_bytes()[:-1] + b"\x00")
+    with pytest.raises(AgentVersionError, match=r"agent learned-defend: learned\.defend: .*actor\.safetensors has "
+                                                 r"sha256 .*, the manifest expects"):
+        version.verify_checkpoints()
+    manifest = checkpoint / "manifest.json"
+    manifest.write_text(manifest.read_text().replace('"defend"', '"hit"'))
+    with pytest.raises(AgentVersionError, match=r"checkpoint .*manifest\.json has sha256 .*, the version file "
+                                                 r"expects"):
+        version.verify_checkpoints()
+    sb3_zip = tmp_path / "policy.zip"
+    tiny = SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [4]}, buffer_size=10, device="cpu")
+    tiny.save(sb3_zip)
+    with pytest.raises(AgentVersionError, match=r"checkpoint .*policy\.zip is not under the sha256 check"):
+        load_version_file(_learned_version(tmp_path, sb3_zip, sb3_zip))  # only a directory's manifest can be listed
+    with pytest.raises(CheckpointError, match="is a zip archive"):
+        hierarchical.build_agent(_env_info("7dof-defend"), learned={"defend": {"checkpoint": str(sb3_zip)}})
