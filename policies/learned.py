@@ -13,8 +13,8 @@ read by :func:`read_checkpoint`, which checks everything it can without building
 :class:`CheckpointError` that names the file. docs/agent.md ("Learned skills") describes each manifest field.
 
 :class:`LearnedSkill` builds the task envs' ``learning`` observation with the same code as the envs
-(:meth:`arena.tasks.observations.LearningLayout.build`) and runs the actor with plain torch, imported only when a
-learned skill is built, so that scripted versions never import it.
+(:meth:`arena.tasks.observations.LearningLayout.build`) and runs the actor in numpy (:class:`LearnedActor`): playing a
+checkpoint imports neither torch nor SB3.
 """
 
 from __future__ import annotations
@@ -49,9 +49,8 @@ ACTIVATIONS = ("relu", "tanh", "elu")
 #: SAC's squashing of the Gaussian mean: the deterministic action is tanh(mu)
 SQUASHING = "tanh"
 #: [m] the observed puck counts as touching the mallet within R_CONTACT plus this. The task env's flag is MuJoCo's
-#: puck-mallet contact at any millisecond of the step, which the agent cannot see; on 120 defend episodes (60 with
-#: the arm held, 60 with random actions) 0.005 m flagged 47 of 57 contact steps and 31 of 16,632 steps without one
-#: (0.002 m: 32 of 57 and 10; 0.01 m: 53 of 57 and 74).
+#: puck-mallet contact at any millisecond of the step, which the agent cannot see; the margin's measured agreement
+#: with it is in docs/agent.md ("Learned skills").
 CONTACT_MARGIN = 0.005
 #: a manifest is a few kilobytes; anything much larger is not one
 MAX_MANIFEST_BYTES = 1 << 20
@@ -363,35 +362,44 @@ def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarr
     return manifest, tensors
 
 
+def _elu(x: np.ndarray) -> np.ndarray:
+    return np.where(x > 0.0, x, np.expm1(np.minimum(x, 0.0)))
+
+
+def _relu(x: np.ndarray) -> np.ndarray:
+    return np.maximum(x, 0.0)
+
+
+#: the activations as numpy functions on float32 vectors (torch's ReLU, Tanh and ELU with alpha 1)
+_ACTIVATION_FUNCTIONS = {"relu": _relu, "tanh": np.tanh, "elu": _elu}
+
+
 class LearnedActor:
-    """The deterministic SAC actor of a checkpoint in plain torch: hidden layers, the mean layer, then tanh."""
+    """The deterministic SAC actor of a checkpoint: hidden layers, the mean layer, then tanh, in float32 numpy.
+
+    Numpy rather than torch at play time: one observation per control step is a matrix-vector product, which
+    numpy does in ~30 us for [256, 256] on this machine's busy two cores, while torch took 110 us on one thread and
+    0.3-10 ms on its default two threads competing with the other processes (the tournament's two agents and the
+    world). Neither torch nor SB3 is imported to play a checkpoint.
+    """
 
     def __init__(self, manifest: SkillManifest, tensors: Mapping[str, np.ndarray]) -> None:
-        import torch
-
-        activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh, "elu": torch.nn.ELU}[manifest.activation]
-        shapes = manifest.tensor_shapes()
-        layers: list[torch.nn.Module] = []
-        prefixes = [f"latent.{i}" for i in range(len(manifest.hidden_sizes))] + ["mu"]
-        for prefix in prefixes:
-            out_width, in_width = shapes[f"{prefix}.weight"]
-            linear = torch.nn.Linear(in_width, out_width)
-            with torch.no_grad():
-                linear.weight.copy_(torch.from_numpy(np.array(tensors[f"{prefix}.weight"])))
-                linear.bias.copy_(torch.from_numpy(np.array(tensors[f"{prefix}.bias"])))
-            layers += [linear, activation()] if prefix != "mu" else [linear, torch.nn.Tanh()]
-        self._torch = torch
-        self.net = torch.nn.Sequential(*layers).eval().requires_grad_(False)
+        hidden = [(np.array(tensors[f"latent.{i}.weight"], dtype=np.float32),
+                   np.array(tensors[f"latent.{i}.bias"], dtype=np.float32)) for i in range(len(manifest.hidden_sizes))]
+        self._hidden = hidden
+        self._mu = (np.array(tensors["mu.weight"], dtype=np.float32), np.array(tensors["mu.bias"], dtype=np.float32))
+        self._activation = _ACTIVATION_FUNCTIONS[manifest.activation]
         self.observation_size = manifest.observation.size
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
-        """The action in [-1, 1]^m for one observation (float32, the manifest's size)."""
-        obs = np.asarray(observation, dtype=np.float32)
-        if obs.shape != (self.observation_size,):
-            raise ValueError(f"observation must have shape ({self.observation_size},), got {obs.shape}")
-        with self._torch.inference_mode():
-            action = self.net(self._torch.from_numpy(obs).unsqueeze(0))
-        return action.numpy()[0].astype(float)
+        """The action in [-1, 1]^m for one observation (the manifest's size), as float64."""
+        x = np.asarray(observation, dtype=np.float32)
+        if x.shape != (self.observation_size,):
+            raise ValueError(f"observation must have shape ({self.observation_size},), got {x.shape}")
+        for weight, bias in self._hidden:
+            x = self._activation(weight @ x + bias)
+        weight, bias = self._mu
+        return np.tanh(weight @ x + bias).astype(float)
 
 
 @dataclass(frozen=True)

@@ -300,11 +300,17 @@ def test_export_refuses_models_the_format_cannot_express(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
-def test_scripted_versions_never_import_torch():
-    code = ("import sys; from agent.versions import build_agent, resolve_participant; "
-            "from arena.world import AirHockeyWorld; "
-            "agent = build_agent(resolve_participant('baseline'), AirHockeyWorld('iiwa14', 2).env_info(1)); "
-            "print(sorted(m for m in ('torch', 'stable_baselines3', 'safetensors') if m in sys.modules))")
+def test_playing_scripted_or_learned_skills_imports_neither_torch_nor_sb3(exported):
+    code = ("import sys; from agent.hierarchical import build_agent; "
+            "from agent.versions import build_agent as build_version, resolve_participant; "
+            "from arena.world import AirHockeyWorld; world = AirHockeyWorld('iiwa14', 1); "
+            "build_version(resolve_participant('baseline'), world.env_info(1)); "
+            f"agent = build_agent(world.env_info(1), only_tactic='defend', "
+            f"learned={{'defend': {{'checkpoint': {str(exported[1])!r}}}}}); "
+            "world.reset(puck_position=(-0.2, 0.0), puck_velocity=(-1.5, 0.0, 0.0)); "
+            "[world.step([agent.draw_action(world.observe(1))]) for _ in range(10)]; "
+            "print(agent.skills['defend'].steps > 0, sorted(m for m in ('torch', 'stable_baselines3') "
+            "if m in sys.modules))")
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60,
                             check=True)
-    assert result.stdout.strip() == "[]"
+    assert result.stdout.strip() == "True []"
