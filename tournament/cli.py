@@ -271,9 +271,9 @@ def cmd_fsm(args: argparse.Namespace) -> int:
     from agent import strategy
 
     version = resolve_participant(args.version)
-    if "strategy" not in version.params:
+    if version.factory != "agent.hierarchical:build_agent":
         raise UsageError(f"agent {version.name} has no finite-state strategy (factory {version.factory})")
-    params = version.params["strategy"]
+    params = version.params.get("strategy") or {}
     print(strategy.mermaid(params) if args.mermaid else strategy.describe(params))
     return 0
 

@@ -4,6 +4,5 @@ description: Hierarchical FSM (home, defend, counter-attack, hit, prepare) over 
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 # Every parameter's default is this version's value (docs/agent.md lists them; docs/experiments.md says why).
-params:
-  strategy: {}   # the thresholds of agent.strategy.StrategyParams (`airhockey fsm baseline` prints them)
+params: {}   # `airhockey fsm baseline` prints the strategy's thresholds
 checkpoints: []
