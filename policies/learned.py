@@ -12,9 +12,9 @@ The format is written by :func:`write_checkpoint` (``curricula.export`` turns a 
 read by :func:`read_checkpoint`, which checks everything it can without building a network; every problem is one
 :class:`CheckpointError` that names the file. docs/agent.md ("Learned skills") describes each manifest field.
 
-:class:`LearnedSkill` builds the task envs' ``learning`` observation with the same code as the envs
-(:meth:`arena.tasks.observations.LearningLayout.build`) and runs the actor in numpy (:class:`LearnedActor`): playing a
-checkpoint imports neither torch nor SB3.
+:class:`LearnedSkill` builds the task envs' ``learning`` observation from what an agent sees with the same code as
+the envs (:class:`LearningObserver`, on :meth:`arena.tasks.observations.LearningLayout.build`) and runs the actor in
+numpy (:class:`LearnedActor`): playing a checkpoint imports neither torch nor SB3.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import hashlib
 import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any, ClassVar
@@ -416,19 +416,57 @@ class LearnedSkillParams:
         check_fields(self)
 
 
+class LearningObserver:
+    """The task envs' ``learning`` observation built from what a challenge-style agent sees, with the envs' own
+    :meth:`LearningLayout.build`.
+
+    From the challenge observation: the observed puck and joints (as the env feeds its learners; not a filtered
+    estimate), the EE from forward kinematics of the observed q (the env's ``world.ee_position``), the EE velocity as
+    the env's 3-D finite difference of the EE over one control step (after :meth:`reset`, with no previous EE:
+    J(q) dq of the observed state, 0 at an episode's start as in the env) and the contact flag as the observed puck
+    centre within ``R_CONTACT + CONTACT_MARGIN`` of the EE (xy). ``weights``: the importance coefficients appended
+    when the policy observes them (None otherwise).
+    """
+
+    def __init__(self, robot: str, weights: Sequence[float] | None = None) -> None:
+        spec = robot_spec(robot)
+        self._weights = None if weights is None or len(weights) == 0 else np.array(weights, dtype=float)
+        self.layout = LearningLayout(spec, 0 if self._weights is None else len(self._weights))
+        self._n = spec.n_joints
+        self._kinematics = RobotModel(robot, gravity=False)
+        self._previous_ee: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the previous EE position (a new episode, or a skill taking over mid-episode)."""
+        self._previous_ee = None
+
+    def build(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The learning observation of the challenge observation ``obs`` and the EE it was built from; changes
+        nothing (:meth:`observe` also records the EE for the next step's velocity)."""
+        obs = np.asarray(obs, dtype=float)
+        n = self._n
+        ee = self._kinematics.ee_position(obs[6:6 + n])
+        if self._previous_ee is None:
+            velocity = self._kinematics.jacobian() @ obs[6 + n:6 + 2 * n]
+        else:
+            velocity = (ee - self._previous_ee) / CONTROL_DT
+        contact = float(np.hypot(*(obs[0:2] - ee[:2]))) <= R_CONTACT + CONTACT_MARGIN
+        return self.layout.build(obs, ee, velocity, contact, self._weights), ee
+
+    def observe(self, obs: np.ndarray) -> np.ndarray:
+        """The learning observation of this control step; call once per step."""
+        vector, self._previous_ee = self.build(obs)
+        return vector
+
+
 class LearnedSkill(Skill):
-    """A skill played by the actor of a weights-only checkpoint (:func:`read_checkpoint`).
+    """A skill played by the actor of a weights-only checkpoint (:func:`read_checkpoint`) on the task envs'
+    observation (:class:`LearningObserver`, reset when the skill starts).
 
     Built for the state ``name`` and the agent's shared ``controller``: the checkpoint must be made for that skill,
     the controller's robot and action dimension, and exactly the controller's ATACOM config (one controller serves
     every skill, so a checkpoint trained with other ATACOM settings is refused at build time rather than played
     through a projection it never saw). Relative checkpoint paths are resolved from ``root``.
-
-    Its observation is the task env's, built by the same :meth:`LearningLayout.build` from what the agent sees:
-    the observed puck and joints (the raw observation, as the env feeds its learners, not the agent's puck filter),
-    the EE from forward kinematics of the observed q, the EE velocity as the env's finite difference of the EE
-    position over one control step (on the skill's first step, which has no previous position: J(q) dq of the
-    observed state), and the contact flag as the observed puck within ``R_CONTACT + CONTACT_MARGIN`` of the EE.
     """
 
     def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path) -> None:
@@ -440,36 +478,19 @@ class LearnedSkill(Skill):
         self.name = name
         self.manifest = manifest
         self.done_after = params.done_after
-        spec = controller.spec
-        self.layout = LearningLayout(spec, len(manifest.observation.weight_names))
-        self._weights = np.array(manifest.observation.weight_values) if manifest.observation.observe_weights else None
-        self._n = spec.n_joints
-        self._kinematics = RobotModel(controller.robot, gravity=False)
-        self._previous_ee: np.ndarray | None = None
+        self.observer = LearningObserver(controller.robot, manifest.observation.weight_values)
         self.actor = LearnedActor(manifest, tensors)
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
-        self._previous_ee = None
-
-    def _observe(self, ctx: SkillContext) -> tuple[np.ndarray, np.ndarray]:
-        """The learning observation of this step and the EE position it was built from."""
-        obs = np.asarray(ctx.obs, dtype=float)
-        n = self._n
-        ee = self._kinematics.ee_position(obs[6:6 + n])
-        if self._previous_ee is None:
-            velocity = self._kinematics.jacobian() @ obs[6 + n:6 + 2 * n]
-        else:
-            velocity = (ee - self._previous_ee) / CONTROL_DT
-        contact = float(np.hypot(*(obs[0:2] - ee[:2]))) <= R_CONTACT + CONTACT_MARGIN
-        return self.layout.build(obs, ee, velocity, contact, self._weights), ee
+        self.observer.reset()
 
     def observation(self, ctx: SkillContext) -> np.ndarray:
-        """The learning-layout observation of this step (what :meth:`act` feeds the actor); changes nothing."""
-        return self._observe(ctx)[0]
+        """The learning observation of this step (what :meth:`act` feeds the actor); changes nothing."""
+        return self.observer.build(ctx.obs)[0]
 
     def act(self, ctx: SkillContext) -> np.ndarray:
-        observation, self._previous_ee = self._observe(ctx)
+        observation = self.observer.observe(ctx.obs)
         self.steps += 1
         if self.elapsed >= self.done_after:
             self._done = True

@@ -260,7 +260,7 @@ def test_the_first_step_velocity_is_the_observed_joint_velocity_mapped_by_the_ja
     skill.start(ctx)
     first = skill.observation(ctx)
     # joint 1 turns the arm about the vertical axis: the EE moves across the table (y), not along x or z
-    low, high = skill.layout.low[21:24], skill.layout.high[21:24]
+    low, high = skill.observer.layout.low[21:24], skill.observer.layout.high[21:24]
     ee_velocity = low + (first[21:24] + 1.0) / 2.0 * (high - low)
     assert ee_velocity[1] > 0.1 and abs(ee_velocity[0]) < 1e-6 and abs(ee_velocity[2]) < 1e-6
     skill.act(ctx)
