@@ -217,6 +217,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         model.learn(total_timesteps=total - start_steps, callback=CallbackList(callbacks),
                     log_interval=LOG_INTERVAL_EPISODES, reset_num_timesteps=False)
         wall = time.perf_counter() - t0
+        model.dump_logs()  # a last row at the final step (SB3 dumps only every LOG_INTERVAL_EPISODES episodes)
     finally:
         vec_env.close()
     run_info["starts"][-1].update({"end_steps": model.num_timesteps, "wall_s": wall})

@@ -1,0 +1,96 @@
+"""Training config validation: every error names the key; the shipped configs load."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from curricula.config import ConfigError, config_from_mapping, load_config
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIGS = ROOT / "curricula" / "configs"
+SCHEDULE = {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 100}]}
+MINIMAL = {"skill": "defend", "total_steps": 100, "schedule": SCHEDULE}
+
+
+def test_minimal_config_takes_the_defaults():
+    config = config_from_mapping(MINIMAL)
+    assert (config.robot, config.n_envs, config.vec_env, config.torch_threads) == ("iiwa14", 1, "dummy", 1)
+    assert config.reward_scale == 1.0 and config.curriculum_update_steps == 1000
+    assert config.evaluation.episodes == 100 and config.checkpoint.replay_buffer is True
+    assert config.schedule.total_steps == 100 and config.init_from is None
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"skil": "defend"}, "unknown config key 'skil'"),
+    ({"skill": "juggle"}, "skill must be one of"),
+    ({"robot": "ur5"}, "robot must be one of"),
+    ({"algorithm": "PPO"}, "algorithm must be one of"),
+    ({"total_steps": 0}, "total_steps must be a positive integer"),
+    ({"total_steps": True}, "total_steps must be a positive integer"),
+    ({"n_envs": 2.5}, "n_envs must be a positive integer"),
+    ({"vec_env": "ray"}, "vec_env must be one of"),
+    ({"reward_scale": 0}, "reward_scale must be a number > 0"),
+    ({"constraint_weight": -1}, "constraint_weight must be a number >= 0"),
+    ({"algorithm_kwargs": {"batchsize": 64}}, "unknown algorithm_kwargs key 'batchsize'"),
+    ({"algorithm_kwargs": {"seed": 3}}, "algorithm_kwargs.seed is set by the trainer"),
+    ({"algorithm_kwargs": {"policy_kwargs": {"net_arch": [64, 0]}}}, "net_arch must be a list of positive"),
+    ({"env": {"robot": "planar3"}}, "env.robot is set by the trainer"),
+    ({"env": {"task_ranges": {}}}, "env.task_ranges is set by the trainer"),
+    ({"atacom": {"acc_scal": 0.5}}, "atacom:"),
+    ({"evaluation": {"episode": 10}}, "unknown key evaluation.episode"),
+    ({"evaluation": {"episodes": 0}}, "evaluation.episodes must be a positive integer"),
+    ({"evaluation": {"realism": "stormy"}}, "evaluation.realism must be one of"),
+    ({"checkpoint": {"replay_buffer": "yes"}}, "checkpoint.replay_buffer must be true or false"),
+    ({"schedule": {"classes": {"hard": {}}, "phases": [{"hold": "easy", "steps": 10}]}},
+     "schedule: phase 0: unknown task class 'easy'"),
+    ({"schedule": "no-such-schedule.yaml"}, "schedule: cannot read"),
+    ({"init_from": 3}, "init_from must be a path"),
+])
+def test_bad_values_are_refused_with_the_key_named(change, message):
+    with pytest.raises(ConfigError, match=message):
+        config_from_mapping({**MINIMAL, **change})
+
+
+@pytest.mark.parametrize("key", ["skill", "total_steps", "schedule"])
+def test_required_keys(key):
+    raw = {k: v for k, v in MINIMAL.items() if k != key}
+    with pytest.raises(ConfigError, match=f"config key '{key}' is required"):
+        config_from_mapping(raw)
+
+
+def test_not_a_mapping_and_bad_yaml(tmp_path):
+    with pytest.raises(ConfigError, match="must be a mapping"):
+        config_from_mapping([1, 2])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("skill: [defend\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_config(bad)
+    with pytest.raises(ConfigError, match="cannot read config"):
+        load_config(tmp_path / "missing.yaml")
+
+
+def test_train_freq_list_becomes_the_tuple_sb3_takes():
+    config = config_from_mapping({**MINIMAL, "algorithm_kwargs": {"train_freq": [4, "step"]}})
+    assert config.algorithm_kwargs["train_freq"] == (4, "step")
+
+
+@pytest.mark.parametrize(("name", "skill", "schedule_steps"), [
+    ("defend", "defend", 300_000), ("defend_flat", "defend", 300_000), ("counter_attack", "counter_attack", 300_000)])
+def test_shipped_configs_load(name, skill, schedule_steps):
+    config = load_config(CONFIGS / f"{name}.yaml")
+    assert config.name == name and config.skill == skill
+    assert config.schedule.total_steps == schedule_steps
+
+
+def test_the_flat_schedule_switches_reward_stages_where_the_reverse_one_does():
+    reverse, flat = load_config(CONFIGS / "defend.yaml"), load_config(CONFIGS / "defend_flat.yaml")
+    steps = range(0, 300_000, 1000)
+    assert [reverse.schedule.at(s).reward_stage for s in steps] == [flat.schedule.at(s).reward_stage for s in steps]
+    assert all(flat.schedule.at(s).ranges == flat.schedule.classes["hard"] for s in steps)
+
+
+def test_counter_attack_starts_from_a_defend_run():
+    config = load_config(CONFIGS / "counter_attack.yaml")
+    assert config.init_from == ROOT / "runs" / "defend-s0" / "best" / "model.zip"

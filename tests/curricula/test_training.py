@@ -1,0 +1,136 @@
+"""A training smoke run (tiny nets, ~2,000 steps): logs, checkpoints, evaluations, and a resume that continues the
+step count; the run-folder and init_from refusals; the CLI's exit status."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+import pytest
+
+from curricula.cli import build_plot_parser, build_train_parser, plot_main, train_main
+from curricula.config import ConfigError, config_from_mapping
+from curricula.plot import plot_runs
+from curricula.training import RunError, train
+
+SMOKE = {
+    "skill": "defend",
+    "total_steps": 2000,
+    "schedule": {"classes": {"easy": {"x": [0.7, 0.9], "speed": [1.0, 1.5]}, "hard": {}},
+                 "phases": [{"hold": "easy", "steps": 1000, "reward_stage": 1},
+                            {"move": ["easy", "hard"], "steps": 1000, "reward_stage": 3}]},
+    "curriculum_update_steps": 250,
+    # a few updates only: the smoke run checks the plumbing, not learning
+    "algorithm_kwargs": {"learning_starts": 200, "batch_size": 16, "buffer_size": 4000, "train_freq": 16,
+                         "policy_kwargs": {"net_arch": [8]}},
+    "reward_scale": 0.001,
+    "evaluation": {"episodes": 2, "seed": 5, "every_steps": 1000},
+    "checkpoint": {"every_steps": 1000, "replay_buffer": True},
+}
+
+
+def _rows(path):
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "smoke"
+    config = config_from_mapping(SMOKE, name="smoke")
+    result = train(config, seed=1, out_dir=out, progress=False)
+    return config, out, result
+
+
+def test_smoke_run_writes_logs_checkpoints_and_evaluations(smoke_run):
+    _, out, result = smoke_run
+    assert (result.start_steps, result.end_steps) == (0, 2000)
+    latest = json.loads((out / "checkpoints" / "latest.json").read_text())
+    assert latest["num_timesteps"] == 2000 and latest["replay_buffer"] == "replay_buffer.pkl"
+    assert sorted(p.name for p in (out / "checkpoints").glob("model_*.zip")) == ["model_1000_steps.zip",
+                                                                                 "model_2000_steps.zip"]
+    assert list((out / "logs").glob("events.out.tfevents.*"))
+    evaluations = [json.loads(line) for line in (out / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["num_timesteps"] for e in evaluations] == [1000, 2000]
+    assert all(e["episodes"] == 2 and e["seed"] == 5 for e in evaluations)
+    assert (out / "best" / "model.zip").exists()
+    rows = _rows(out / "logs" / "progress.csv")
+    eval_rows = [r for r in rows if r["eval/success_rate"] != ""]
+    assert [int(r["time/total_timesteps"]) for r in eval_rows] == [1000, 2000]
+    # the curriculum's point is logged: phase 0 (easy) at 1000 is over, the move to hard has ended at 2000
+    assert [(r["curriculum/phase"], r["curriculum/x_low"]) for r in eval_rows] == [("1", "0.7"), ("1", "0.29")]
+    info = json.loads((out / "run.json").read_text())
+    assert info["name"] == "smoke" and info["seed"] == 1 and info["starts"][0]["end_steps"] == 2000
+
+
+def test_resume_continues_the_step_count_and_the_logs(smoke_run):
+    config, out, _ = smoke_run
+    # 2400: a multiple of train_freq 16 (SB3 ends a run at the end of a rollout of train_freq steps)
+    result = train(config, seed=1, out_dir=out, steps=2400, resume=True, progress=False)
+    assert (result.start_steps, result.end_steps) == (2000, 2400)
+    assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 2400
+    steps = [int(r["time/total_timesteps"]) for r in _rows(out / "logs" / "progress.csv")]
+    # the rows up to the checkpoint kept, then the resumed segment's, ending with the final step
+    assert steps == sorted(steps) and steps[:2] == [1000, 2000] and steps[-1] == 2400
+    info = json.loads((out / "run.json").read_text())
+    assert [(s["from_steps"], s["end_steps"]) for s in info["starts"]] == [(0, 2000), (2000, 2400)]
+    with pytest.raises(RunError, match="not below the 2400 asked for"):
+        train(config, seed=1, out_dir=out, steps=2400, resume=True, progress=False)
+    with pytest.raises(RunError, match="started with seed 1, not 2"):
+        train(config, seed=2, out_dir=out, steps=3000, resume=True, progress=False)
+
+
+def test_plot_of_the_smoke_run(smoke_run, tmp_path):
+    _, out, _ = smoke_run
+    png = plot_runs([out, out], tmp_path / "fig.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plot_main([str(tmp_path / "not-a-run"), "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_a_folder_with_a_run_is_not_overwritten_and_resume_needs_a_checkpoint(smoke_run, tmp_path):
+    config, out, _ = smoke_run
+    with pytest.raises(RunError, match="holds a run already"):
+        train(config, seed=1, out_dir=out, progress=False)
+    with pytest.raises(RunError, match="has no checkpoint"):
+        train(config, seed=1, out_dir=tmp_path / "empty", resume=True, progress=False)
+
+
+def test_init_from_needs_the_same_network(smoke_run, tmp_path):
+    _, out, _ = smoke_run
+    other = {**SMOKE, "total_steps": 10, "init_from": str(out / "best" / "model.zip"),
+             "algorithm_kwargs": {**SMOKE["algorithm_kwargs"], "policy_kwargs": {"net_arch": [4]}}}
+    with pytest.raises(ConfigError, match="has another network"):
+        train(config_from_mapping(other), seed=0, out_dir=tmp_path / "other", progress=False)
+    not_zip = tmp_path / "weights.zip"
+    not_zip.write_text("not a zip")
+    with pytest.raises(ConfigError, match="cannot read"):
+        train(config_from_mapping({**other, "init_from": str(not_zip)}), seed=0, out_dir=tmp_path / "o2",
+              progress=False)
+
+
+def test_cli_exit_status_and_help_defaults(tmp_path, capsys):
+    config = tmp_path / "c.yaml"
+    config.write_text("skill: defend\ntotal_steps: 10\n")
+    assert train_main(["defend", "--config", str(config), "--out", str(tmp_path / "r")]) == 2
+    assert "config key 'schedule' is required" in capsys.readouterr().err
+    assert train_main(["hit", "--config", str(config), "--out", str(tmp_path / "r")]) == 2
+    help_text = build_train_parser().format_help()
+    assert "(default: 0)" in help_text and "(default: cpu)" in help_text
+    assert "(default: training.png)" in build_plot_parser().format_help()
+
+
+def test_resume_after_a_kill_drops_the_rows_after_the_checkpoint(smoke_run, tmp_path):
+    config, out, _ = smoke_run
+    killed = tmp_path / "killed"
+    shutil.copytree(out, killed)
+    # the state of a run killed between its checkpoints at 1000 and 2000 steps: latest.json names the first one
+    latest = json.loads((killed / "checkpoints" / "latest.json").read_text())
+    latest.update(num_timesteps=1000, model="model_1000_steps.zip")
+    (killed / "checkpoints" / "latest.json").write_text(json.dumps(latest))
+    before = [int(r["time/total_timesteps"]) for r in _rows(killed / "logs" / "progress.csv")]
+    assert max(before) > 1000
+    result = train(config, seed=1, out_dir=killed, steps=1192, resume=True, progress=False)
+    assert (result.start_steps, result.end_steps) == (1000, 1192)
+    after = [int(r["time/total_timesteps"]) for r in _rows(killed / "logs" / "progress.csv")]
+    assert after == [s for s in before if s <= 1000] + [1192]

@@ -1,0 +1,66 @@
+"""The curriculum wrapper: ranges and weights queued mid-episode take effect at the next reset, and with
+observe_weights the first observation of the episode already carries them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arena.tasks.rewards import normalise_weights
+from arena.tasks.tasks import DefendEnv
+from curricula.wrappers import CurriculumWrapper, make_training_env
+
+EASY = {"x": (0.7, 0.9), "speed": (1.0, 1.5), "angle": (-0.1, 0.1), "spin": (0.0, 0.0)}
+STAGE_3 = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_outcome": 1.0, "constraint": 3.0}
+
+
+def _curriculum(env):
+    return env.get_wrapper_attr("set_curriculum"), env.get_wrapper_attr("curriculum_state")
+
+
+def test_changes_wait_for_the_next_reset_and_the_first_observation_carries_the_weights():
+    env = make_training_env("defend", {"robot": "iiwa14", "observe_weights": True})
+    set_curriculum, state = _curriculum(env)
+    n_weights = len(DefendEnv.features)
+    obs, _ = env.reset(seed=3)
+    before = state()
+    env.action_space.seed(3)
+    env.step(env.action_space.sample())
+    set_curriculum(EASY, STAGE_3)
+    obs, reward, *_ , info = env.step(env.action_space.sample())
+    # mid-episode: the reward and the observed weights are still those of the episode's start
+    assert state() == before
+    old = np.array([before["coefficients"][k] for k in DefendEnv.features], dtype=np.float32)
+    np.testing.assert_array_equal(obs[-1 - n_weights:-1], old)
+    assert reward == pytest.approx(sum(info["reward_features"][k] * c for k, c in before["coefficients"].items()))
+    obs, info = env.reset()
+    after = state()
+    new = normalise_weights(STAGE_3, DefendEnv.features)
+    assert after["coefficients"] == new
+    assert after["ranges"]["x"] == (0.7, 0.9) and after["ranges"]["speed"] == (1.0, 1.5)
+    np.testing.assert_array_equal(obs[-1 - n_weights:-1],
+                                  np.array([new[k] for k in DefendEnv.features], dtype=np.float32))
+    x, y = info["initial_state"]["position"]
+    assert 0.7 <= x <= 0.9
+    env.close()
+
+
+def test_bad_changes_are_refused_when_queued_and_leave_nothing_pending():
+    env = make_training_env("defend", {"robot": "iiwa14"})
+    set_curriculum, state = _curriculum(env)
+    env.reset(seed=0)
+    before = state()
+    with pytest.raises(ValueError, match="inverted or empty"):
+        set_curriculum({"x": (0.9, 0.7)})
+    with pytest.raises(ValueError, match="unknown reward feature"):
+        set_curriculum(None, {"goal": 1.0})
+    env.reset()
+    assert state() == before
+    env.close()
+
+
+def test_the_wrapper_needs_a_task_env():
+    import gymnasium as gym
+
+    with pytest.raises(TypeError, match="arena task env"):
+        CurriculumWrapper(gym.make("CartPole-v1"))
