@@ -68,7 +68,7 @@ class CheckpointError(ValueError):
     another skill, robot, observation or controller."""
 
 
-def file_kind(path: Path) -> str:
+def _file_kind(path: Path) -> str:
     """What a file that is not a checkpoint directory looks like, from its first bytes (for the refusal)."""
     with open(path, "rb") as fh:
         head = fh.read(4)
@@ -336,7 +336,7 @@ def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarr
     if not path.exists():
         raise CheckpointError(f"skill checkpoint {path} not found")
     if not path.is_dir():
-        raise CheckpointError(f"skill checkpoint {path} is {file_kind(path)}; a skill checkpoint is a directory with "
+        raise CheckpointError(f"skill checkpoint {path} is {_file_kind(path)}; a skill checkpoint is a directory with "
                               f"{MANIFEST_FILE} and {WEIGHTS_FILE}")
     manifest_path, weights_path = path / MANIFEST_FILE, path / WEIGHTS_FILE
     for required in (manifest_path, weights_path):
