@@ -187,40 +187,86 @@ def time_to_line(position: np.ndarray, velocity: np.ndarray, line_x: float, hori
         tx = _time_to_reach(x, vx, c, line_x)
 
 
+class PuckRollout:
+    """Sampled paths of many pucks, computed a few samples at a time so that a planner can spread the work over
+    control steps: positions and velocities (T, M, 2) at t = dt, 2 dt, ..., horizon for M start states (M, 2), in
+    :attr:`positions` / :attr:`velocities`, filled up to :attr:`filled`. Exact decay per sample; a rim crossed inside
+    a sample is mirrored (position and velocity, with the restitutions), which is accurate to a few millimetres at
+    dt = 0.04 s. Pucks entering a goal mouth keep going (planners test for it). The result does not depend on how
+    the samples are split over :meth:`advance` calls."""
+
+    def __init__(self, position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,
+                 model: PuckModel = PuckModel()) -> None:
+        p = np.array(position, dtype=float).reshape(-1, 2)
+        v = np.array(velocity, dtype=float).reshape(-1, 2)
+        if p.shape != v.shape:
+            raise ValueError(f"position {p.shape} and velocity {v.shape} must hold as many pucks")
+        if not (math.isfinite(horizon) and horizon > 0.0 and math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"horizon ({horizon}) and dt ({dt}) must be positive and finite")
+        self.model = model
+        self.decay = math.exp(-model.damping * dt)
+        self.travel = (1.0 - self.decay) / model.damping if model.damping > 0.0 else dt
+        #: number of samples of a full path (T)
+        self.steps = max(1, int(round(horizon / dt)))
+        self.positions = np.empty((self.steps, len(p), 2))
+        self.velocities = np.empty((self.steps, len(p), 2))
+        #: samples computed so far
+        self.filled = 0
+        self._p, self._v = p, v
+
+    @property
+    def count(self) -> int:
+        """Number of pucks (M)."""
+        return self.positions.shape[1]
+
+    @property
+    def finished(self) -> bool:
+        """All samples are computed."""
+        return self.filled == self.steps
+
+    def advance(self, samples: int) -> range:
+        """Compute up to ``samples`` more samples of every path; returns the sample indices filled by this call."""
+        if samples < 1:
+            raise ValueError(f"samples must be at least 1, got {samples}")
+        m = self.model
+        e_n, e_t = m.restitution_normal, m.restitution_tangent
+        p, v = self._p, self._v
+        step = np.empty_like(p)
+        start = self.filled
+        for k in range(start, min(self.steps, start + samples)):
+            # written in place into the sample's slot; the few pucks that crossed a rim are then mirrored by index
+            # (boolean-mask indexing of every puck would cost more than the rest of the sample)
+            pk, vk = self.positions[k], self.velocities[k]
+            np.multiply(v, self.travel, out=step)
+            np.add(p, step, out=pk)
+            np.multiply(v, self.decay, out=vk)
+            y = pk[:, 1]
+            rows = np.flatnonzero(np.abs(y) > m.y_rim)
+            if len(rows):
+                y_hit = y[rows]
+                pk[rows, 1] = 2.0 * np.copysign(m.y_rim, y_hit) - y_hit
+                vk[rows, 1] *= -e_n
+                vk[rows, 0] *= e_t
+            x = pk[:, 0]
+            rows = np.flatnonzero(((x < m.x_own_rim) | (x > m.x_opp_rim)) & (np.abs(y) > GOAL_HALF))
+            if len(rows):
+                x_hit = x[rows]
+                pk[rows, 0] = 2.0 * np.where(x_hit < m.x_own_rim, m.x_own_rim, m.x_opp_rim) - x_hit
+                vk[rows, 0] *= -e_n
+                vk[rows, 1] *= e_t
+            p, v = pk, vk
+            self.filled = k + 1
+        self._p, self._v = p, v
+        return range(start, self.filled)
+
+
 def rollout_many(position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,
                  model: PuckModel = PuckModel()) -> tuple[np.ndarray, np.ndarray]:
     """Sampled paths of many pucks at once (planning over candidate shots): positions and velocities (T, M, 2) at
-    t = dt, 2 dt, ..., horizon for M start states (M, 2). Exact decay per sample; a rim crossed inside a sample is
-    mirrored (position and velocity, with the restitutions), which is accurate to a few millimetres at dt = 0.04 s.
-    Pucks entering a goal mouth keep going (planners test for it)."""
-    p = np.array(position, dtype=float).reshape(-1, 2)
-    v = np.array(velocity, dtype=float).reshape(-1, 2)
-    c = model.damping
-    decay = math.exp(-c * dt)
-    travel = (1.0 - decay) / c
-    steps = max(1, int(round(horizon / dt)))
-    ps = np.empty((steps, len(p), 2))
-    vs = np.empty((steps, len(p), 2))
-    e_n, e_t = model.restitution_normal, model.restitution_tangent
-    for k in range(steps):
-        p = p + v * travel
-        v = v * decay
-        y = p[:, 1]
-        hit_y = np.abs(y) > model.y_rim
-        if hit_y.any():
-            wall = np.copysign(model.y_rim, y[hit_y])
-            p[hit_y, 1] = 2.0 * wall - y[hit_y]
-            v[hit_y, 1] *= -e_n
-            v[hit_y, 0] *= e_t
-        x = p[:, 0]
-        hit_x = ((x < model.x_own_rim) | (x > model.x_opp_rim)) & (np.abs(p[:, 1]) > GOAL_HALF)
-        if hit_x.any():
-            wall = np.where(x[hit_x] < model.x_own_rim, model.x_own_rim, model.x_opp_rim)
-            p[hit_x, 0] = 2.0 * wall - x[hit_x]
-            v[hit_x, 0] *= -e_n
-            v[hit_x, 1] *= e_t
-        ps[k], vs[k] = p, v
-    return ps, vs
+    t = dt, 2 dt, ..., horizon for M start states (M, 2); see :class:`PuckRollout`."""
+    rollout = PuckRollout(position, velocity, horizon, dt, model)
+    rollout.advance(rollout.steps)
+    return rollout.positions, rollout.velocities
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,19 @@ from typing import ClassVar
 
 import numpy as np
 
-from control.params import check_fields, number, param
-from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, rollout_many
+from arena.specs import CONTROL_DT
+from control.params import check_fields, integer, number, param
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckRollout
 from policies.geometry import R_CONTACT, REACH, clamp_reach, in_reach, move, norm, unit
 from policies.skill import Skill, SkillContext
+
+#: candidate puck speeds (m/s) and directions of the planner
+SPEEDS = (0.25, 0.4, 0.55, 0.75, 0.95)
+ANGLES = 40
+#: perturbed outcomes rolled out per candidate: 3 direction offsets x 4 puck speed factors
+PERTURBATIONS = 12
+#: the most paths one plan rolls out (every direction reachable)
+MAX_CANDIDATE_PATHS = ANGLES * len(SPEEDS) * PERTURBATIONS
 
 
 @dataclass(frozen=True)
@@ -30,104 +39,234 @@ class PrepareParams:
     angle_spread: float = param(0.08, number(0.0, 0.5), "[rad] direction offset of the perturbed outcomes")
     rest_speed: float = param(0.05, number(0.0, 1.0), "[m/s] the retreat hands over once the puck is slower")
     max_time: float = param(6.0, number(0.1, 30.0), "[s] gives up after this long")
+    plan_work: int = param(12000, integer(MAX_CANDIDATE_PATHS, 1_000_000),
+                           "puck-samples the planner rolls out per control step (candidate paths x samples; at "
+                           "most 2400 x 100 in all): the plan is spread over the steps this takes, the mallet "
+                           "holding meanwhile")
 
     def __post_init__(self) -> None:
         check_fields(self)
 
 
-class PrepareSkill(Skill):
-    """Get a puck stuck at a side rim or in a corner back into the hit zone, slow: choose a push (direction and
-    puck speed) whose predicted path ends slow inside the zone, robustly; approach, push, then back off.
+class PathJudge:
+    """Which sampled puck paths succeed, fed a run of samples at a time (T samples of M paths in all): a path
+    succeeds when, within its T samples, it never leaves our half or enters our goal, and either crosses the table's
+    long axis (y = 0) inside the zone moving toward the centre line at less than ``max_vx`` m/s, or ends inside the
+    zone slower than ``settle_speed``. Zone (robot frame): 0.2 to 0.8 m from the centre line, |y| < 0.391 m, shrunk
+    by ``zone_margin``. The verdict does not depend on how the samples are split over :meth:`update` calls."""
 
-    The planner rolls the puck model (bounces included, :func:`control.puck_filter.rollout_many`) for every candidate
-    push under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2}, direction +-``angle_spread``) and keeps the
-    push that succeeds under most of them. A path succeeds when, within ``horizon`` s, it never leaves our half or
-    enters our goal, and either crosses the table's long axis (y = 0) inside the zone moving toward the centre line
-    at less than ``max_vx`` m/s, or ends inside the zone slower than ``settle_speed``. Zone (robot frame): 0.2 to
-    0.8 m from the centre line, |y| < 0.391 m, shrunk by ``zone_margin``. The mallet pushes at the puck speed
-    divided by ``push_ratio`` (puck speed after a push / mallet speed, measured ~1.3)."""
+    def __init__(self, params: PrepareParams, paths: int, samples: int) -> None:
+        self.p = params
+        self.samples = samples
+        m = params.zone_margin
+        self.x_lo, self.x_hi = X_CENTER - 0.8 + m, X_CENTER - 0.2 - m
+        #: index of each path's first sample past y = 0 / first lost sample (``samples`` while none yet)
+        self.first_cross = np.full(paths, samples)
+        self.first_lost = np.full(paths, samples)
+        #: the zone and vx test at the first crossing
+        self.cross_ok = np.zeros(paths, dtype=bool)
+        self._start_sign: np.ndarray | None = None
+        self._seen = 0
 
-    name = "prepare"
-
-    #: candidate puck speeds (m/s) and directions of the planner
-    SPEEDS = (0.25, 0.4, 0.55, 0.75, 0.95)
-    ANGLES = 40
-
-    def __init__(self, params: PrepareParams | None = None) -> None:
-        super().__init__()
-        self.p = params or PrepareParams()
-        self.push_speed = 0.4
-        self.phase = "approach"
-        self.phase_steps = 0
-        self.direction = np.array([0.0, 1.0])
-        self.retreat_to = np.array(REACH[:2])
-        self.path = np.zeros((1, 2))
-
-    def start(self, ctx: SkillContext) -> None:
-        super().start(ctx)
-        self.phase, self.phase_steps = "approach", 0
-        self.direction, speed = self.plan(ctx.puck.state()[0])
-        self.push_speed = float(np.clip(speed / self.p.push_ratio, 0.12, 0.8))
-
-    @property
-    def stroke_active(self) -> bool:
-        return self.phase in ("push", "retreat") and not self._done
-
-    def _successes(self, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
-        """Which sampled paths (T, M, 2) succeed (see the class docstring); (M,) booleans."""
-        m = self.p.zone_margin
-        x_lo, x_hi = X_CENTER - 0.8 + m, X_CENTER - 0.2 - m
+    def update(self, ps: np.ndarray, vs: np.ndarray) -> None:
+        """Take the next run of samples (K, M, 2) of the positions and velocities."""
+        if ps.shape != vs.shape or ps.ndim != 3 or ps.shape[1] != len(self.first_cross):
+            raise ValueError(f"samples {ps.shape} / {vs.shape} do not fit {len(self.first_cross)} paths")
+        if self._seen + len(ps) > self.samples:
+            raise ValueError(f"{self._seen + len(ps)} samples given, the paths have {self.samples}")
+        offset, self._seen = self._seen, self._seen + len(ps)
+        if len(ps) == 0:
+            return
         x, y = ps[..., 0], ps[..., 1]
-        in_x = (x > x_lo) & (x < x_hi)
+        if self._start_sign is None:
+            self._start_sign = np.signbit(y[0])
+        crossed = np.signbit(y) != self._start_sign
+        new = np.flatnonzero(crossed.any(axis=0) & (self.first_cross == self.samples))
+        if len(new):
+            k = crossed[:, new].argmax(axis=0)
+            xk = x[k, new]
+            self.first_cross[new] = offset + k
+            self.cross_ok[new] = (xk > self.x_lo) & (xk < self.x_hi) & (vs[k, new, 0] < self.p.max_vx)
         # leaving our half, or coming near our goal mouth (a near miss there is a conceded goal in reality)
         lost = (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06))
-        # first sample after the path crosses y = 0
-        crossed = np.signbit(y) != np.signbit(y[:1])
-        T = len(ps)
-        first_cross = np.where(crossed.any(axis=0), crossed.argmax(axis=0), T)
-        first_lost = np.where(lost.any(axis=0), lost.argmax(axis=0), T)
-        cols = np.arange(ps.shape[1])
-        k = np.minimum(first_cross, T - 1)
-        cross_ok = (first_cross < T) & in_x[k, cols] & (vs[k, cols, 0] < self.p.max_vx)
-        end_ok = (in_x[-1] & (np.abs(y[-1]) < 0.391 - m) & (np.linalg.norm(vs[-1], axis=1) < self.p.settle_speed))
-        return np.where(first_cross < T, cross_ok & (first_lost > first_cross), end_ok & (first_lost == T))
+        new = np.flatnonzero(lost.any(axis=0) & (self.first_lost == self.samples))
+        if len(new):
+            self.first_lost[new] = offset + lost[:, new].argmax(axis=0)
 
-    def plan(self, puck: np.ndarray) -> tuple[np.ndarray, float]:
-        """The push (unit direction, puck speed after the push) that succeeds under most perturbed outcomes, among
-        those whose contact point the mallet can reach; ties go to the slower push."""
-        angles = np.linspace(-math.pi, math.pi, self.ANGLES, endpoint=False)
+    def successes(self, last_position: np.ndarray, last_velocity: np.ndarray) -> np.ndarray:
+        """The verdict (M,) booleans once all samples are in; the last sample's positions and velocities (M, 2)."""
+        if self._seen != self.samples:
+            raise ValueError(f"{self._seen} of {self.samples} samples seen")
+        m = self.p.zone_margin
+        x, y = last_position[:, 0], last_position[:, 1]
+        end_ok = ((x > self.x_lo) & (x < self.x_hi) & (np.abs(y) < 0.391 - m)
+                  & (np.linalg.norm(last_velocity, axis=1) < self.p.settle_speed))
+        crossed = self.first_cross < self.samples
+        return np.where(crossed, self.cross_ok & (self.first_lost > self.first_cross),
+                        end_ok & (self.first_lost == self.samples))
+
+
+def path_successes(params: PrepareParams, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
+    """Which sampled paths (T, M, 2) succeed (see :class:`PathJudge`); (M,) booleans."""
+    judge = PathJudge(params, ps.shape[1], len(ps))
+    judge.update(ps, vs)
+    return judge.successes(ps[-1], vs[-1])
+
+
+class PushPlanner:
+    """The push (unit direction, puck speed after the push) for a puck at ``puck`` that succeeds under most
+    perturbed outcomes, among those whose contact point the mallet can reach; ties go to the slower push.
+
+    Candidates: :data:`ANGLES` directions x :data:`SPEEDS`, each rolled out on the puck model (bounces included,
+    :class:`control.puck_filter.PuckRollout`) under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2},
+    direction +-``angle_spread``) and judged by :class:`PathJudge`. Score: the share of successful outcomes, minus
+    0.3 x the distance of the outcomes' mean end x from the middle of the zone's x range, minus a small penalty for
+    speed. :meth:`advance` rolls out at most ``work`` puck-samples per call (at least one sample of every path), so a
+    skill can spread the plan over control steps; the result does not depend on the split."""
+
+    def __init__(self, params: PrepareParams, puck: np.ndarray) -> None:
+        self.p = params
+        puck = np.array(puck, dtype=float).reshape(-1)
+        if puck.shape != (2,) or not np.isfinite(puck).all():
+            raise ValueError(f"the puck position must be a finite (x, y), got {puck}")
+        #: the puck position planned for
+        self.puck = puck
+        angles = np.linspace(-math.pi, math.pi, ANGLES, endpoint=False)
         dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         contacts = puck[None, :] - dirs * (R_CONTACT + 0.02)
         lo = np.array([REACH[0], -REACH[2]])
         hi = np.array([REACH[1], REACH[2]])
         excess = np.linalg.norm(contacts - np.clip(contacts, lo, hi), axis=1)
         reachable = excess < 1e-6
+        #: the chosen push (unit direction, puck speed) and its nominal path (N, 2), once :attr:`finished`
+        self.direction: np.ndarray | None = None
+        self.speed = 0.0
+        self.path = puck[None, :].copy()
+        self.rollout: PuckRollout | None = None
         if not reachable.any():
-            d = dirs[int(np.argmin(excess))]
-            self.path = puck[None, :].copy()
-            return d, 0.5
-        dirs, angles = dirs[reachable], angles[reachable]
-        speeds = np.array(self.SPEEDS)
-        offsets = np.array([-self.p.angle_spread, 0.0, self.p.angle_spread])
+            # nothing to plan: push from the closest contact point at a middling speed
+            self.direction, self.speed = dirs[int(np.argmin(excess))], 0.5
+            return
+        self.dirs = dirs[reachable]
+        speeds = np.array(SPEEDS)
+        offsets = np.array([-params.angle_spread, 0.0, params.angle_spread])
         # the puck leaves a push faster rather than slower than planned (the mallet follows it for a moment)
-        factors = np.array([1.0 / self.p.speed_spread, 1.0, self.p.speed_spread, self.p.speed_spread**2])
+        factors = np.array([1.0 / params.speed_spread, 1.0, params.speed_spread, params.speed_spread**2])
         # candidates (direction, speed) x perturbations (offset, factor)
-        a = angles[:, None, None, None] + offsets[None, None, :, None]
+        a = angles[reachable][:, None, None, None] + offsets[None, None, :, None]
         v = speeds[None, :, None, None] * factors[None, None, None, :]
         a, v = np.broadcast_arrays(a, v)
+        self._shape = a.shape
         vel = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2)
-        ps, vs = rollout_many(np.repeat(puck[None, :], len(vel), axis=0), vel, self.p.horizon)
-        ok = self._successes(ps, vs).reshape(len(dirs), len(speeds), -1)
+        self.rollout = PuckRollout(np.repeat(puck[None, :], len(vel), axis=0), vel, params.horizon)
+        self.judge = PathJudge(params, self.rollout.count, self.rollout.steps)
+
+    @property
+    def finished(self) -> bool:
+        """The push is chosen."""
+        return self.direction is not None
+
+    def samples_per_call(self, work: int) -> int:
+        """Samples of every path one :meth:`advance` call with this ``work`` rolls out."""
+        return 1 if self.rollout is None else max(1, work // self.rollout.count)
+
+    def calls_needed(self, work: int) -> int:
+        """How many :meth:`advance` calls with this ``work`` finish the plan from here (0 once finished)."""
+        if self.finished or self.rollout is None:
+            return 0
+        return -(-(self.rollout.steps - self.rollout.filled) // self.samples_per_call(work))
+
+    def advance(self, work: int) -> int:
+        """Roll out the next share of the paths, at most ``work`` puck-samples (at least one sample of every path),
+        and choose the push after the last share; returns the puck-samples rolled out."""
+        if work < 1:
+            raise ValueError(f"work must be at least 1, got {work}")
+        if self.finished or self.rollout is None:
+            return 0
+        r = self.rollout
+        done = r.advance(self.samples_per_call(work))
+        self.judge.update(r.positions[done.start:done.stop], r.velocities[done.start:done.stop])
+        if r.finished:
+            self._choose()
+        return len(done) * r.count
+
+    def run(self) -> tuple[np.ndarray, float]:
+        """The whole plan at once: (unit direction, puck speed)."""
+        while not self.finished:
+            self.advance(MAX_CANDIDATE_PATHS * 1000)
+        assert self.direction is not None
+        return self.direction, self.speed
+
+    def _choose(self) -> None:
+        r = self.rollout
+        assert r is not None
+        n_dirs, n_speeds = len(self.dirs), len(SPEEDS)
+        ok = self.judge.successes(r.positions[-1], r.velocities[-1]).reshape(n_dirs, n_speeds, -1)
         # most robust first; then ends near the middle of the zone's x range (the puck travels farther than
         # planned more often than not), then slower
-        end_x = ps[-1, :, 0].reshape(len(dirs), len(speeds), -1).mean(axis=2)
+        end_x = r.positions[-1, :, 0].reshape(n_dirs, n_speeds, -1).mean(axis=2)
         score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
-                 - 0.01 * np.arange(len(speeds))[None, :] / len(speeds))
+                 - 0.01 * np.arange(n_speeds)[None, :] / n_speeds)
         i, j = np.unravel_index(int(np.argmax(score)), score.shape)
         # the nominal path (offset 0, factor 1) of the chosen push: the retreat keeps clear of it
-        self.path = ps.reshape(len(ps), len(dirs), len(speeds), len(offsets), len(factors), 2)[:, i, j, 1, 1]
-        return dirs[i], float(speeds[j])
+        self.path = r.positions.reshape(r.steps, *self._shape, 2)[:, i, j, 1, 1]
+        self.direction, self.speed = self.dirs[i], float(SPEEDS[j])
 
+
+class PrepareSkill(Skill):
+    """Get a puck stuck at a side rim or in a corner back into the hit zone, slow: choose a push (direction and
+    puck speed) whose predicted path ends slow inside the zone, robustly (:class:`PushPlanner`); approach, push,
+    then back off. The mallet pushes at the puck speed divided by ``push_ratio`` (puck speed after a push / mallet
+    speed, measured ~1.3).
+
+    The plan is spread over the first control steps (``plan_work`` puck-samples each, so that no step costs much
+    more than the others): it is made for where the filter predicts the puck when the plan is done, and the mallet
+    holds where it was meanwhile (the puck is slow when prepare starts, and nothing else needs the mallet)."""
+
+    name = "prepare"
+
+    SPEEDS = SPEEDS
+    ANGLES = ANGLES
+
+    def __init__(self, params: PrepareParams | None = None) -> None:
+        super().__init__()
+        self.p = params or PrepareParams()
+        self.push_speed = 0.4
+        self.phase = "plan"
+        self.phase_steps = 0
+        self.direction = np.array([0.0, 1.0])
+        self.retreat_to = np.array(REACH[:2])
+        self.hold_at = np.array(REACH[:2])
+        self.path = np.zeros((1, 2))
+        self.planner: PushPlanner | None = None
+
+    def start(self, ctx: SkillContext) -> None:
+        super().start(ctx)
+        self.phase, self.phase_steps = "plan", 0
+        self.hold_at = ctx.ee[:2].copy()
+        pos, vel = ctx.puck.state()
+        planner = PushPlanner(self.p, pos)
+        calls = planner.calls_needed(self.p.plan_work)
+        if calls > 1 and norm(vel) > 0.0:
+            # the last share runs at step ``calls``: plan for where the puck will be then
+            planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position)
+        self.planner = planner
+
+    def plan(self, puck: np.ndarray) -> tuple[np.ndarray, float]:
+        """The whole plan for a puck at ``puck`` at once (see :class:`PushPlanner`): (unit direction, puck speed
+        after the push); keeps the chosen push's nominal path for the retreat."""
+        planner = PushPlanner(self.p, puck)
+        result = planner.run()
+        self.path = planner.path
+        return result
+
+    def _successes(self, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
+        """Which sampled paths (T, M, 2) succeed, by this skill's settings (:func:`path_successes`)."""
+        return path_successes(self.p, ps, vs)
+
+    @property
+    def stroke_active(self) -> bool:
+        return self.phase in ("push", "retreat") and not self._done
     def _retreat_target(self, ee: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Where to back off to after the push: the reachable point (back along -d or sideways, 0.15 or 0.25 m)
         that stays farthest from the puck's predicted path (a rebound off a rim comes back toward the mallet)."""
@@ -143,14 +282,32 @@ class PrepareSkill(Skill):
                     best, best_gap = target, gap
         return best
 
+    def _advance_plan(self) -> bool:
+        """One share of the plan; True once the push is chosen (the skill then approaches)."""
+        if self.planner is None:
+            raise RuntimeError("PrepareSkill.act before start: the plan needs the puck")
+        self.planner.advance(self.p.plan_work)
+        if not self.planner.finished:
+            return False
+        assert self.planner.direction is not None
+        self.direction, self.path = self.planner.direction, self.planner.path
+        self.push_speed = float(np.clip(self.planner.speed / self.p.push_ratio, 0.12, 0.8))
+        self.phase, self.phase_steps = "approach", 0
+        return True
+
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
-        self.phase_steps += 1
         pos, vel = ctx.puck.state()
-        ee = ctx.ee[:2]
-        d = self.direction
         if self.elapsed > self.p.max_time:
             self._done = True
+        if self.phase == "plan":
+            if norm(vel) > 0.3:
+                self._done = True  # something else moved it: the plan is for a puck that is not there
+            if not self._advance_plan():
+                return move(ctx, self.hold_at, gain=5.0, v_max=0.8)
+        self.phase_steps += 1
+        ee = ctx.ee[:2]
+        d = self.direction
         if self.phase == "approach":
             pre = pos - d * (R_CONTACT + self.p.backoff)
             if norm(vel) > 0.3:

@@ -1,0 +1,244 @@
+"""The prepare skill: its push planner spread over control steps (bounded work per step, the same push as the
+planner run at once, which is the one-shot planner it replaced), the success test of a path, and the skill in the
+world (holds while planning, then gets a puck off the rim)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arena.kinematics import RobotModel
+from arena.specs import BASE_X, CONTROL_DT
+from arena.world import AirHockeyWorld
+from control.atacom import AtacomController, load_atacom_config
+from control.params import ParamError
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckFilter, PuckRollout, rollout_many
+from policies.geometry import R_CONTACT, REACH, in_reach
+from policies.prepare import (
+    ANGLES,
+    MAX_CANDIDATE_PATHS,
+    SPEEDS,
+    PathJudge,
+    PrepareParams,
+    PrepareSkill,
+    PushPlanner,
+    path_successes,
+)
+from policies.skill import SkillContext
+
+#: the first step of a prepare episode may roll out at most this many puck-samples (candidate paths x samples):
+#: 5 % of a whole plan with every direction reachable (2400 paths x 100 samples), about 0.25 ms
+FIRST_STEP_WORK = 12_000
+
+#: robot-frame puck positions at a side rim, in a corner, near the zone and in the open (every direction reachable)
+PUCKS = [(BASE_X - 0.5, 0.45), (BASE_X - 0.3, -0.44), (BASE_X - 0.85, 0.3), (BASE_X - 0.9, -0.2),
+         (BASE_X - 0.5, 0.30), (BASE_X - 0.25, 0.40)]
+
+
+def one_shot_plan(p: PrepareParams, puck: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """The planner as it was before it was spread over steps (one rollout of every candidate, then the success test
+    on the whole paths): (direction, puck speed, nominal path of the chosen push)."""
+    angles = np.linspace(-math.pi, math.pi, ANGLES, endpoint=False)
+    dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    contacts = puck[None, :] - dirs * (R_CONTACT + 0.02)
+    excess = np.linalg.norm(contacts - np.clip(contacts, [REACH[0], -REACH[2]], [REACH[1], REACH[2]]), axis=1)
+    reachable = excess < 1e-6
+    dirs, angles = dirs[reachable], angles[reachable]
+    speeds = np.array(SPEEDS)
+    offsets = np.array([-p.angle_spread, 0.0, p.angle_spread])
+    factors = np.array([1.0 / p.speed_spread, 1.0, p.speed_spread, p.speed_spread**2])
+    a, v = np.broadcast_arrays(angles[:, None, None, None] + offsets[None, None, :, None],
+                               speeds[None, :, None, None] * factors[None, None, None, :])
+    vel = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2)
+    ps, vs = rollout_many(np.repeat(puck[None, :], len(vel), axis=0), vel, p.horizon)
+    # the success test on whole paths
+    m = p.zone_margin
+    x, y = ps[..., 0], ps[..., 1]
+    in_x = (x > X_CENTER - 0.8 + m) & (x < X_CENTER - 0.2 - m)
+    lost = (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06))
+    crossed = np.signbit(y) != np.signbit(y[:1])
+    T, cols = len(ps), np.arange(ps.shape[1])
+    first_cross = np.where(crossed.any(axis=0), crossed.argmax(axis=0), T)
+    first_lost = np.where(lost.any(axis=0), lost.argmax(axis=0), T)
+    k = np.minimum(first_cross, T - 1)
+    cross_ok = (first_cross < T) & in_x[k, cols] & (vs[k, cols, 0] < p.max_vx)
+    end_ok = in_x[-1] & (np.abs(y[-1]) < 0.391 - m) & (np.linalg.norm(vs[-1], axis=1) < p.settle_speed)
+    ok = np.where(first_cross < T, cross_ok & (first_lost > first_cross), end_ok & (first_lost == T))
+    ok = ok.reshape(len(dirs), len(speeds), -1)
+    end_x = ps[-1, :, 0].reshape(len(dirs), len(speeds), -1).mean(axis=2)
+    score = ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5)) - 0.01 * np.arange(len(speeds))[None, :] / 5
+    i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+    path = ps.reshape(T, len(dirs), len(speeds), 3, 4, 2)[:, i, j, 1, 1]
+    return dirs[i], float(speeds[j]), path
+
+
+@pytest.mark.parametrize("puck", PUCKS)
+def test_the_spread_plan_is_the_one_shot_plan(puck: tuple[float, float]) -> None:
+    p, position = PrepareParams(), np.array(puck)
+    direction, speed, path = one_shot_plan(p, position)
+    planner = PushPlanner(p, position)
+    needed, calls = planner.calls_needed(p.plan_work), 0
+    while not planner.finished:
+        planner.advance(p.plan_work)
+        calls += 1
+    assert calls == needed and planner.calls_needed(p.plan_work) == 0
+    assert np.array_equal(planner.direction, direction) and planner.speed == speed
+    assert np.array_equal(planner.path, path)
+    # split differently (uneven shares): the same push
+    uneven = PushPlanner(p, position)
+    for work in (MAX_CANDIDATE_PATHS, 3 * MAX_CANDIDATE_PATHS + 17, 7 * MAX_CANDIDATE_PATHS) * 40:
+        if not uneven.finished:
+            uneven.advance(work)
+    assert np.array_equal(uneven.direction, direction) and uneven.speed == speed
+
+
+def test_every_planning_step_stays_within_its_work_share() -> None:
+    p = PrepareParams()
+    assert p.plan_work <= FIRST_STEP_WORK
+    planner = PushPlanner(p, np.array(PUCKS[4]))
+    assert planner.rollout is not None and planner.rollout.count == MAX_CANDIDATE_PATHS  # every direction reachable
+    shares = []
+    while not planner.finished:
+        shares.append(planner.advance(p.plan_work))
+    assert max(shares) <= p.plan_work
+    assert sum(shares) == MAX_CANDIDATE_PATHS * planner.rollout.steps
+    assert len(shares) == math.ceil(planner.rollout.steps / (p.plan_work // MAX_CANDIDATE_PATHS))
+
+
+def test_an_unreachable_puck_needs_no_rollout() -> None:
+    # far beyond the reach box: every contact point is out of reach, the closest one is taken at once
+    planner = PushPlanner(PrepareParams(), np.array([REACH[1] + 0.5, 0.0]))
+    assert planner.finished and planner.rollout is None
+    assert planner.speed == 0.5 and planner.direction is not None and planner.direction[0] > 0.99
+    assert planner.advance(PrepareParams().plan_work) == 0
+
+
+@pytest.mark.parametrize("puck", [(1.0, 0.45), (1.1, -0.42), (0.62, 0.3), (0.6, -0.2), (1.2, 0.40)])
+def test_the_plan_is_reachable_and_its_nominal_path_succeeds(puck: tuple[float, float]) -> None:
+    p, position = PrepareParams(), np.array(puck)
+    direction, speed = PushPlanner(p, position).run()
+    assert abs(float(np.linalg.norm(direction)) - 1.0) < 1e-9 and speed in SPEEDS
+    assert in_reach(position - direction * (R_CONTACT + 0.02))
+    ps, vs = rollout_many(position[None], (direction * speed)[None], p.horizon)
+    assert path_successes(p, ps, vs).tolist() == [True]
+
+
+def test_the_success_test_rejects_fast_crossings_and_lost_pucks() -> None:
+    starts = np.array([[1.0, 0.3], [1.0, 0.3], [1.0, 0.3], [1.0, 0.2], [BASE_X - 0.75, 0.3]])
+    velocities = np.array([[0.0, -0.5], [0.4, -0.5], [0.0, -0.01], [1.5, 0.0], [-0.6, -0.4]])
+    ps, vs = rollout_many(starts, velocities, 4.0)
+    # straight across y = 0: success; crossing while moving to the centre line at 0.3 m/s: no; almost at rest
+    # inside the zone: success; shot over the centre line: no; toward our goal mouth: no
+    expected = [True, False, True, False, False]
+    assert path_successes(PrepareParams(), ps, vs).tolist() == expected
+    # fed in runs of samples: the same verdict
+    judge = PathJudge(PrepareParams(), len(starts), len(ps))
+    for lo, hi in ((0, 1), (1, 2), (2, 40), (40, 40), (40, 100)):
+        judge.update(ps[lo:hi], vs[lo:hi])
+    assert judge.successes(ps[-1], vs[-1]).tolist() == expected
+
+
+def test_rollouts_in_shares_equal_the_rollout_at_once() -> None:
+    rng = np.random.default_rng(11)
+    starts = np.column_stack([rng.uniform(-0.1, 2.0, 200), rng.uniform(-0.45, 0.45, 200)])
+    velocities = rng.uniform(-2.5, 2.5, (200, 2))
+    ps, vs = rollout_many(starts, velocities, 3.0)
+    rollout = PuckRollout(starts, velocities, 3.0)
+    filled = []
+    while not rollout.finished:
+        filled.append(rollout.advance(int(rng.integers(1, 9))))
+    assert [k for r in filled for k in r] == list(range(len(ps)))
+    assert np.array_equal(rollout.positions, ps) and np.array_equal(rollout.velocities, vs)
+    # the pucks bounced (the mirroring ran)
+    assert (np.sign(vs[-1]) != np.sign(velocities)).any(axis=1).sum() > 50
+
+
+def test_bad_input_is_refused() -> None:
+    with pytest.raises(ValueError, match="as many pucks"):
+        PuckRollout(np.zeros((3, 2)), np.zeros((2, 2)), 1.0)
+    with pytest.raises(ValueError, match="positive and finite"):
+        PuckRollout(np.zeros((1, 2)), np.zeros((1, 2)), 0.0)
+    with pytest.raises(ValueError, match="at least 1"):
+        PuckRollout(np.zeros((1, 2)), np.zeros((1, 2)), 1.0).advance(0)
+    planner = PushPlanner(PrepareParams(), np.array(PUCKS[0]))
+    with pytest.raises(ValueError, match="at least 1"):
+        planner.advance(0)
+    judge = PathJudge(PrepareParams(), 2, 10)
+    with pytest.raises(ValueError, match="do not fit 2 paths"):
+        judge.update(np.zeros((3, 4, 2)), np.zeros((3, 4, 2)))
+    with pytest.raises(ValueError, match="11 samples given"):
+        judge.update(np.zeros((11, 2, 2)), np.zeros((11, 2, 2)))
+    with pytest.raises(ValueError, match="0 of 10 samples seen"):
+        judge.successes(np.zeros((2, 2)), np.zeros((2, 2)))
+    with pytest.raises(ParamError, match="plan_work"):
+        PrepareParams(plan_work=MAX_CANDIDATE_PATHS - 1)
+
+
+@pytest.fixture(scope="module")
+def ctrl() -> AtacomController:
+    return AtacomController("iiwa14", load_atacom_config(None))
+
+
+def _context(world: AirHockeyWorld, ctrl: AtacomController, puck: PuckFilter, kin: RobotModel) -> SkillContext:
+    obs = world.observe(1)
+    puck.update(obs[0:2])
+    q, dq = ctrl.command_state
+    kin.set_state(q)
+    return SkillContext(obs=obs, puck=puck, ctrl=ctrl, q=q, dq=dq, ee=kin.ee_position(),
+                        ee_velocity=kin.jacobian()[:2, :7] @ dq)
+
+
+def test_the_skill_holds_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(-0.45, 0.45), puck_velocity=(0.0, 0.0, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    skill = PrepareSkill()
+    ctx = _context(world, ctrl, puck, kin)
+    skill.start(ctx)
+    assert skill.planner is not None and skill.planner.rollout is not None
+    plan_steps = skill.planner.calls_needed(skill.p.plan_work)
+    expected = one_shot_plan(skill.p, ctx.puck.state()[0])
+    start_ee = ctx.ee[:2].copy()
+    phases, work, drift = [], [], []
+    for _ in range(400):
+        filled = skill.planner.rollout.filled
+        action = skill.act(ctx)
+        work.append((skill.planner.rollout.filled - filled) * skill.planner.rollout.count)
+        phases.append(skill.phase)
+        drift.append(float(np.linalg.norm(ctx.ee[:2] - start_ee)))
+        world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = _context(world, ctrl, puck, kin)
+        if skill.done:
+            break
+    # the first step, and every other, rolls out at most its share; the plan is done after plan_steps steps
+    assert work[0] <= FIRST_STEP_WORK and max(work) <= skill.p.plan_work
+    assert phases[:plan_steps - 1] == ["plan"] * (plan_steps - 1) and phases[plan_steps - 1] != "plan"
+    # the mallet held meanwhile, and moved afterwards; the push is the one-shot plan for the puck at rest
+    assert max(drift[:plan_steps]) < 0.01 and max(drift) > 0.1
+    assert np.array_equal(skill.direction, expected[0])
+    assert skill.push_speed == float(np.clip(expected[1] / skill.p.push_ratio, 0.12, 0.8))
+    pos, _ = world.puck_state()
+    assert abs(pos[1]) < 0.391  # inside the hit zone's |y| bound
+
+
+def test_a_rolling_puck_is_planned_where_it_will_be(ctrl: AtacomController) -> None:
+    puck = PuckFilter()
+    for k in range(30):  # a puck rolling along the rim at 0.1 m/s
+        puck.update(np.array([BASE_X - 0.6 + 0.1 * k * CONTROL_DT, 0.45]))
+    q = ctrl.spec.q0.copy()
+    ctx = SkillContext(obs=np.zeros(23), puck=puck, ctrl=ctrl, q=q, dq=np.zeros(7),
+                       ee=np.array([REACH[0] + 0.05, 0.0, 0.0]), ee_velocity=np.zeros(2))
+    skill = PrepareSkill()
+    with pytest.raises(RuntimeError, match="before start"):
+        skill.act(ctx)
+    skill.start(ctx)
+    assert skill.planner is not None
+    calls = skill.planner.calls_needed(skill.p.plan_work)
+    assert calls > 1
+    ahead = puck.predict((calls - 1) * CONTROL_DT).position
+    assert np.array_equal(skill.planner.puck, ahead)
+    assert ahead[0] - puck.position[0] > 0.5 * 0.1 * (calls - 1) * CONTROL_DT
