@@ -377,10 +377,9 @@ _ACTIVATION_FUNCTIONS = {"relu": _relu, "tanh": np.tanh, "elu": _elu}
 class LearnedActor:
     """The deterministic SAC actor of a checkpoint: hidden layers, the mean layer, then tanh, in float32 numpy.
 
-    Numpy rather than torch at play time: one observation per control step is a matrix-vector product, which
-    numpy does in ~30 us for [256, 256] on this machine's busy two cores, while torch took 110 us on one thread and
-    0.3-10 ms on its default two threads competing with the other processes (the tournament's two agents and the
-    world). Neither torch nor SB3 is imported to play a checkpoint.
+    Numpy rather than torch at play time: one observation per control step is a matrix-vector product, fast in
+    numpy and free of torch's intra-op threads, which compete with the other processes of a game (measured in
+    docs/agent.md, "Learned skills"). Neither torch nor SB3 is imported to play a checkpoint.
     """
 
     def __init__(self, manifest: SkillManifest, tensors: Mapping[str, np.ndarray]) -> None:
