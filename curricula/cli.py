@@ -12,7 +12,7 @@ from pathlib import Path
 
 from curricula.config import ConfigError, load_config
 from curricula.schedule import ScheduleError
-from curricula.training import DEVICES, RunError, train
+from curricula.training import DEVICES, EXPORT_MODELS, RunError, export_run, train
 
 #: where ``--config`` is looked up when not given: curricula/configs/SKILL.yaml
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -80,6 +80,31 @@ def plot_main(argv: list[str]) -> int:
         path = plot_runs(args.runs, args.out, title=args.title)
     except PlotError as exc:
         print(f"airhockey plot: error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
+
+
+def build_export_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="airhockey export", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Export a training run's policy as a weights-only skill checkpoint (docs/agent.md, 'Learned "
+                    "skills').")
+    parser.add_argument("run", metavar="RUN", type=Path, help="run folder written by airhockey train")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint directory to write")
+    parser.add_argument("--model", choices=EXPORT_MODELS, default="best",
+                        help="the best evaluated policy or the latest checkpoint")
+    return parser
+
+
+def export_main(argv: list[str]) -> int:
+    args = build_export_parser().parse_args(argv)
+    from policies.learned import CheckpointError
+
+    try:
+        path = export_run(args.run, args.out, args.model)
+    except (ConfigError, ScheduleError, RunError, CheckpointError, ValueError) as exc:
+        print(f"airhockey export: error: {exc}", file=sys.stderr)
         return 2
     print(path)
     return 0

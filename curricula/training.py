@@ -91,16 +91,22 @@ def build_vec_env(config: TrainConfig) -> VecEnv:
     return SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
 
 
-def observed_weights(config: TrainConfig) -> np.ndarray | None:
-    """The coefficients a policy trained with ``observe_weights`` is evaluated with: those of the schedule's final
-    reward stage (None without ``observe_weights``)."""
+def observed_coefficients(config: TrainConfig) -> dict[str, float] | None:
+    """The coefficients a policy trained with ``observe_weights`` is evaluated and played with: those of the
+    schedule's final reward stage, in the task's feature order (None without ``observe_weights``)."""
     if not config.env.get("observe_weights", False):
         return None
     cls = task_class(config.skill)
     final_stage = config.schedule.at(config.schedule.total_steps).reward_stage
     raw = stage_weights(cls.features, cls.default_weights, final_stage, config.constraint_weight)
     coefficients = normalise_weights(raw, cls.features)
-    return np.array([coefficients[k] for k in cls.features])
+    return {k: coefficients[k] for k in cls.features}
+
+
+def observed_weights(config: TrainConfig) -> np.ndarray | None:
+    """:func:`observed_coefficients` as the vector the observation carries."""
+    coefficients = observed_coefficients(config)
+    return None if coefficients is None else np.array(list(coefficients.values()))
 
 
 class _ResumableCSV(CSVOutputFormat):
@@ -223,3 +229,43 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     run_info["starts"][-1].update({"end_steps": model.num_timesteps, "wall_s": wall})
     write_json_atomic(run_path, run_info)
     return TrainResult(out, start_steps, model.num_timesteps, wall, evaluation.last_result)
+
+
+#: which model of a run folder :func:`export_run` exports
+EXPORT_MODELS = ("best", "latest")
+
+
+def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") -> Path:
+    """Export a run's best (or latest) policy as a weights-only skill checkpoint (``curricula.export``), with the
+    run's config, seed and steps as the training record and that model's evaluation as its figures."""
+    from curricula.config import config_from_mapping
+    from curricula.export import export_sac_actor
+
+    run = Path(run_dir)
+    if which not in EXPORT_MODELS:
+        raise ValueError(f"which must be one of {EXPORT_MODELS}, got {which!r}")
+    info_path = run / "run.json"
+    if not info_path.exists():
+        raise RunError(f"{run} is not a training run folder (no run.json)")
+    info = json.loads(info_path.read_text())
+    config = config_from_mapping(info["config"], name=info.get("name", ""))
+    if which == "best":
+        model_path, evaluation_path = run / "best" / "model.zip", run / "best" / "best.json"
+        if not model_path.exists():
+            raise RunError(f"{run} has no best model yet (no evaluation has run)")
+        evaluation = json.loads(evaluation_path.read_text())
+    else:
+        latest_path = run / "checkpoints" / LATEST
+        if not latest_path.exists():
+            raise RunError(f"{run} has no checkpoint")
+        latest = json.loads(latest_path.read_text())
+        model_path = run / "checkpoints" / latest["model"]
+        evaluations = (run / "evaluations.jsonl").read_text().splitlines() if (run / "evaluations.jsonl").exists() \
+            else []
+        matching = [e for e in map(json.loads, evaluations) if e["num_timesteps"] == latest["num_timesteps"]]
+        evaluation = matching[-1] if matching else {}
+    model = SAC.load(model_path, device="cpu")
+    training = {"run": str(run), "model": which, "steps": int(model.num_timesteps), "seed": info["seed"],
+                "config_name": info.get("name"), "config": info["config"], "starts": info["starts"]}
+    return export_sac_actor(model, out_dir, config.skill, config.robot, config.atacom, training, evaluation,
+                            observed_coefficients(config))

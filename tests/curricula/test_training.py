@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from curricula.cli import build_plot_parser, build_train_parser, plot_main, train_main
+from curricula.cli import build_plot_parser, build_train_parser, export_main, plot_main, train_main
 from curricula.config import ConfigError, config_from_mapping
 from curricula.plot import plot_runs
 from curricula.training import RunError, train
@@ -134,3 +134,16 @@ def test_resume_after_a_kill_drops_the_rows_after_the_checkpoint(smoke_run, tmp_
     assert (result.start_steps, result.end_steps) == (1000, 1192)
     after = [int(r["time/total_timesteps"]) for r in _rows(killed / "logs" / "progress.csv")]
     assert after == [s for s in before if s <= 1000] + [1192]
+
+
+def test_export_of_the_best_policy_is_a_weights_only_checkpoint(smoke_run, tmp_path):
+    from policies.learned import read_checkpoint
+
+    _, out, _ = smoke_run
+    assert export_main([str(out), "--out", str(tmp_path / "defend")]) == 0
+    manifest, _ = read_checkpoint(tmp_path / "defend")
+    best = json.loads((out / "best" / "best.json").read_text())
+    assert manifest.skill == "defend" and manifest.robot == "iiwa14"
+    assert manifest.training["steps"] == best["num_timesteps"] and manifest.training["seed"] == 1
+    assert manifest.evaluation["success_rate"] == best["success_rate"]
+    assert export_main([str(tmp_path / "no-run"), "--out", str(tmp_path / "x")]) == 2
