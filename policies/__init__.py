@@ -1,6 +1,8 @@
 """The skills floor: the base skills the strategy switches between, each in its own module.
 
-- :mod:`policies.skill`: the interface (``SkillContext``, ``Skill``) and ``LearnedSkill`` (an SB3 SAC policy).
+- :mod:`policies.skill`: the interface (``SkillContext``, ``Skill``).
+- :mod:`policies.learned`: weights-only skill checkpoints (manifest + safetensors actor), ``LearnedSkill`` that
+  plays one and ``LearningObserver`` that builds the task envs' learning observation from what the agent sees.
 - :mod:`policies.home`, :mod:`policies.defend`, :mod:`policies.counter_attack`, :mod:`policies.hit`,
   :mod:`policies.prepare`: the scripted skills, each with its parameter dataclass (``HomeParams``, ...; the
   defaults are the shipped baseline's values).

@@ -1,5 +1,5 @@
-"""Base skills: the shared interface, shot geometry (direct / bank), the opponent tracker, scripted skills driving
-the arm through ATACOM, and a LearnedSkill on a tiny freshly saved SB3 SAC checkpoint."""
+"""Base skills: the shared interface, shot geometry (direct / bank), the opponent tracker and the scripted skills
+driving the arm through ATACOM (learned skills: tests/policies/test_learned.py)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from policies.home import HomeParams, HomeSkill
 from policies.opponent import OpponentTracker
 from policies.prepare import PrepareSkill
 from policies.shots import bank_direction, direct_shot_clearances, plan_shot, shot_clearance
-from policies.skill import LearnedSkill, LearnedSkillParams, Skill, SkillContext
+from policies.skill import Skill, SkillContext
 
 
 @pytest.fixture(scope="module")
@@ -118,55 +118,6 @@ def test_prepare_skill_gets_the_puck_off_the_rim(ctrl):
     world, _ = _play(skill, ctrl, (-0.45, 0.45), steps=250)
     pos, _ = world.puck_state()
     assert abs(pos[1]) < 0.391  # inside the hit zone's |y| bound
-
-
-def test_learned_skill_from_a_fresh_sac_checkpoint(tmp_path, ctrl):
-    import gymnasium as gym
-    from stable_baselines3 import SAC
-
-    from arena.specs import robot_spec
-    from arena.tasks.observations import LearningLayout
-
-    layout = LearningLayout(robot_spec("iiwa14"))
-
-    class Dummy(gym.Env):
-        observation_space = layout.space
-        action_space = gym.spaces.Box(-1.0, 1.0, shape=(ctrl.action_dim,), dtype=np.float32)
-
-        def reset(self, *, seed=None, options=None):
-            return np.zeros(layout.size, dtype=np.float32), {}
-
-        def step(self, action):
-            return np.zeros(layout.size, dtype=np.float32), 0.0, True, False, {}
-
-    model = SAC("MlpPolicy", Dummy(), policy_kwargs={"net_arch": [8]}, learning_starts=0, buffer_size=10,
-                device="cpu")
-    path = tmp_path / "tiny_sac.zip"
-    model.save(path)
-    skill = LearnedSkill("defend", LearnedSkillParams(str(path), done_after=0.04))
-    world = AirHockeyWorld("iiwa14", 1, seed=0)
-    world.reset(puck_position=(0.3, 0.0), puck_velocity=(-1.0, 0.0, 0.0))
-    obs = world.observe(1)
-    ctrl.reset(obs[6:13], obs[13:20])
-    ctx = _context(world, ctrl, PuckFilter(), RobotModel("iiwa14", gravity=False))
-    skill.start(ctx)
-    observation = skill.observation(ctx)
-    assert observation.shape == (layout.size,)
-    # the filtered puck (at the first measurement: at rest) replaces the raw one (moving at -1 m/s)
-    filtered = ctx.obs.copy()
-    filtered[0:2], filtered[3:5] = ctx.puck.state()
-    ee_velocity = np.array([*ctx.ee_velocity, 0.0])
-    assert np.array_equal(observation, layout.build(filtered, ctx.ee, ee_velocity, False))
-    assert not np.array_equal(observation, layout.build(ctx.obs, ctx.ee, ee_velocity, False))
-    a = skill.act(ctx)
-    expected, _ = model.predict(observation, deterministic=True)
-    assert np.array_equal(a, np.clip(np.asarray(expected, dtype=float), -1.0, 1.0))
-    skill.act(ctx)
-    assert skill.done
-    with pytest.raises(ValueError, match="observation shape"):
-        bad = SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8]}, buffer_size=10, device="cpu")
-        bad.save(tmp_path / "bad.zip")
-        LearnedSkill("hit", LearnedSkillParams(str(tmp_path / "bad.zip")))
 
 
 def test_project_ee_velocity_posture_argument(ctrl):
