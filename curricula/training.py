@@ -9,8 +9,8 @@ A run folder holds::
     best/model.zip, best/best.json     the policy of the best evaluation so far
 
 ``resume=True`` loads ``checkpoints/latest.json``: the model (its step count), the replay buffer if it was saved,
-and cuts the CSV back to the checkpoint's step (the steps after it are trained again); the schedule, evaluation and
-checkpoint grids follow from the step count.
+and cuts the CSV and ``evaluations.jsonl`` back to the checkpoint's step (the steps after it are trained again);
+the schedule, evaluation and checkpoint grids follow from the step count.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from arena.tasks import TASK_NAMES
 from arena.tasks.rewards import normalise_weights
 from curricula.callbacks import (
+    EVALUATIONS,
     LATEST,
     CurriculumCallback,
     EvaluationCallback,
@@ -134,6 +135,14 @@ class _ResumableCSV(CSVOutputFormat):
         self.quotechar = '"'
 
 
+def _cut_evaluations(path: Path, keep_until: int) -> None:
+    """Drop the evaluations after the checkpoint a run resumes from (they are run again)."""
+    if not path.exists():
+        return
+    lines = [line for line in path.read_text().splitlines() if json.loads(line)["num_timesteps"] <= keep_until]
+    path.write_text("".join(line + "\n" for line in lines))
+
+
 def make_logger(log_dir: Path, keep_until: int | None) -> Logger:
     log_dir.mkdir(parents=True, exist_ok=True)
     return Logger(str(log_dir), [_ResumableCSV(str(log_dir / "progress.csv"), keep_until),
@@ -208,6 +217,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             if latest.get("replay_buffer"):
                 model.load_replay_buffer(out / "checkpoints" / latest["replay_buffer"])
         model.set_logger(make_logger(out / "logs", None if latest is None else latest["num_timesteps"]))
+        if latest is not None:
+            _cut_evaluations(out / EVALUATIONS, latest["num_timesteps"])
         start_steps = model.num_timesteps
         cls = task_class(config.skill)
         curriculum = CurriculumCallback(config.schedule, cls.features, dict(cls.default_weights),

@@ -134,6 +134,8 @@ def test_resume_after_a_kill_drops_the_rows_after_the_checkpoint(smoke_run, tmp_
     assert (result.start_steps, result.end_steps) == (1000, 1192)
     after = [int(r["time/total_timesteps"]) for r in _rows(killed / "logs" / "progress.csv")]
     assert after == [s for s in before if s <= 1000] + [1192]
+    evaluations = [json.loads(line) for line in (killed / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["num_timesteps"] for e in evaluations] == [1000]
 
 
 def test_export_of_the_best_policy_is_a_weights_only_checkpoint(smoke_run, tmp_path):
