@@ -41,8 +41,9 @@ class PrepareParams:
     max_time: float = param(6.0, number(0.1, 30.0), "[s] gives up after this long")
     plan_work: int = param(12000, integer(MAX_CANDIDATE_PATHS, 1_000_000),
                            "puck-samples the planner rolls out per control step (candidate paths x samples; at "
-                           "most 2400 x 100 in all): the plan is spread over the steps this takes, the mallet "
-                           "holding meanwhile")
+                           "most 2400 x 100 in all): the plan is spread over the steps this takes")
+    plan_standoff: float = param(0.1, number(0.0, 1.0), "[m] while planning, the mallet closes in on the puck up to "
+                                                        "this much farther out than where the approach stops")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -220,8 +221,10 @@ class PrepareSkill(Skill):
     speed, measured ~1.3).
 
     The plan is spread over the first control steps (``plan_work`` puck-samples each, so that no step costs much
-    more than the others): it is made for where the filter predicts the puck when the plan is done, and the mallet
-    holds where it was meanwhile (the puck is slow when prepare starts, and nothing else needs the mallet)."""
+    more than the others), made for where the filter predicts the puck when the plan is done (the puck is slow
+    when prepare starts). Meanwhile the mallet closes in on the puck from where it is, up to ``plan_standoff``
+    farther out than the approach's stop point: most pushes start on the mallet's side of the puck, and the gap
+    keeps it clear of the puck whichever push the plan picks."""
 
     name = "prepare"
 
@@ -236,14 +239,12 @@ class PrepareSkill(Skill):
         self.phase_steps = 0
         self.direction = np.array([0.0, 1.0])
         self.retreat_to = np.array(REACH[:2])
-        self.hold_at = np.array(REACH[:2])
         self.path = np.zeros((1, 2))
         self.planner: PushPlanner | None = None
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.phase, self.phase_steps = "plan", 0
-        self.hold_at = ctx.ee[:2].copy()
         pos, vel = ctx.puck.state()
         planner = PushPlanner(self.p, pos)
         calls = planner.calls_needed(self.p.plan_work)
@@ -304,7 +305,8 @@ class PrepareSkill(Skill):
             if norm(vel) > 0.3:
                 self._done = True  # something else moved it: the plan is for a puck that is not there
             if not self._advance_plan():
-                return move(ctx, self.hold_at, gain=5.0, v_max=0.8)
+                standoff = R_CONTACT + self.p.backoff + self.p.plan_standoff
+                return move(ctx, pos - unit(pos - ctx.ee[:2]) * standoff, gain=5.0, v_max=0.8)
         self.phase_steps += 1
         ee = ctx.ee[:2]
         d = self.direction

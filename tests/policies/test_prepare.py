@@ -1,6 +1,6 @@
 """The prepare skill: its push planner spread over control steps (bounded work per step, the same push as the
 planner run at once, which is the one-shot planner it replaced), the success test of a path, and the skill in the
-world (holds while planning, then gets a puck off the rim)."""
+world (closes in while planning, then gets a puck off the rim)."""
 
 from __future__ import annotations
 
@@ -190,7 +190,7 @@ def _context(world: AirHockeyWorld, ctrl: AtacomController, puck: PuckFilter, ki
                         ee_velocity=kin.jacobian()[:2, :7] @ dq)
 
 
-def test_the_skill_holds_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
+def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
     world = AirHockeyWorld("iiwa14", 1, seed=0)
     world.reset(puck_position=(-0.45, 0.45), puck_velocity=(0.0, 0.0, 0.0))
     obs = world.observe(1)
@@ -202,23 +202,25 @@ def test_the_skill_holds_while_planning_then_gets_the_puck_off_the_rim(ctrl: Ata
     assert skill.planner is not None and skill.planner.rollout is not None
     plan_steps = skill.planner.calls_needed(skill.p.plan_work)
     expected = one_shot_plan(skill.p, ctx.puck.state()[0])
-    start_ee = ctx.ee[:2].copy()
-    phases, work, drift = [], [], []
+    puck_at = ctx.puck.state()[0].copy()
+    phases, work, gap = [], [], [float(np.linalg.norm(ctx.ee[:2] - puck_at))]
     for _ in range(400):
         filled = skill.planner.rollout.filled
         action = skill.act(ctx)
         work.append((skill.planner.rollout.filled - filled) * skill.planner.rollout.count)
         phases.append(skill.phase)
-        drift.append(float(np.linalg.norm(ctx.ee[:2] - start_ee)))
         world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
         ctx = _context(world, ctrl, puck, kin)
+        gap.append(float(np.linalg.norm(ctx.ee[:2] - puck_at)))
         if skill.done:
             break
     # the first step, and every other, rolls out at most its share; the plan is done after plan_steps steps
     assert work[0] <= FIRST_STEP_WORK and max(work) <= skill.p.plan_work
     assert phases[:plan_steps - 1] == ["plan"] * (plan_steps - 1) and phases[plan_steps - 1] != "plan"
-    # the mallet held meanwhile, and moved afterwards; the push is the one-shot plan for the puck at rest
-    assert max(drift[:plan_steps]) < 0.01 and max(drift) > 0.1
+    # meanwhile the mallet closed in on the puck, and kept its distance; the push is the one-shot plan for the
+    # puck at rest
+    standoff = R_CONTACT + skill.p.backoff + skill.p.plan_standoff
+    assert gap[plan_steps - 1] < gap[0] - 0.05 and min(gap[:plan_steps]) > standoff - 0.005
     assert np.array_equal(skill.direction, expected[0])
     assert skill.push_speed == float(np.clip(expected[1] / skill.p.push_ratio, 0.12, 0.8))
     pos, _ = world.puck_state()
