@@ -144,6 +144,12 @@ def _cut_evaluations(path: Path, keep_until: int) -> None:
 
 
 def make_logger(log_dir: Path, keep_until: int | None) -> Logger:
+    """SB3's logger writing ``progress.csv`` (continued from ``keep_until`` on resume) and TensorBoard events."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter  # noqa: F401  (SB3 needs it for the TensorBoard format)
+    except ImportError:
+        raise RunError("the TensorBoard log needs the tensorboard package (a project dependency): pip install "
+                       "tensorboard") from None
     log_dir.mkdir(parents=True, exist_ok=True)
     return Logger(str(log_dir), [_ResumableCSV(str(log_dir / "progress.csv"), keep_until),
                                  TensorBoardOutputFormat(str(log_dir))])
