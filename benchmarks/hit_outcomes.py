@@ -32,8 +32,8 @@ import numpy as np  # noqa: E402
 
 import arena.tasks  # noqa: E402,F401  (registers the task ids)
 from arena.agents import load_factory  # noqa: E402
-from arena.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
 from arena.specs import BASE_X  # noqa: E402
+from arena.tasks.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
 from policies.geometry import GOAL  # noqa: E402
 from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 

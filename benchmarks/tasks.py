@@ -1,9 +1,9 @@
 """Benchmarks of the task environments.
 
 1. Env steps per second of ``AirHockey/Defend-v0`` (single iiwa14, learning layout) in the ATACOM action space
-   (``control.envs.AtacomAction``) and with raw joint commands, random actions, resets included, in this one
+   (``control.atacom.envs.AtacomAction``) and with raw joint commands, random actions, resets included, in this one
    process (one core). Goal: >= 1,000 steps/s.
-2. The 1000-episode evaluation of ``arena.evaluation:hold_agent`` on defend with 2 workers. Goal: < 2 min; it
+2. The 1000-episode evaluation of ``arena.tasks.evaluation:hold_agent`` on defend with 2 workers. Goal: < 2 min; it
    reports success and penalty points.
 
 Usage: ``.venv/bin/python benchmarks/tasks.py [--steps 5000] [--episodes 1000] [--workers 2] [--json PATH]``.
@@ -27,7 +27,7 @@ def env_steps_per_second(steps: int, interface: str, robot: str = "iiwa14") -> d
     import gymnasium as gym
 
     import arena.tasks  # noqa: F401
-    from control.envs import AtacomAction
+    from control.atacom.envs import AtacomAction
 
     env = gym.make("AirHockey/Defend-v0", robot=robot).unwrapped
     if interface == "atacom":
@@ -67,9 +67,9 @@ def main() -> None:
         print(f"Defend-v0 iiwa14 via {interface}: {s['steps_per_s']:.0f} env steps/s ({s['steps']} steps, "
               f"{s['episodes']} episodes, one process)")
 
-    from arena.evaluation import evaluate
+    from arena.tasks.evaluation import evaluate
 
-    ev = evaluate("arena.evaluation:hold_agent", "defend", episodes=args.episodes, robot="iiwa14",
+    ev = evaluate("arena.tasks.evaluation:hold_agent", "defend", episodes=args.episodes, robot="iiwa14",
                   workers=args.workers, seed=0, progress=True)
     ev["goal_wall_s"] = 120
     results["evaluation"] = ev

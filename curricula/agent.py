@@ -1,6 +1,6 @@
 """A policy in training as a challenge-style agent, for the evaluation callback.
 
-:func:`arena.evaluation.evaluate` plays agents on the challenge observation and the raw joint command. The policy
+:func:`arena.tasks.evaluation.evaluate` plays agents on the challenge observation and the raw joint command. The policy
 acts on the learning observation in the ATACOM action space, so :class:`PolicyAgent` does what the training env's
 wrappers do, from what a challenge agent sees: the learning observation from
 :class:`policies.learned.LearningObserver` (the one mapping from the challenge observation that the shipped

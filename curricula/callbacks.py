@@ -4,7 +4,7 @@
   every env copy of the VecEnv (``env_method("set_curriculum", ...)``, DummyVecEnv and SubprocVecEnv alike); the
   :class:`curricula.wrappers.CurriculumWrapper` of each copy applies it at its next reset.
 - :class:`EvaluationCallback` plays the current policy as a challenge agent (:class:`curricula.agent.PolicyAgent`)
-  with :func:`arena.evaluation.evaluate` on a fixed, seeded set of episodes every N steps.
+  with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps.
 - :class:`RunCheckpointCallback` saves the model (and on request the replay buffer) every N steps with a
   ``latest.json`` that ``--resume`` reads.
 - :class:`ProgressCallback` shows a rich progress bar: steps, steps/s, phase and the last evaluation.
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from arena.evaluation import evaluate
+from arena.tasks.evaluation import evaluate
 from control.atacom import AtacomConfig
 from curricula.agent import PolicyAgent
 from curricula.rewards import stage_weights
@@ -144,7 +144,7 @@ class EvaluationCallback(BaseCallback):
         return True
 
     def make_agent(self, env_info: dict, **_: Any) -> PolicyAgent:
-        """An agent factory for :func:`arena.evaluation.evaluate` that plays the model's current policy."""
+        """An agent factory for :func:`arena.tasks.evaluation.evaluate` that plays the model's current policy."""
         model = self.model
 
         def policy(obs: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from stable_baselines3.common.monitor import Monitor
 from arena.tasks.base import TaskEnv
 from arena.tasks.ranges import TaskRanges
 from arena.tasks.rewards import normalise_weights
-from control.envs import make_atacom_env
+from control.atacom.envs import make_atacom_env
 
 
 class CurriculumWrapper(gym.Wrapper):

@@ -33,12 +33,12 @@ from rich.console import Console
 from rich.table import Table
 
 from agent.versions import AgentVersionError, registered_versions, resolve_participant
-from arena.evaluation import evaluate
 from arena.match import DEFAULT_MATCH_STEPS
 from arena.realism import PROFILES, load_realism
 from arena.render import write_video
 from arena.specs import ROBOTS
 from arena.tasks import TASK_NAMES
+from arena.tasks.evaluation import evaluate
 from tournament.game import HARD_TIMEOUT_S, play_game, run_match
 from tournament.runner import TournamentError, run_tournament, tournament_to_resume
 

@@ -1,8 +1,8 @@
 """Single-robot task environments; importing this package registers the Gymnasium ids (and does nothing else).
 
 ``gymnasium.make("AirHockey/Defend-v0", robot="iiwa14", observation="learning")`` takes the raw joint command;
-``control.envs.AtacomAction`` wraps it for the ATACOM action space of the learners. See docs/tasks.md for the ids,
-kwargs, ranges interface, rewards and success tests.
+``control.atacom.envs.AtacomAction`` wraps it for the ATACOM action space of the learners. See docs/tasks.md for the
+ids, kwargs, ranges interface, rewards and success tests.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ TASK_IDS: dict[str, str] = {
     "AirHockey/Prepare-v0": "arena.tasks.tasks:PrepareEnv",
     "AirHockey/CounterAttack-v0": "arena.tasks.tasks:CounterAttackEnv",
 }
-#: short task names (as used by arena.evaluation) -> Gymnasium id
+#: short task names (as used by arena.tasks.evaluation) -> Gymnasium id
 TASK_NAMES: dict[str, str] = {"hit": "AirHockey/Hit-v0", "defend": "AirHockey/Defend-v0",
                               "prepare": "AirHockey/Prepare-v0", "counter_attack": "AirHockey/CounterAttack-v0"}
 

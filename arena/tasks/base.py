@@ -7,7 +7,7 @@ says which features it uses, when its episode ends and what counts as success (d
 
 The action is the raw order-3 command [q; dq] flattened to 2n values; the Box is bounded by the joint position and
 velocity limits (not clipped: the world's safety limiter treats it like the reference). The ATACOM action space of
-the learners is a wrapper on the floor above the world: :class:`control.envs.AtacomAction`.
+the learners is a wrapper on the floor above the world: :class:`control.atacom.envs.AtacomAction`.
 
 Curricula change the initial distribution between episodes with :meth:`TaskEnv.set_task_ranges` and the
 importance coefficients with :meth:`TaskEnv.set_reward_weights`; both validate and take effect at once (ranges at

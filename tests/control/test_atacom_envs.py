@@ -10,7 +10,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import arena.tasks  # noqa: F401  (registers the ids)
 from control.atacom import AtacomController, load_atacom_config
-from control.envs import AtacomAction, make_atacom_env
+from control.atacom.envs import AtacomAction, make_atacom_env
 
 TASKS = ["hit", "defend", "prepare", "counter_attack"]
 

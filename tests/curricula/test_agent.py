@@ -8,7 +8,7 @@ import numpy as np
 
 import arena.tasks  # noqa: F401  (registers the task ids)
 from control.atacom import load_atacom_config
-from control.envs import make_atacom_env
+from control.atacom.envs import make_atacom_env
 from curricula.agent import PolicyAgent
 
 STEPS = 40

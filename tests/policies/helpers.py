@@ -10,7 +10,7 @@ from torch import nn
 
 from agent.hierarchical import ATACOM_OVERRIDES
 from control.atacom import AtacomConfig, load_atacom_config
-from control.envs import AtacomAction, make_atacom_env
+from control.atacom.envs import AtacomAction, make_atacom_env
 from curricula.export import export_sac_actor
 
 TRAINING = {"algorithm": "SAC", "steps": 0, "seed": 0, "policy_kwargs": {"net_arch": [16, 16]}}

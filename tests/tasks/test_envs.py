@@ -13,7 +13,7 @@ from arena.tasks.tasks import HitEnv
 from .helpers import ROBOTS, TASK_IDS, hold, make
 
 
-# The raw joint command is bounded by the joint limits on purpose (control.envs.AtacomAction gives the learners a
+# The raw joint command is bounded by the joint limits on purpose (control.atacom.envs.AtacomAction gives the learners a
 # normalised space), so gymnasium's advice to normalise the Box is expected here and only here.
 @pytest.mark.filterwarnings("ignore:.*we recommend using a symmetric and normalized space:UserWarning")
 @pytest.mark.parametrize("robot", ROBOTS)

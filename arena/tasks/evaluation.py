@@ -9,7 +9,7 @@ order-3 command -- on the task environment with the challenge observation layout
 per kind and in total, the deployability class and step-time statistics.
 
 ``agent_factory`` is a callable or a ``"module:function"`` string; with ``workers > 1`` it must be the string (so
-that spawned workers can import it). ``arena.evaluation:hold_agent`` (from :mod:`arena.agents`) is a trivial
+that spawned workers can import it). ``arena.tasks.evaluation:hold_agent`` (from :mod:`arena.agents`) is a trivial
 factory for tests and the command line.
 """
 
