@@ -193,10 +193,14 @@ class PuckRollout:
     :attr:`positions` / :attr:`velocities`, filled up to :attr:`filled`. Exact decay per sample; a rim crossed inside
     a sample is mirrored (position and velocity, with the restitutions), which is accurate to a few millimetres at
     dt = 0.04 s. Pucks entering a goal mouth keep going (planners test for it). The result does not depend on how
-    the samples are split over :meth:`advance` calls."""
+    the samples are split over :meth:`advance` calls.
+
+    ``buffer``: a float array (1-D, contiguous, at least :meth:`buffer_size` elements) that holds the samples, for
+    a planner that rolls out again and again (fresh memory costs a page fault per 4 KiB at first touch, a third of
+    the rollout's time); the next rollout into the same buffer overwrites this one's samples."""
 
     def __init__(self, position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,
-                 model: PuckModel = PuckModel()) -> None:
+                 model: PuckModel = PuckModel(), buffer: np.ndarray | None = None) -> None:
         p = np.array(position, dtype=float).reshape(-1, 2)
         v = np.array(velocity, dtype=float).reshape(-1, 2)
         if p.shape != v.shape:
@@ -208,11 +212,23 @@ class PuckRollout:
         self.travel = (1.0 - self.decay) / model.damping if model.damping > 0.0 else dt
         #: number of samples of a full path (T)
         self.steps = max(1, int(round(horizon / dt)))
-        self.positions = np.empty((self.steps, len(p), 2))
-        self.velocities = np.empty((self.steps, len(p), 2))
+        size = self.buffer_size(len(p), horizon, dt)
+        if buffer is None:
+            buffer = np.empty(size)
+        elif buffer.dtype != np.float64 or buffer.ndim != 1 or not buffer.flags.c_contiguous or len(buffer) < size:
+            raise ValueError(f"the buffer must be a contiguous 1-D float64 array of at least {size} elements, got "
+                             f"{buffer.dtype} {buffer.shape}")
+        half = size // 2
+        self.positions = buffer[:half].reshape(self.steps, len(p), 2)
+        self.velocities = buffer[half:size].reshape(self.steps, len(p), 2)
         #: samples computed so far
         self.filled = 0
         self._p, self._v = p, v
+
+    @staticmethod
+    def buffer_size(pucks: int, horizon: float, dt: float = 0.04) -> int:
+        """Elements of a buffer for the samples of ``pucks`` paths."""
+        return 4 * max(1, int(round(horizon / dt))) * pucks
 
     @property
     def count(self) -> int:

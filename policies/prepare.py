@@ -39,9 +39,9 @@ class PrepareParams:
     angle_spread: float = param(0.08, number(0.0, 0.5), "[rad] direction offset of the perturbed outcomes")
     rest_speed: float = param(0.05, number(0.0, 1.0), "[m/s] the retreat hands over once the puck is slower")
     max_time: float = param(6.0, number(0.1, 30.0), "[s] gives up after this long")
-    plan_work: int = param(12000, integer(MAX_CANDIDATE_PATHS, 1_000_000),
-                           "puck-samples the planner rolls out per control step (candidate paths x samples; at "
-                           "most 2400 x 100 in all): the plan is spread over the steps this takes")
+    plan_samples: int = param(5, integer(1, 250), "samples of every candidate path the planner rolls out per "
+                                                  "control step (at most 2400 paths): the plan takes horizon / "
+                                                  "0.04 s / this steps")
     plan_standoff: float = param(0.1, number(0.0, 1.0), "[m] while planning, the mallet closes in on the puck up to "
                                                         "this much farther out than where the approach stops")
 
@@ -114,6 +114,31 @@ def path_successes(params: PrepareParams, ps: np.ndarray, vs: np.ndarray) -> np.
     return judge.successes(ps[-1], vs[-1])
 
 
+#: the reach box of the EE (x, y) that a contact point must lie in
+REACH_LOW = np.array([REACH[0], -REACH[2]])
+REACH_HIGH = np.array([REACH[1], REACH[2]])
+
+
+class PushCandidates:
+    """The planner's candidate pushes for a set of parameters, made once: :data:`ANGLES` unit directions (ANGLES, 2)
+    and, per direction, the puck velocities of its candidates x perturbed outcomes (ANGLES, 60, 2): speeds
+    :data:`SPEEDS`, direction offsets (-, 0, +) ``angle_spread`` and speed factors ``speed_spread``^{-1,0,1,2}."""
+
+    def __init__(self, params: PrepareParams) -> None:
+        self.p = params
+        self.angles = np.linspace(-math.pi, math.pi, ANGLES, endpoint=False)
+        self.dirs = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+        speeds = np.array(SPEEDS)
+        offsets = np.array([-params.angle_spread, 0.0, params.angle_spread])
+        # the puck leaves a push faster rather than slower than planned (the mallet follows it for a moment)
+        factors = np.array([1.0 / params.speed_spread, 1.0, params.speed_spread, params.speed_spread**2])
+        # candidates (direction, speed) x perturbations (offset, factor)
+        a = self.angles[:, None, None, None] + offsets[None, None, :, None]
+        v = speeds[None, :, None, None] * factors[None, None, None, :]
+        a, v = np.broadcast_arrays(a, v)
+        self.velocities = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(ANGLES, -1, 2)
+
+
 class PushPlanner:
     """The push (unit direction, puck speed after the push) for a puck at ``puck`` that succeeds under most
     perturbed outcomes, among those whose contact point the mallet can reach; ties go to the slower push.
@@ -122,22 +147,26 @@ class PushPlanner:
     :class:`control.puck_filter.PuckRollout`) under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2},
     direction +-``angle_spread``) and judged by :class:`PathJudge`. Score: the share of successful outcomes, minus
     0.3 x the distance of the outcomes' mean end x from the middle of the zone's x range, minus a small penalty for
-    speed. :meth:`advance` rolls out at most ``work`` puck-samples per call (at least one sample of every path), so a
-    skill can spread the plan over control steps; the result does not depend on the split."""
+    speed. :meth:`advance` rolls out a few samples of every path per call, so that a skill can spread the plan over
+    control steps; the result does not depend on the split."""
 
-    def __init__(self, params: PrepareParams, puck: np.ndarray) -> None:
+    def __init__(self, params: PrepareParams, puck: np.ndarray, candidates: PushCandidates | None = None,
+                 buffer: np.ndarray | None = None) -> None:
+        """``candidates``: the table for ``params`` (made here when None); ``buffer``: memory for the rollout's
+        samples (see :class:`control.puck_filter.PuckRollout`; a plan into the same buffer overwrites this one's
+        samples, the chosen path is a copy)."""
         self.p = params
         puck = np.array(puck, dtype=float).reshape(-1)
         if puck.shape != (2,) or not np.isfinite(puck).all():
             raise ValueError(f"the puck position must be a finite (x, y), got {puck}")
+        if candidates is None:
+            candidates = PushCandidates(params)
+        elif candidates.p != params:
+            raise ValueError("the candidate table was made for other parameters")
         #: the puck position planned for
         self.puck = puck
-        angles = np.linspace(-math.pi, math.pi, ANGLES, endpoint=False)
-        dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        contacts = puck[None, :] - dirs * (R_CONTACT + 0.02)
-        lo = np.array([REACH[0], -REACH[2]])
-        hi = np.array([REACH[1], REACH[2]])
-        excess = np.linalg.norm(contacts - np.clip(contacts, lo, hi), axis=1)
+        contacts = puck[None, :] - candidates.dirs * (R_CONTACT + 0.02)
+        excess = np.linalg.norm(contacts - np.clip(contacts, REACH_LOW, REACH_HIGH), axis=1)
         reachable = excess < 1e-6
         #: the chosen push (unit direction, puck speed) and its nominal path (N, 2), once :attr:`finished`
         self.direction: np.ndarray | None = None
@@ -146,20 +175,11 @@ class PushPlanner:
         self.rollout: PuckRollout | None = None
         if not reachable.any():
             # nothing to plan: push from the closest contact point at a middling speed
-            self.direction, self.speed = dirs[int(np.argmin(excess))], 0.5
+            self.direction, self.speed = candidates.dirs[int(np.argmin(excess))], 0.5
             return
-        self.dirs = dirs[reachable]
-        speeds = np.array(SPEEDS)
-        offsets = np.array([-params.angle_spread, 0.0, params.angle_spread])
-        # the puck leaves a push faster rather than slower than planned (the mallet follows it for a moment)
-        factors = np.array([1.0 / params.speed_spread, 1.0, params.speed_spread, params.speed_spread**2])
-        # candidates (direction, speed) x perturbations (offset, factor)
-        a = angles[reachable][:, None, None, None] + offsets[None, None, :, None]
-        v = speeds[None, :, None, None] * factors[None, None, None, :]
-        a, v = np.broadcast_arrays(a, v)
-        self._shape = a.shape
-        vel = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2)
-        self.rollout = PuckRollout(np.repeat(puck[None, :], len(vel), axis=0), vel, params.horizon)
+        self.dirs = candidates.dirs[reachable]
+        vel = candidates.velocities[reachable].reshape(-1, 2)
+        self.rollout = PuckRollout(np.broadcast_to(puck, vel.shape), vel, params.horizon, buffer=buffer)
         self.judge = PathJudge(params, self.rollout.count, self.rollout.steps)
 
     @property
@@ -167,25 +187,23 @@ class PushPlanner:
         """The push is chosen."""
         return self.direction is not None
 
-    def samples_per_call(self, work: int) -> int:
-        """Samples of every path one :meth:`advance` call with this ``work`` rolls out."""
-        return 1 if self.rollout is None else max(1, work // self.rollout.count)
-
-    def calls_needed(self, work: int) -> int:
-        """How many :meth:`advance` calls with this ``work`` finish the plan from here (0 once finished)."""
+    def calls_needed(self, samples: int) -> int:
+        """How many :meth:`advance` calls of ``samples`` finish the plan from here (0 once finished)."""
+        if samples < 1:
+            raise ValueError(f"samples must be at least 1, got {samples}")
         if self.finished or self.rollout is None:
             return 0
-        return -(-(self.rollout.steps - self.rollout.filled) // self.samples_per_call(work))
+        return -(-(self.rollout.steps - self.rollout.filled) // samples)
 
-    def advance(self, work: int) -> int:
-        """Roll out the next share of the paths, at most ``work`` puck-samples (at least one sample of every path),
-        and choose the push after the last share; returns the puck-samples rolled out."""
-        if work < 1:
-            raise ValueError(f"work must be at least 1, got {work}")
+    def advance(self, samples: int) -> int:
+        """Roll out the next ``samples`` samples of every path, and choose the push after the last ones; returns the
+        puck-samples rolled out (paths x samples)."""
+        if samples < 1:
+            raise ValueError(f"samples must be at least 1, got {samples}")
         if self.finished or self.rollout is None:
             return 0
         r = self.rollout
-        done = r.advance(self.samples_per_call(work))
+        done = r.advance(samples)
         self.judge.update(r.positions[done.start:done.stop], r.velocities[done.start:done.stop])
         if r.finished:
             self._choose()
@@ -194,7 +212,7 @@ class PushPlanner:
     def run(self) -> tuple[np.ndarray, float]:
         """The whole plan at once: (unit direction, puck speed)."""
         while not self.finished:
-            self.advance(MAX_CANDIDATE_PATHS * 1000)
+            self.advance(self.rollout.steps if self.rollout is not None else 1)
         assert self.direction is not None
         return self.direction, self.speed
 
@@ -209,8 +227,9 @@ class PushPlanner:
         score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
                  - 0.01 * np.arange(n_speeds)[None, :] / n_speeds)
         i, j = np.unravel_index(int(np.argmax(score)), score.shape)
-        # the nominal path (offset 0, factor 1) of the chosen push: the retreat keeps clear of it
-        self.path = r.positions.reshape(r.steps, *self._shape, 2)[:, i, j, 1, 1]
+        # the nominal path (offset 0, factor 1) of the chosen push: the retreat keeps clear of it (a copy: the
+        # buffer may be reused by the next plan)
+        self.path = r.positions.reshape(r.steps, n_dirs, n_speeds, 3, 4, 2)[:, i, j, 1, 1].copy()
         self.direction, self.speed = self.dirs[i], float(SPEEDS[j])
 
 
@@ -220,7 +239,7 @@ class PrepareSkill(Skill):
     then back off. The mallet pushes at the puck speed divided by ``push_ratio`` (puck speed after a push / mallet
     speed, measured ~1.3).
 
-    The plan is spread over the first control steps (``plan_work`` puck-samples each, so that no step costs much
+    The plan is spread over the first control steps (``plan_samples`` of every path each, so that no step costs much
     more than the others), made for where the filter predicts the puck when the plan is done (the puck is slow
     when prepare starts). Meanwhile the mallet closes in on the puck from where it is, up to ``plan_standoff``
     farther out than the approach's stop point: most pushes start on the mallet's side of the puck, and the gap
@@ -241,22 +260,27 @@ class PrepareSkill(Skill):
         self.retreat_to = np.array(REACH[:2])
         self.path = np.zeros((1, 2))
         self.planner: PushPlanner | None = None
+        # made once here, so that a plan's first step does not pay for them: the candidate table, and the rollout's
+        # memory, written through now (its first touch would cost a page fault per 4 KiB)
+        self.candidates = PushCandidates(self.p)
+        self.buffer = np.full(PuckRollout.buffer_size(MAX_CANDIDATE_PATHS, self.p.horizon), np.nan)
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.phase, self.phase_steps = "plan", 0
         pos, vel = ctx.puck.state()
-        planner = PushPlanner(self.p, pos)
-        calls = planner.calls_needed(self.p.plan_work)
+        planner = PushPlanner(self.p, pos, self.candidates, self.buffer)
+        calls = planner.calls_needed(self.p.plan_samples)
         if calls > 1 and norm(vel) > 0.0:
             # the last share runs at step ``calls``: plan for where the puck will be then
-            planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position)
+            planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position, self.candidates,
+                                  self.buffer)
         self.planner = planner
 
     def plan(self, puck: np.ndarray) -> tuple[np.ndarray, float]:
         """The whole plan for a puck at ``puck`` at once (see :class:`PushPlanner`): (unit direction, puck speed
         after the push); keeps the chosen push's nominal path for the retreat."""
-        planner = PushPlanner(self.p, puck)
+        planner = PushPlanner(self.p, puck, self.candidates, self.buffer)
         result = planner.run()
         self.path = planner.path
         return result
@@ -287,7 +311,7 @@ class PrepareSkill(Skill):
         """One share of the plan; True once the push is chosen (the skill then approaches)."""
         if self.planner is None:
             raise RuntimeError("PrepareSkill.act before start: the plan needs the puck")
-        self.planner.advance(self.p.plan_work)
+        self.planner.advance(self.p.plan_samples)
         if not self.planner.finished:
             return False
         assert self.planner.direction is not None

@@ -23,6 +23,7 @@ from policies.prepare import (
     PathJudge,
     PrepareParams,
     PrepareSkill,
+    PushCandidates,
     PushPlanner,
     path_successes,
 )
@@ -79,32 +80,45 @@ def test_the_spread_plan_is_the_one_shot_plan(puck: tuple[float, float]) -> None
     p, position = PrepareParams(), np.array(puck)
     direction, speed, path = one_shot_plan(p, position)
     planner = PushPlanner(p, position)
-    needed, calls = planner.calls_needed(p.plan_work), 0
+    needed, calls = planner.calls_needed(p.plan_samples), 0
     while not planner.finished:
-        planner.advance(p.plan_work)
+        planner.advance(p.plan_samples)
         calls += 1
-    assert calls == needed and planner.calls_needed(p.plan_work) == 0
+    assert calls == needed and planner.calls_needed(p.plan_samples) == 0
     assert np.array_equal(planner.direction, direction) and planner.speed == speed
     assert np.array_equal(planner.path, path)
     # split differently (uneven shares): the same push
     uneven = PushPlanner(p, position)
-    for work in (MAX_CANDIDATE_PATHS, 3 * MAX_CANDIDATE_PATHS + 17, 7 * MAX_CANDIDATE_PATHS) * 40:
+    for samples in (1, 3, 7, 2) * 40:
         if not uneven.finished:
-            uneven.advance(work)
+            uneven.advance(samples)
     assert np.array_equal(uneven.direction, direction) and uneven.speed == speed
+
+
+def test_plans_into_one_buffer_keep_their_own_paths() -> None:
+    skill = PrepareSkill()
+    first = PushPlanner(skill.p, np.array(PUCKS[0]), skill.candidates, skill.buffer)
+    first.run()
+    kept = first.path.copy()
+    second = PushPlanner(skill.p, np.array(PUCKS[4]), skill.candidates, skill.buffer)
+    second.run()
+    assert np.array_equal(first.path, kept) and not np.array_equal(second.path[:5], kept[:5])
+    for planner, puck in ((first, PUCKS[0]), (second, PUCKS[4])):
+        direction, speed, path = one_shot_plan(skill.p, np.array(puck))
+        assert np.array_equal(planner.direction, direction) and planner.speed == speed
+        assert np.array_equal(planner.path, path)
 
 
 def test_every_planning_step_stays_within_its_work_share() -> None:
     p = PrepareParams()
-    assert p.plan_work <= FIRST_STEP_WORK
     planner = PushPlanner(p, np.array(PUCKS[4]))
     assert planner.rollout is not None and planner.rollout.count == MAX_CANDIDATE_PATHS  # every direction reachable
     shares = []
     while not planner.finished:
-        shares.append(planner.advance(p.plan_work))
-    assert max(shares) <= p.plan_work
+        shares.append(planner.advance(p.plan_samples))
+    assert max(shares) <= FIRST_STEP_WORK
     assert sum(shares) == MAX_CANDIDATE_PATHS * planner.rollout.steps
-    assert len(shares) == math.ceil(planner.rollout.steps / (p.plan_work // MAX_CANDIDATE_PATHS))
+    assert len(shares) == math.ceil(planner.rollout.steps / p.plan_samples) == 20
 
 
 def test_an_unreachable_puck_needs_no_rollout() -> None:
@@ -112,7 +126,7 @@ def test_an_unreachable_puck_needs_no_rollout() -> None:
     planner = PushPlanner(PrepareParams(), np.array([REACH[1] + 0.5, 0.0]))
     assert planner.finished and planner.rollout is None
     assert planner.speed == 0.5 and planner.direction is not None and planner.direction[0] > 0.99
-    assert planner.advance(PrepareParams().plan_work) == 0
+    assert planner.advance(PrepareParams().plan_samples) == 0
 
 
 @pytest.mark.parametrize("puck", [(1.0, 0.45), (1.1, -0.42), (0.62, 0.3), (0.6, -0.2), (1.2, 0.40)])
@@ -172,8 +186,14 @@ def test_bad_input_is_refused() -> None:
         judge.update(np.zeros((11, 2, 2)), np.zeros((11, 2, 2)))
     with pytest.raises(ValueError, match="0 of 10 samples seen"):
         judge.successes(np.zeros((2, 2)), np.zeros((2, 2)))
-    with pytest.raises(ParamError, match="plan_work"):
-        PrepareParams(plan_work=MAX_CANDIDATE_PATHS - 1)
+    with pytest.raises(ParamError, match="plan_samples"):
+        PrepareParams(plan_samples=0)
+    with pytest.raises(ValueError, match="other parameters"):
+        PushPlanner(PrepareParams(), np.array(PUCKS[0]), PushCandidates(PrepareParams(angle_spread=0.1)))
+    with pytest.raises(ValueError, match="finite"):
+        PushPlanner(PrepareParams(), np.array([np.nan, 0.3]))
+    with pytest.raises(ValueError, match="at least 9600 elements"):
+        PuckRollout(np.zeros((24, 2)), np.zeros((24, 2)), 4.0, buffer=np.zeros(9599))
 
 
 @pytest.fixture(scope="module")
@@ -200,7 +220,7 @@ def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl:
     ctx = _context(world, ctrl, puck, kin)
     skill.start(ctx)
     assert skill.planner is not None and skill.planner.rollout is not None
-    plan_steps = skill.planner.calls_needed(skill.p.plan_work)
+    plan_steps = skill.planner.calls_needed(skill.p.plan_samples)
     expected = one_shot_plan(skill.p, ctx.puck.state()[0])
     puck_at = ctx.puck.state()[0].copy()
     phases, work, gap = [], [], [float(np.linalg.norm(ctx.ee[:2] - puck_at))]
@@ -215,7 +235,7 @@ def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl:
         if skill.done:
             break
     # the first step, and every other, rolls out at most its share; the plan is done after plan_steps steps
-    assert work[0] <= FIRST_STEP_WORK and max(work) <= skill.p.plan_work
+    assert 0 < work[0] <= FIRST_STEP_WORK and max(work) <= FIRST_STEP_WORK
     assert phases[:plan_steps - 1] == ["plan"] * (plan_steps - 1) and phases[plan_steps - 1] != "plan"
     # meanwhile the mallet closed in on the puck, and kept its distance; the push is the one-shot plan for the
     # puck at rest
@@ -239,7 +259,7 @@ def test_a_rolling_puck_is_planned_where_it_will_be(ctrl: AtacomController) -> N
         skill.act(ctx)
     skill.start(ctx)
     assert skill.planner is not None
-    calls = skill.planner.calls_needed(skill.p.plan_work)
+    calls = skill.planner.calls_needed(skill.p.plan_samples)
     assert calls > 1
     ahead = puck.predict((calls - 1) * CONTROL_DT).position
     assert np.array_equal(skill.planner.puck, ahead)
