@@ -149,3 +149,18 @@ def test_export_of_the_best_policy_is_a_weights_only_checkpoint(smoke_run, tmp_p
     assert manifest.training["steps"] == best["num_timesteps"] and manifest.training["seed"] == 1
     assert manifest.evaluation["success_rate"] == best["success_rate"]
     assert export_main([str(tmp_path / "no-run"), "--out", str(tmp_path / "x")]) == 2
+
+
+def test_init_from_starts_with_the_other_runs_policy(smoke_run, tmp_path):
+    import torch
+    from stable_baselines3 import SAC
+
+    _, out, _ = smoke_run
+    source = out / "best" / "model.zip"
+    # 32 steps, all before learning_starts: no update changes the copied weights
+    started = {**SMOKE, "total_steps": 32, "init_from": str(source)}
+    train(config_from_mapping(started), seed=0, out_dir=tmp_path / "started", progress=False)
+    theirs = SAC.load(source, device="cpu").policy.state_dict()
+    ours = SAC.load(tmp_path / "started" / "checkpoints" / "model_32_steps.zip", device="cpu").policy.state_dict()
+    assert ours.keys() == theirs.keys()
+    assert all(torch.equal(ours[k], theirs[k]) for k in ours)
