@@ -1,7 +1,9 @@
 """The ``airhockey train`` and ``airhockey plot`` commands (wired into ``tournament.cli``).
 
-``train_main(argv)`` / ``plot_main(argv)`` return the exit status: 0 done, 2 for a bad config, run folder or
-option (one line on stderr naming the problem).
+``train_main(argv)``, ``plot_main(argv)`` and ``export_main(argv)`` return the exit status: 0 done, 2 for a bad
+config, run folder or option (one line on stderr naming the problem). A parent CLI can include the parsers
+instead (``sub.add_parser("train", parents=[build_train_parser()], add_help=False, description=...)``) and call
+``run_train(args)`` (``run_plot``, ``run_export``) on the parsed options.
 """
 
 from __future__ import annotations
@@ -21,26 +23,33 @@ DEFAULT_PLOT = "training.png"
 
 def build_train_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="airhockey train", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        prog="airhockey train",
         description="Train a skill with SAC on the ATACOM action space under its curriculum (docs/training.md).")
     parser.add_argument("skill", metavar="SKILL", help="the skill (task) to train: defend, counter_attack, ...; must "
                         "match the config's 'skill'")
     parser.add_argument("--config", type=Path, default=None,
                         help="training config YAML (default: curricula/configs/SKILL.yaml)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the networks, the replay and the env copies")
-    parser.add_argument("--out", type=Path, required=True, help="run folder (logs, checkpoints, evaluations)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the networks, the replay and the env copies (default: %(default)s)")
+    parser.add_argument("--out", type=Path, required=True, help="run folder (logs, checkpoints, evaluations); "
+                        "required")
     parser.add_argument("--steps", type=int, default=None,
                         help="total env steps of the run (default: the config's total_steps)")
-    parser.add_argument("--resume", action="store_true", default=False,
-                        help="continue the run in --out from its last checkpoint")
-    parser.add_argument("--device", choices=DEVICES, default="cpu", help="torch device of the networks")
-    parser.add_argument("--no-progress", dest="progress", action="store_false", default=True,
-                        help="no progress bar (for logs of background runs)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --out from its last checkpoint (default: a fresh run)")
+    parser.add_argument("--device", choices=DEVICES, default="cpu",
+                        help="torch device of the networks (default: %(default)s)")
+    parser.add_argument("--no-progress", dest="progress", action="store_false",
+                        help="no progress bar, for the logs of background runs (default: a progress bar)")
     return parser
 
 
 def train_main(argv: list[str]) -> int:
-    args = build_train_parser().parse_args(argv)
+    return run_train(build_train_parser().parse_args(argv))
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """``airhockey train`` on parsed options (for a parent CLI that includes :func:`build_train_parser`)."""
     config_path = args.config if args.config is not None else CONFIG_DIR / f"{args.skill}.yaml"
     try:
         config = load_config(config_path)
@@ -62,18 +71,23 @@ def train_main(argv: list[str]) -> int:
 
 def build_plot_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="airhockey plot", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        prog="airhockey plot",
         description="Plot training runs: return and success against steps with the curriculum phases shaded, and "
                     "the initial-state ranges over time; runs of one config are drawn with their mean and min-max "
                     "band.")
     parser.add_argument("runs", metavar="RUN", nargs="+", type=Path, help="run folders written by airhockey train")
-    parser.add_argument("--out", type=Path, default=Path(DEFAULT_PLOT), help="PNG file to write")
-    parser.add_argument("--title", default=None, help="figure title (default: the skills and configs)")
+    parser.add_argument("--out", type=Path, default=Path(DEFAULT_PLOT), help="PNG file to write (default: "
+                        "%(default)s)")
+    parser.add_argument("--title", default=None, help="figure title (default: the skills and config names)")
     return parser
 
 
 def plot_main(argv: list[str]) -> int:
-    args = build_plot_parser().parse_args(argv)
+    return run_plot(build_plot_parser().parse_args(argv))
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """``airhockey plot`` on parsed options."""
     from curricula.plot import PlotError, plot_runs
 
     try:
@@ -87,18 +101,22 @@ def plot_main(argv: list[str]) -> int:
 
 def build_export_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="airhockey export", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        prog="airhockey export",
         description="Export a training run's policy as a weights-only skill checkpoint (docs/agent.md, 'Learned "
                     "skills').")
     parser.add_argument("run", metavar="RUN", type=Path, help="run folder written by airhockey train")
-    parser.add_argument("--out", type=Path, required=True, help="checkpoint directory to write")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint directory to write; required")
     parser.add_argument("--model", choices=EXPORT_MODELS, default="best",
-                        help="the best evaluated policy or the latest checkpoint")
+                        help="the best evaluated policy or the latest checkpoint (default: %(default)s)")
     return parser
 
 
 def export_main(argv: list[str]) -> int:
-    args = build_export_parser().parse_args(argv)
+    return run_export(build_export_parser().parse_args(argv))
+
+
+def run_export(args: argparse.Namespace) -> int:
+    """``airhockey export`` on parsed options."""
     from policies.learned import CheckpointError
 
     try:

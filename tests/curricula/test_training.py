@@ -118,6 +118,7 @@ def test_cli_exit_status_and_help_defaults(tmp_path, capsys):
     help_text = build_train_parser().format_help()
     assert "(default: 0)" in help_text and "(default: cpu)" in help_text
     assert "(default: training.png)" in build_plot_parser().format_help()
+    assert "(default: None)" not in help_text and "(default: True)" not in help_text
 
 
 def test_resume_after_a_kill_drops_the_rows_after_the_checkpoint(smoke_run, tmp_path):
