@@ -118,12 +118,15 @@ class EvaluationCallback(BaseCallback):
     """
 
     def __init__(self, out_dir: Path, task: str, robot: str, atacom_config: AtacomConfig, episodes: int, seed: int,
-                 every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None) -> None:
+                 every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None,
+                 evaluate_at_start: bool = False) -> None:
         super().__init__()
         self.out_dir = Path(out_dir)
         self.task, self.robot, self.atacom_config = task, robot, atacom_config
         self.episodes, self.seed, self.every_steps, self.realism = episodes, seed, every_steps, realism
         self.weights = weights
+        #: evaluate the starting policy too (a warm-started or initialised one) before the first step
+        self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
         self.best_success = -math.inf
         self._next_eval = 0
@@ -136,6 +139,8 @@ class EvaluationCallback(BaseCallback):
         if (self.out_dir / EVALUATIONS).exists():
             lines = (self.out_dir / EVALUATIONS).read_text().splitlines()
             self.last_result = json.loads(lines[-1]) if lines else None
+        if self.evaluate_at_start and self.num_timesteps == 0:
+            self.run_evaluation()
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next_eval:

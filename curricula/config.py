@@ -19,6 +19,7 @@ Keys (docs/training.md has the full table)::
     evaluation: {episodes: 100, seed: 10000, every_steps: 25000, realism: ideal}
     checkpoint: {every_steps: 25000, replay_buffer: true}
     init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
+    warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning before SAC
 
 Every error is a :class:`ConfigError` that names the key.
 """
@@ -77,6 +78,20 @@ class CheckpointConfig:
 
 
 @dataclass(frozen=True)
+class WarmStartConfig:
+    """Behaviour cloning of an agent version before SAC (curricula.warmstart): ``episodes`` episodes of ``agent``
+    recorded from ``seed`` on, ``epochs`` passes of maximum likelihood in batches of ``batch_size`` at
+    ``learning_rate``; the recorded transitions also go into the replay buffer."""
+
+    agent: str = "baseline"
+    episodes: int = 200
+    seed: int = 20_000
+    epochs: int = 30
+    batch_size: int = 256
+    learning_rate: float = 0.001
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A validated training config; :func:`load_config` builds it from YAML."""
 
@@ -98,6 +113,7 @@ class TrainConfig:
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     init_from: Path | None = None
+    warm_start: WarmStartConfig | None = None
     #: the YAML as read (with the schedule inlined), stored beside the run
     raw: dict[str, Any] = field(default_factory=dict)
     #: the config's name (its file's stem): runs of one config form one group in the plots
@@ -106,7 +122,7 @@ class TrainConfig:
 
 _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "atacom", "reward_scale", "constraint_weight",
              "n_envs", "vec_env", "total_steps", "torch_threads", "schedule", "curriculum_update_steps",
-             "evaluation", "checkpoint", "init_from")
+             "evaluation", "checkpoint", "init_from", "warm_start")
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -173,6 +189,11 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if evaluation.realism not in PROFILES:
         raise ConfigError(f"evaluation.realism must be one of {sorted(PROFILES)}, got {evaluation.realism!r}")
     checkpoint = _section("checkpoint", raw.get("checkpoint") or {}, CheckpointConfig)
+    warm_start = None
+    if raw.get("warm_start") is not None:
+        warm_start = _section("warm_start", raw["warm_start"], WarmStartConfig)
+        if init_from is not None:
+            raise ConfigError("init_from and warm_start both set the starting policy: choose one")
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, atacom=atacom, atacom_overrides=atacom_overrides,
@@ -185,7 +206,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
         torch_threads=_positive_int("torch_threads", raw.get("torch_threads", _default("torch_threads"))),
         curriculum_update_steps=_positive_int(
             "curriculum_update_steps", raw.get("curriculum_update_steps", _default("curriculum_update_steps"))),
-        evaluation=evaluation, checkpoint=checkpoint, init_from=init_from,
+        evaluation=evaluation, checkpoint=checkpoint, init_from=init_from, warm_start=warm_start,
         raw={**dict(raw), "schedule": schedule_raw}, name=name or skill)
     return config
 
@@ -236,6 +257,8 @@ def _section(name: str, value: Any, cls: type) -> Any:
             checked[key] = item
         elif isinstance(default, int):
             checked[key] = _positive_int(label, item) if key != "seed" else _non_negative_int(label, item)
+        elif isinstance(default, float):
+            checked[key] = _positive_float(label, item)
         else:
             if not isinstance(item, str) or not item:
                 raise ConfigError(f"{label} must be a non-empty string, got {item!r}")

@@ -176,6 +176,39 @@ def _load_init_weights(model: SAC, path: Path) -> None:
     model.policy.load_state_dict(theirs)
 
 
+def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
+    """Behaviour cloning of ``config.warm_start.agent`` into the model's actor and its transitions into the replay
+    buffer (curricula.warmstart), on the training env at the schedule's first point; returns the figures."""
+    from agent.versions import resolve_participant
+    from arena.agents import load_factory
+    from curricula.warmstart import add_to_replay, behaviour_clone, collect_demonstrations, demonstration_log_likelihood
+
+    ws = config.warm_start
+    if ws is None:
+        raise ValueError("the config has no warm_start section")
+    t0 = time.perf_counter()
+    version = resolve_participant(ws.agent)
+    version.verify_checkpoints()
+    env = make_training_env(config.skill, {**config.env, "robot": config.robot}, dict(config.atacom_overrides),
+                            config.reward_scale)
+    cls = task_class(config.skill)
+    start = config.schedule.at(0)
+    env.get_wrapper_attr("set_curriculum")(start.ranges.as_dict(), stage_weights(
+        cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
+    try:
+        demos = collect_demonstrations(env, load_factory(version.factory), version.params, ws.episodes, ws.seed)
+    finally:
+        env.close()
+    before = demonstration_log_likelihood(model, demos)
+    losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
+    add_to_replay(model, demos)
+    figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
+               "demo_success_rate": demos.success_rate, "log_likelihood_before": before,
+               "log_likelihood_after": demonstration_log_likelihood(model, demos), "epoch_nll": losses,
+               "wall_s": time.perf_counter() - t0}
+    return figures
+
+
 def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None = None, resume: bool = False,
           device: str = "cpu", progress: bool = True) -> TrainResult:
     """Train (or, with ``resume``, continue) the skill of ``config`` into ``out_dir`` until ``steps`` env steps
@@ -218,6 +251,9 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             model = SAC("MlpPolicy", vec_env, seed=seed, device=device, verbose=0, **config.algorithm_kwargs)
             if config.init_from is not None:
                 _load_init_weights(model, config.init_from)
+            if config.warm_start is not None:
+                run_info["warm_start"] = warm_start(model, config, seed)
+                write_json_atomic(run_path, run_info)
         else:
             model = SAC.load(out / "checkpoints" / latest["model"], env=vec_env, device=device)
             if latest.get("replay_buffer"):
@@ -231,7 +267,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                         config.constraint_weight, config.curriculum_update_steps)
         ev = config.evaluation
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
-                                        ev.every_steps, ev.realism, observed_weights(config))
+                                        ev.every_steps, ev.realism, observed_weights(config),
+                                        evaluate_at_start=config.init_from is not None or config.warm_start is not None)
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer)
         callbacks: list[BaseCallback] = [curriculum, evaluation, checkpoint]
         if progress:

@@ -15,7 +15,9 @@ algorithm_kwargs:
   gradient_steps: 1
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: false}
-atacom: {}
+# the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): a learned skill plays through the agent's
+# controller, and its checkpoint must match it (docs/agent.md, "Learned skills")
+atacom: {ee_x_upper: 1.45}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

@@ -47,6 +47,9 @@ def test_minimal_config_takes_the_defaults():
      "schedule: phase 0: unknown task class 'easy'"),
     ({"schedule": "no-such-schedule.yaml"}, "schedule: cannot read"),
     ({"init_from": 3}, "init_from must be a path"),
+    ({"warm_start": {"agent": "baseline", "epoch": 3}}, "unknown key warm_start.epoch"),
+    ({"warm_start": {"learning_rate": 0}}, "warm_start.learning_rate must be a number > 0"),
+    ({"warm_start": {}, "init_from": "x.zip"}, "init_from and warm_start both set the starting policy"),
 ])
 def test_bad_values_are_refused_with_the_key_named(change, message):
     with pytest.raises(ConfigError, match=message):

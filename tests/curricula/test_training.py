@@ -165,3 +165,14 @@ def test_init_from_starts_with_the_other_runs_policy(smoke_run, tmp_path):
     ours = SAC.load(tmp_path / "started" / "checkpoints" / "model_32_steps.zip", device="cpu").policy.state_dict()
     assert ours.keys() == theirs.keys()
     assert all(torch.equal(ours[k], theirs[k]) for k in ours)
+
+
+def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
+    warm = {**SMOKE, "total_steps": 32, "atacom": {"ee_x_upper": 1.45},
+            "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 64}}
+    train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "warm", progress=False)
+    figures = json.loads((tmp_path / "warm" / "run.json").read_text())["warm_start"]
+    assert figures["agent"] == "baseline" and figures["episodes"] == 1 and len(figures["epoch_nll"]) == 2
+    assert figures["log_likelihood_after"] > figures["log_likelihood_before"]
+    evaluations = [json.loads(line) for line in (tmp_path / "warm" / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["num_timesteps"] for e in evaluations] == [0]
