@@ -196,8 +196,8 @@ class PuckRollout:
     the samples are split over :meth:`advance` calls.
 
     ``buffer``: a float array (1-D, contiguous, at least :meth:`buffer_size` elements) that holds the samples, for
-    a planner that rolls out again and again (fresh memory costs a page fault per 4 KiB at first touch, a third of
-    the rollout's time); the next rollout into the same buffer overwrites this one's samples."""
+    a planner that rolls out again and again (fresh memory costs a page fault per 4 KiB at first touch: about a
+    fifth of the rollout's time at 2400 pucks); the next rollout into the same buffer overwrites this one's samples."""
 
     def __init__(self, position: np.ndarray, velocity: np.ndarray, horizon: float, dt: float = 0.04,
                  model: PuckModel = PuckModel(), buffer: np.ndarray | None = None) -> None:

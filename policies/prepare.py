@@ -292,6 +292,7 @@ class PrepareSkill(Skill):
     @property
     def stroke_active(self) -> bool:
         return self.phase in ("push", "retreat") and not self._done
+
     def _retreat_target(self, ee: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Where to back off to after the push: the reachable point (back along -d or sideways, 0.15 or 0.25 m)
         that stays farthest from the puck's predicted path (a rebound off a rim comes back toward the mallet)."""
