@@ -247,9 +247,6 @@ class PrepareSkill(Skill):
 
     name = "prepare"
 
-    SPEEDS = SPEEDS
-    ANGLES = ANGLES
-
     def __init__(self, params: PrepareParams | None = None) -> None:
         super().__init__()
         self.p = params or PrepareParams()
@@ -276,18 +273,6 @@ class PrepareSkill(Skill):
             planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position, self.candidates,
                                   self.buffer)
         self.planner = planner
-
-    def plan(self, puck: np.ndarray) -> tuple[np.ndarray, float]:
-        """The whole plan for a puck at ``puck`` at once (see :class:`PushPlanner`): (unit direction, puck speed
-        after the push); keeps the chosen push's nominal path for the retreat."""
-        planner = PushPlanner(self.p, puck, self.candidates, self.buffer)
-        result = planner.run()
-        self.path = planner.path
-        return result
-
-    def _successes(self, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
-        """Which sampled paths (T, M, 2) succeed, by this skill's settings (:func:`path_successes`)."""
-        return path_successes(self.p, ps, vs)
 
     @property
     def stroke_active(self) -> bool:

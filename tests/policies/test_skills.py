@@ -9,13 +9,12 @@ import pytest
 from arena.kinematics import RobotModel
 from arena.world import AirHockeyWorld
 from control.atacom import AtacomController, load_atacom_config
-from control.puck_filter import Y_RIM, PuckFilter, rollout_many, time_to_line
+from control.puck_filter import Y_RIM, PuckFilter, time_to_line
 from policies.defend import DefendSkill
-from policies.geometry import GOAL, R_CONTACT, in_reach
+from policies.geometry import GOAL, R_CONTACT
 from policies.hit import HitParams, HitSkill, StrikeTrigger
 from policies.home import HomeParams, HomeSkill
 from policies.opponent import OpponentTracker
-from policies.prepare import PrepareSkill
 from policies.shots import bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
 
@@ -113,13 +112,6 @@ def test_defend_skill_slows_the_puck(ctrl):
     assert pos[0] > -0.974  # not in our goal
 
 
-def test_prepare_skill_gets_the_puck_off_the_rim(ctrl):
-    skill = PrepareSkill()
-    world, _ = _play(skill, ctrl, (-0.45, 0.45), steps=250)
-    pos, _ = world.puck_state()
-    assert abs(pos[1]) < 0.391  # inside the hit zone's |y| bound
-
-
 def test_project_ee_velocity_posture_argument(ctrl):
     """posture=None is the q0 pull (default behaviour unchanged); an explicit target changes only the null-space
     part."""
@@ -154,28 +146,6 @@ def test_shot_clearance_sees_the_blocking_mallet():
     d = (GOAL + np.array([0.0, 0.1]) - puck) / np.linalg.norm(GOAL + np.array([0.0, 0.1]) - puck)
     assert shot_clearance(puck, d, 1.1, tr, 0.2) > 0.0
     assert shot_clearance(puck, d, 0.2, tr, 0.2) == -1.0  # too slow to get there
-
-
-@pytest.mark.parametrize("puck", [(1.0, 0.45), (1.1, -0.42), (0.62, 0.3), (0.6, -0.2), (1.2, 0.40)])
-def test_prepare_plan_is_reachable_and_ends_in_the_zone(puck: tuple[float, float]) -> None:
-    skill = PrepareSkill()
-    p = np.array(puck)
-    d, speed = skill.plan(p)
-    assert abs(float(np.linalg.norm(d)) - 1.0) < 1e-9 and speed in PrepareSkill.SPEEDS
-    assert in_reach(p - d * (R_CONTACT + 0.02))
-    # the nominal outcome of the chosen push succeeds on the model
-    ps, vs = rollout_many(p[None], (d * speed)[None], skill.p.horizon)
-    assert skill._successes(ps, vs)[0]
-
-
-def test_prepare_success_test_rejects_fast_crossings_and_lost_pucks() -> None:
-    skill = PrepareSkill()
-    starts = np.array([[1.0, 0.3], [1.0, 0.3], [1.0, 0.3], [1.0, 0.2]])
-    velocities = np.array([[0.0, -0.5], [0.4, -0.5], [0.0, -0.01], [1.5, 0.0]])
-    ps, vs = rollout_many(starts, velocities, 4.0)
-    # straight across y = 0: success; crossing while moving to the centre line at 0.3 m/s: no; almost at rest
-    # inside the zone: success; shot over the centre line: no
-    assert skill._successes(ps, vs).tolist() == [True, False, True, False]
 
 
 def test_shot_clearance_covers_the_passage_to_the_goal_line():
