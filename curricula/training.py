@@ -33,6 +33,8 @@ from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoard
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
+from agent.versions import resolve_participant
+from arena.agents import load_factory
 from arena.tasks import TASK_NAMES
 from arena.tasks.rewards import normalise_weights
 from curricula.callbacks import (
@@ -46,6 +48,7 @@ from curricula.callbacks import (
 )
 from curricula.config import ConfigError, TrainConfig
 from curricula.rewards import stage_weights
+from curricula.warmstart import add_to_replay, behaviour_clone, collect_demonstrations, demonstration_log_likelihood
 from curricula.wrappers import make_training_env
 
 DEVICES = ("cpu", "cuda")
@@ -179,10 +182,6 @@ def _load_init_weights(model: SAC, path: Path) -> None:
 def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
     """Behaviour cloning of ``config.warm_start.agent`` into the model's actor and its transitions into the replay
     buffer (curricula.warmstart), on the training env at the schedule's first point; returns the figures."""
-    from agent.versions import resolve_participant
-    from arena.agents import load_factory
-    from curricula.warmstart import add_to_replay, behaviour_clone, collect_demonstrations, demonstration_log_likelihood
-
     ws = config.warm_start
     if ws is None:
         raise ValueError("the config has no warm_start section")
@@ -229,9 +228,14 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         latest = json.loads(latest_path.read_text())
         if latest["num_timesteps"] >= total:
             raise RunError(f"--resume: {out} is at step {latest['num_timesteps']}, not below the {total} asked for")
-    elif latest_path.exists() or (out / "run.json").exists():
+    elif latest_path.exists():
+        # a folder whose run died before its first checkpoint holds nothing to resume: a fresh start replaces it
         raise RunError(f"{out} holds a run already; pass --resume to continue it or choose another --out")
     out.mkdir(parents=True, exist_ok=True)
+    if latest is None:  # what a run that died before its first checkpoint left is not this run's
+        _cut_evaluations(out / EVALUATIONS, -1)
+        for stale in (out / "best" / "model.zip", out / "best" / "best.json"):
+            stale.unlink(missing_ok=True)
     torch.set_num_threads(config.torch_threads)
 
     run_path = out / "run.json"

@@ -102,6 +102,9 @@ def test_init_from_needs_the_same_network(smoke_run, tmp_path):
              "algorithm_kwargs": {**SMOKE["algorithm_kwargs"], "policy_kwargs": {"net_arch": [4]}}}
     with pytest.raises(ConfigError, match="has another network"):
         train(config_from_mapping(other), seed=0, out_dir=tmp_path / "other", progress=False)
+    # the failed start left no checkpoint: the folder takes a fresh start
+    fixed = {**other, "algorithm_kwargs": SMOKE["algorithm_kwargs"]}
+    assert train(config_from_mapping(fixed), seed=0, out_dir=tmp_path / "other", progress=False).end_steps == 16
     not_zip = tmp_path / "weights.zip"
     not_zip.write_text("not a zip")
     with pytest.raises(ConfigError, match="cannot read"):
