@@ -354,6 +354,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="airhockey", description="Robot air hockey lab")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    # listed here for `airhockey -h`; main() hands them to curricula.cli before parsing (`airhockey train -h`)
+    sub.add_parser("train", help="train a skill with SAC on ATACOM under a curriculum (airhockey train -h)",
+                   add_help=False)
+    sub.add_parser("plot", help="figures of training runs (airhockey plot -h)", add_help=False)
+    sub.add_parser("export", help="a training run's policy as a weights-only skill checkpoint (airhockey export -h)",
+                   add_help=False)
     sub.add_parser("agents", help="list the shipped agent versions",
                    description="List the shipped agent versions.").set_defaults(fn=cmd_agents)
 
@@ -466,10 +472,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: the training floor's commands (curricula.cli); torch and SB3 are imported only when one of them runs
+TRAINING_COMMANDS = {"train": "train_main", "plot": "plot_main", "export": "export_main"}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
     from tournament.storage import ResultsDBError
 
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in TRAINING_COMMANDS:
+        from curricula import cli as training_cli
+
+        return getattr(training_cli, TRAINING_COMMANDS[argv[0]])(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.fn(args)

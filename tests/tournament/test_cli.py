@@ -7,7 +7,7 @@ import sqlite3
 
 import pytest
 
-from tournament.cli import build_parser, main
+from tournament.cli import TRAINING_COMMANDS, build_parser, main
 
 
 def _error_line(capsys) -> str:
@@ -165,7 +165,10 @@ def _subcommands() -> dict[str, argparse.ArgumentParser]:
 
 def test_every_option_has_help_with_its_default_in_a_named_group():
     commands = _subcommands()
-    assert set(commands) == {"agents", "match", "tournament", "leaderboard", "replay", "fsm", "evaluate"}
+    assert set(commands) == {"agents", "match", "tournament", "leaderboard", "replay", "fsm", "evaluate",
+                             *TRAINING_COMMANDS}
+    # the training commands are listed here only; their parsers are curricula.cli's (checked below)
+    commands = {name: parser for name, parser in commands.items() if name not in TRAINING_COMMANDS}
     problems = []
     arguments = 0
     for command, parser in commands.items():
@@ -188,6 +191,25 @@ def test_every_option_has_help_with_its_default_in_a_named_group():
                         problems.append(f"{label}: help states another default than {shown}")
     assert problems == []
     assert arguments == sum(len(parser._actions) - 1 for parser in commands.values())  # the groups hold them all
+
+
+def test_training_options_have_help_with_their_defaults():
+    from curricula.cli import build_export_parser, build_plot_parser, build_train_parser
+
+    problems = []
+    for parser in (build_train_parser(), build_plot_parser(), build_export_parser()):
+        for action in parser._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            label = f"{parser.prog} {'/'.join(action.option_strings) or action.dest}"
+            text = parser._get_formatter()._expand_help(action) if action.help else ""  # as --help prints it
+            if not text:
+                problems.append(f"{label}: no help")
+            elif action.option_strings and not action.required and "default" not in text:
+                problems.append(f"{label}: help does not state the default")
+            elif action.default is not None and not isinstance(action.default, bool) and str(action.default) not in text:
+                problems.append(f"{label}: help states another default than {action.default}")
+    assert problems == []
 
 
 def test_tournament_help_lists_the_groups_in_order(capsys):
@@ -229,3 +251,18 @@ def test_faulty_agents_forfeit_real_games_and_the_rest_complete(tmp_path, capsys
     for name in faulty:
         assert rows[name]["forfeits"] == rows[name]["played"] == 8
     assert "guard" in capsys.readouterr().out
+
+
+def test_training_commands_go_to_the_training_floor(tmp_path, capsys):
+    """train/plot/export are listed by `airhockey -h` and run by curricula.cli with its own options and errors."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(["-h"])
+    assert exit_info.value.code == 0
+    listing = capsys.readouterr().out
+    assert all(name in listing for name in ("train", "plot", "export"))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", "-h"])
+    assert exit_info.value.code == 0 and "--resume" in capsys.readouterr().out
+    assert main(["plot", str(tmp_path / "no-such-run"), "--out", str(tmp_path / "x.png")]) == 2
+    assert "no-such-run" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
