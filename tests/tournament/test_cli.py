@@ -207,7 +207,7 @@ def test_training_options_have_help_with_their_defaults():
                 problems.append(f"{label}: no help")
             elif action.option_strings and not action.required and "default" not in text:
                 problems.append(f"{label}: help does not state the default")
-            elif action.default is not None and not isinstance(action.default, bool) and str(action.default) not in text:
+            elif action.default not in (None, True, False) and str(action.default) not in text:
                 problems.append(f"{label}: help states another default than {action.default}")
     assert problems == []
 
