@@ -12,7 +12,7 @@ import pytest
 from arena.kinematics import RobotModel
 from arena.specs import BASE_X, CONTROL_DT
 from arena.world import AirHockeyWorld
-from control.atacom import AtacomController, load_atacom_config
+from control.atacom import AtacomController
 from control.params import ParamError
 from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckFilter, PuckRollout, rollout_many
 from policies.geometry import R_CONTACT, REACH, in_reach
@@ -28,6 +28,7 @@ from policies.prepare import (
     path_successes,
 )
 from policies.skill import SkillContext
+from tests.policies.context import skill_context
 
 #: the first step of a prepare episode may roll out at most this many puck-samples (candidate paths x samples):
 #: 5 % of a whole plan with every direction reachable (2400 paths x 100 samples), about 0.25 ms
@@ -196,20 +197,6 @@ def test_bad_input_is_refused() -> None:
         PuckRollout(np.zeros((24, 2)), np.zeros((24, 2)), 4.0, buffer=np.zeros(9599))
 
 
-@pytest.fixture(scope="module")
-def ctrl() -> AtacomController:
-    return AtacomController("iiwa14", load_atacom_config(None))
-
-
-def _context(world: AirHockeyWorld, ctrl: AtacomController, puck: PuckFilter, kin: RobotModel) -> SkillContext:
-    obs = world.observe(1)
-    puck.update(obs[0:2])
-    q, dq = ctrl.command_state
-    kin.set_state(q)
-    return SkillContext(obs=obs, puck=puck, ctrl=ctrl, q=q, dq=dq, ee=kin.ee_position(),
-                        ee_velocity=kin.jacobian()[:2, :7] @ dq)
-
-
 def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
     world = AirHockeyWorld("iiwa14", 1, seed=0)
     world.reset(puck_position=(-0.45, 0.45), puck_velocity=(0.0, 0.0, 0.0))
@@ -217,7 +204,7 @@ def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl:
     ctrl.reset(obs[6:13], obs[13:20])
     puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
     skill = PrepareSkill()
-    ctx = _context(world, ctrl, puck, kin)
+    ctx = skill_context(world, ctrl, puck, kin)
     skill.start(ctx)
     assert skill.planner is not None and skill.planner.rollout is not None
     plan_steps = skill.planner.calls_needed(skill.p.plan_samples)
@@ -230,7 +217,7 @@ def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl:
         work.append((skill.planner.rollout.filled - filled) * skill.planner.rollout.count)
         phases.append(skill.phase)
         world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
-        ctx = _context(world, ctrl, puck, kin)
+        ctx = skill_context(world, ctrl, puck, kin)
         gap.append(float(np.linalg.norm(ctx.ee[:2] - puck_at)))
         if skill.done:
             break

@@ -8,7 +8,7 @@ import pytest
 
 from arena.kinematics import RobotModel
 from arena.world import AirHockeyWorld
-from control.atacom import AtacomController, load_atacom_config
+from control.atacom import AtacomController
 from control.puck_filter import Y_RIM, PuckFilter, time_to_line
 from policies.defend import DefendSkill
 from policies.geometry import GOAL, R_CONTACT
@@ -16,21 +16,8 @@ from policies.hit import HitParams, HitSkill, StrikeTrigger
 from policies.home import HomeParams, HomeSkill
 from policies.opponent import OpponentTracker
 from policies.shots import bank_direction, direct_shot_clearances, plan_shot, shot_clearance
-from policies.skill import Skill, SkillContext
-
-
-@pytest.fixture(scope="module")
-def ctrl() -> AtacomController:
-    return AtacomController("iiwa14", load_atacom_config(None))
-
-
-def _context(world: AirHockeyWorld, ctrl: AtacomController, puck: PuckFilter, kin: RobotModel) -> SkillContext:
-    obs = world.observe(1)
-    puck.update(obs[0:2])
-    q, dq = ctrl.command_state
-    kin.set_state(q)
-    return SkillContext(obs=obs, puck=puck, ctrl=ctrl, q=q, dq=dq, ee=kin.ee_position(),
-                        ee_velocity=kin.jacobian()[:2, :7] @ dq)
+from policies.skill import Skill
+from tests.policies.context import skill_context
 
 
 def _play(skill: Skill, ctrl: AtacomController, puck_world: tuple, puck_vel: tuple = (0.0, 0.0, 0.0),
@@ -41,13 +28,13 @@ def _play(skill: Skill, ctrl: AtacomController, puck_world: tuple, puck_vel: tup
     ctrl.reset(obs[6:13], obs[13:20])
     puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
     actions = []
-    ctx = _context(world, ctrl, puck, kin)
+    ctx = skill_context(world, ctrl, puck, kin)
     skill.start(ctx)
     for _ in range(steps):
         action = skill.act(ctx)
         actions.append(action)
         world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
-        ctx = _context(world, ctrl, puck, kin)
+        ctx = skill_context(world, ctrl, puck, kin)
         if skill.done:
             break
     return world, actions
