@@ -29,9 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from arena.control import INTERPOLATION_ORDERS
+from arena.yaml_files import read_yaml
 from policies.learned import MANIFEST_FILE, CheckpointError, read_checkpoint
 
 REGISTRY_DIR = Path(__file__).resolve().parent / "versions"
@@ -161,14 +160,7 @@ def parse_version(raw: Any, source: str) -> AgentVersion:
 
 
 def load_version_file(path: str | Path) -> AgentVersion:
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise AgentVersionError(f"cannot read agent version {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else "syntax error"
-        raise AgentVersionError(f"malformed YAML in {path}: {first}") from None
+    raw = read_yaml(path, "agent version", AgentVersionError)
     return parse_version(raw, str(path))
 
 

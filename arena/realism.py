@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-import yaml
+from arena.yaml_files import read_yaml
 
 
 @dataclass(frozen=True)
@@ -77,12 +77,7 @@ def load_realism(profile: str | RealismProfile) -> RealismProfile:
     path = Path(profile)
     if path.suffix not in (".yaml", ".yml"):
         raise ValueError(f"unknown realism profile {profile!r}; built-in: {sorted(PROFILES)}, or a .yaml file")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read realism profile {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"malformed realism profile {path}: {exc}") from None
+    raw = read_yaml(path, "realism profile")
     if not isinstance(raw, dict):
         raise ValueError(f"realism profile {path} must be a mapping of fields")
     known = {f.name for f in fields(RealismProfile)}

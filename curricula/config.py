@@ -36,6 +36,7 @@ import yaml
 
 from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
+from arena.yaml_files import read_yaml
 from control.atacom import AtacomConfig, load_atacom_config
 from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
 from curricula.schedule import Schedule, ScheduleError
@@ -128,12 +129,7 @@ _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "atacom",
 def load_config(path: str | Path) -> TrainConfig:
     """Read and validate a training config; relative paths in it resolve from the file's folder."""
     path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"config {path} is not valid YAML: {exc}") from None
+    raw = read_yaml(path, "config", ConfigError)
     return config_from_mapping(raw, base_dir=path.parent, name=path.stem)
 
 

@@ -26,9 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from arena.tasks.ranges import TaskRanges, default_ranges
+from arena.yaml_files import read_yaml
 
 #: the seed's sigmoid span (thesis Eq. 5.3): the logistic curve is followed from -4.5 to +4.5
 SIGMOID_SPAN = 4.5
@@ -194,13 +193,7 @@ class Schedule:
 
     @classmethod
     def from_yaml(cls, task: str, robot: str, path: str | Path) -> Schedule:
-        try:
-            raw = yaml.safe_load(Path(path).read_text())
-        except OSError as exc:
-            raise ScheduleError(f"cannot read schedule {path}: {exc}") from None
-        except yaml.YAMLError as exc:
-            raise ScheduleError(f"schedule {path} is not valid YAML: {exc}") from None
-        return cls.from_mapping(task, robot, raw)
+        return cls.from_mapping(task, robot, read_yaml(path, "schedule", ScheduleError))
 
 
 def _as_range(name: str, value: Any) -> Any:

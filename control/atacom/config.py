@@ -11,9 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-import yaml
-
 from arena.specs import CONTROL_DT
+from arena.yaml_files import read_yaml
 from control.params import check_fields, choice, flag, from_mapping, number, param
 
 LEVELS = ("acceleration", "velocity")
@@ -102,13 +101,7 @@ def validate_config_values(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        with open(path) as fh:
-            data = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ValueError(f"cannot read ATACOM config {path}: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"ATACOM config {path} is not valid YAML: {exc}") from None
+    data = read_yaml(path, "ATACOM config")
     if data is None:
         return {}
     if not isinstance(data, dict):

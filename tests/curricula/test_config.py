@@ -68,7 +68,7 @@ def test_not_a_mapping_and_bad_yaml(tmp_path):
         config_from_mapping([1, 2])
     bad = tmp_path / "bad.yaml"
     bad.write_text("skill: [defend\n")
-    with pytest.raises(ConfigError, match="not valid YAML"):
+    with pytest.raises(ConfigError, match="malformed YAML"):
         load_config(bad)
     with pytest.raises(ConfigError, match="cannot read config"):
         load_config(tmp_path / "missing.yaml")

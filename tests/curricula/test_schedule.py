@@ -78,7 +78,7 @@ def test_bad_schedules_are_refused(raw, message):
 def test_malformed_yaml_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("classes: {easy: [\nphases: -")
-    with pytest.raises(ScheduleError, match="not valid YAML"):
+    with pytest.raises(ScheduleError, match="malformed YAML"):
         Schedule.from_yaml("defend", "iiwa14", bad)
     with pytest.raises(ScheduleError, match="cannot read"):
         Schedule.from_yaml("defend", "iiwa14", tmp_path / "missing.yaml")
