@@ -112,8 +112,9 @@ def _phase_labels(ax: object, schedule: Schedule, limit: float) -> None:
         lo = schedule.boundaries[i]
         if lo >= limit:
             break
-        label = phase.start if phase.target is None else f"{phase.start}\u2192{phase.target}"
-        ax.annotate(label, (lo, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -2),  # type: ignore[attr-defined]
+        if phase.target is not None:  # moves are short: their labels would overlap the holds' (the shade tells them)
+            continue
+        ax.annotate(phase.start, (lo, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -2),  # type: ignore[attr-defined]
                     textcoords="offset points", va="top", fontsize=7, color="0.35")
 
 
@@ -176,9 +177,13 @@ def plot_runs(paths: list[Path], out: Path, title: str | None = None) -> Path:
     ax_return.set_ylabel("training return (last 100 episodes)")
     ax_success.set_ylabel("success rate")
     ax_success.set_ylim(-0.02, 1.02)
+    from matplotlib.ticker import FuncFormatter
+
     for ax, (_, label) in zip(range_axes, RANGE_PANELS, strict=True):
         ax.set_ylabel(label)
         ax.set_xlabel("env steps")
+    for ax in (ax_return, ax_success, *range_axes):
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k"))
     for ax in (ax_return, ax_success):
         handles, _ = ax.get_legend_handles_labels()
         if handles:
