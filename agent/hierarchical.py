@@ -185,6 +185,8 @@ class HierarchicalAgent:
                 self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)
         self.trace: list[str] = []
+        #: the ATACOM action of the last draw_action (what the skill handed the controller; recorded by warm starts)
+        self.last_action: np.ndarray | None = None
         #: the opponent's observed EE history (the hit skill times its shot against it)
         self.opponent = OpponentTracker()
         self.reset()
@@ -201,6 +203,7 @@ class HierarchicalAgent:
         self.side_timer = 0.0
         self._side: int | None = None
         self.trace = []
+        self.last_action = None
         self.opponent.reset()
         if self.latency is not None:
             self.latency.reset()  # the filter keeps the delay found so far: the arena does not change
@@ -250,6 +253,7 @@ class HierarchicalAgent:
             self.active.start(ctx)
         self.trace.append(state)
         action = self.active.act(ctx)
+        self.last_action = action
         self.steps += 1
         command = self.ctrl.step(action, q_obs, dq_obs)
         if self.latency is not None:

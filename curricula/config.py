@@ -7,7 +7,7 @@ Keys (docs/training.md has the full table)::
     algorithm: SAC
     algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
     env: {realism: ideal, observe_weights: false}   # task env kwargs
-    atacom: {}                     # AtacomConfig overrides of control/atacom/default.yaml
+    atacom: {}                     # overrides of the shipped AtacomConfig defaults
     reward_scale: 0.001            # training reward = task reward x reward_scale
     constraint_weight: 1.0         # raw weight of the constraint feature in reward stage 3
     n_envs: 1
@@ -31,8 +31,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
@@ -164,15 +162,9 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"atacom: {exc}") from None
     schedule_raw = raw["schedule"]
-    if isinstance(schedule_raw, str):
-        schedule_path = (base_dir / schedule_raw).resolve()
-        try:
-            schedule_raw = yaml.safe_load(schedule_path.read_text())
-        except OSError as exc:
-            raise ConfigError(f"schedule: cannot read {schedule_path}: {exc}") from None
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"schedule: {schedule_path} is not valid YAML: {exc}") from None
     try:
+        if isinstance(schedule_raw, str):
+            schedule_raw = read_yaml((base_dir / schedule_raw).resolve(), "schedule", ScheduleError)
         schedule = Schedule.from_mapping(skill, robot, schedule_raw)
     except ScheduleError as exc:
         raise ConfigError(f"schedule: {exc}") from None

@@ -52,25 +52,12 @@ class Demonstrations:
         return self.successes / self.episodes if self.episodes else 0.0
 
 
-class _ActionRecorder:
-    """Records the ATACOM action of each ``step`` of an agent's controller (the agents hand their action to the
-    controller and keep no copy of it)."""
-
-    def __init__(self, controller: AtacomController) -> None:
-        self._step = controller.step
-        self.last: np.ndarray | None = None
-
-    def __call__(self, action: np.ndarray, q_obs: np.ndarray, dq_obs: np.ndarray) -> np.ndarray:
-        self.last = np.asarray(action, dtype=float).copy()
-        return self._step(action, q_obs, dq_obs)
-
-
 def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
                            episodes: int, seed: int) -> Demonstrations:
     """Play ``episodes`` episodes of the agent built by ``agent_factory(env_info, **agent_kwargs)`` on the training
     env ``env`` (``curricula.wrappers.make_training_env``; seeded with ``seed``, then ``seed + 1``, ...) and record
     its transitions. The agent must control the arm through an ``AtacomController`` in its ``ctrl`` attribute with
-    the env's ATACOM config."""
+    the env's ATACOM config and keep the action it handed it in ``last_action`` (as the hierarchical agent does)."""
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive int, got {episodes!r}")
     task = env.unwrapped
@@ -79,11 +66,11 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
     agent_controller = getattr(agent, "ctrl", None)
     if not isinstance(agent_controller, AtacomController):
         raise ValueError(f"{type(agent).__name__} has no ATACOM controller ('ctrl'): its actions cannot be recorded")
+    if not hasattr(agent, "last_action"):
+        raise ValueError(f"{type(agent).__name__} keeps no 'last_action': its ATACOM actions cannot be recorded")
     if agent_controller.cfg != controller.cfg:
         raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
                          "commands there")
-    recorder = _ActionRecorder(agent_controller)
-    agent_controller.step = recorder  # type: ignore[method-assign]
     obs_rows, action_rows, reward_rows, next_rows, done_rows = [], [], [], [], []
     successes = 0
     for episode in range(episodes):
@@ -93,7 +80,7 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
             agent.draw_action(task.last_raw_observation.copy())
             # the env executes the float32 action the replay buffer keeps (the agent's own controller integrates
             # the float64 value, about 1e-8 away)
-            action = np.clip(recorder.last, -1.0, 1.0).astype(np.float32)
+            action = np.clip(np.asarray(agent.last_action, dtype=float), -1.0, 1.0).astype(np.float32)
             next_obs, reward, terminated, truncated, info = env.step(action)
             obs_rows.append(obs)
             action_rows.append(action)
