@@ -4,10 +4,15 @@
     airhockey match A B [--steps] [--seed] [--realism] [--timeout] [--record DIR]
     airhockey tournament [VERSIONS...] [--steps] [--seed] [--realism] [--timeout] [--workers] [--ray ADDRESS]
                          [--db PATH] [--resume] [--tournament ID] [--json PATH] [--quiet]
+    airhockey sprt A B [--elo0] [--elo1] [--alpha] [--beta] [--model] [--steps] [--seed] [--realism] [--timeout]
+                   [--workers] [--max-games N] [--db PATH] [--resume]
     airhockey leaderboard [--db PATH] [--tournament ID] [--json PATH]
     airhockey replay GAME --video out.mp4 [--db PATH] [--tournament ID]
     airhockey fsm VERSION [--mermaid]              the strategy's states, transitions and guards
     airhockey evaluate AGENT --task defend [--episodes] [--robot] [--realism] [--workers] [--seed] [--json]
+
+``sprt`` plays home/away pairs of A against B until a sequential probability ratio test decides
+(``tournament/sprt.py``); ``sprt ... --resume`` is the same command again and continues the stored test.
 
 ``tournament --resume`` continues a stored tournament with the participants, steps, seed, realism and timeout read
 from its database, as chess-engine tournament managers recover from their own state: an option given with
@@ -25,7 +30,7 @@ import inspect
 import json
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -41,8 +46,11 @@ from arena.tasks import TASK_NAMES
 from arena.tasks.evaluation import evaluate
 from tournament.game import HARD_TIMEOUT_S, play_game, run_match
 from tournament.runner import TournamentError, run_tournament, tournament_to_resume
+from tournament.sprt import MODELS, SprtHypotheses, SprtState, played_seed, run_sprt, status_line
 
 DEFAULT_DB = "results/tournament.sqlite"
+#: the SPRT's own database, so that its one-pair tournaments stay out of the league's leaderboard
+DEFAULT_SPRT_DB = "results/sprt.sqlite"
 #: the README's quick tournament: one minute of game time per game
 QUICK_STEPS = 3000
 #: the seed of a match or tournament when none is given
@@ -66,6 +74,7 @@ def _keyword_defaults(fn: Callable[..., Any]) -> dict[str, Any]:
 
 MATCH_DEFAULTS = _keyword_defaults(run_match)
 EVALUATE_DEFAULTS = _keyword_defaults(evaluate)
+SPRT_DEFAULTS = _keyword_defaults(run_sprt)
 VIDEO_DEFAULTS = _keyword_defaults(write_video)
 #: replays show every second control step by default: half the frames, the same motion
 REPLAY_EVERY = 2
@@ -203,6 +212,37 @@ def cmd_tournament(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sprt(args: argparse.Namespace) -> int:
+    from tournament.standings import blocks_for_steps, compute_standings, standings_table
+
+    hypotheses = SprtHypotheses(args.elo0, args.elo1, args.alpha, args.beta)  # bad bounds: one line, nothing played
+    _validate_participants([args.a, args.b])
+    load_realism(args.realism)  # a bad profile is one line here, not a failed game
+    console.print(f"SPRT {args.a} vs {args.b}: H0 elo0 = {args.elo0:g}, H1 elo1 = {args.elo1:g}, alpha = "
+                  f"{args.alpha:g}, beta = {args.beta:g}, {args.model} model, {args.steps} steps per game",
+                  highlight=False)
+
+    def report(pair: int, state: SprtState, games: Sequence[Any]) -> None:
+        line = status_line(state, hypotheses, args.model)
+        console.print(f"pair {pair + 1} (games {state.games - 1}-{state.games}): {line}", highlight=False)
+
+    outcome = run_sprt(args.a, args.b, args.db, elo0=args.elo0, elo1=args.elo1, alpha=args.alpha, beta=args.beta,
+                       steps=args.steps, workers=args.workers, max_games=args.max_games, seed=args.seed,
+                       realism=args.realism, timeout_s=args.timeout, model=args.model, resume=args.resume,
+                       on_pair=report)
+    state = outcome.state
+    if outcome.decision is None:
+        verdict = f"no decision after {state.games} games (--max-games {args.max_games})"
+    else:
+        accepted = args.elo1 if outcome.decision == "H1" else args.elo0
+        verdict = f"{outcome.decision} accepted (Elo {accepted:g}) after {state.games} games"
+    console.print(f"SPRT test {outcome.test_id}: {verdict}: {status_line(state, hypotheses, args.model)}",
+                  highlight=False)
+    rows = compute_standings(outcome.results, [args.a, args.b], blocks_per_game=blocks_for_steps(args.steps))
+    console.print(standings_table(rows, title=f"SPRT test {outcome.test_id}: {state.games} games"))
+    return 0
+
+
 def _open_db(path: str) -> Any:
     from tournament.storage import ResultsDB
 
@@ -248,13 +288,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
             if tid is None:
                 raise UsageError(f"{args.db} holds no tournament")
             games = {r.index: r for r in db.results(tid)}
-            settings = _stored_settings(db.tournament(tid).config)
+            config = db.tournament(tid).config
+            settings = _stored_settings(config)
         if index not in games:
             raise UsageError(f"game {index} is not among the finished games of tournament {tid}")
         game = games[index]
         with console.status(f"re-simulating game {index}: {game.home} vs {game.away}"):
             # the game's own realism and timeout, so that it replays as it was played
-            match, _, _ = run_match(game.home, game.away, settings["steps"], int(game.seed),
+            match, _, _ = run_match(game.home, game.away, settings["steps"], int(played_seed(config, game)),
                                     realism=settings["realism"], record=True, timeout_s=settings["timeout"])
         if match is None:
             raise UsageError("an agent failed to start; cannot replay")
@@ -328,18 +369,21 @@ _TIMEOUT_HELP = ("hard limit in seconds for one agent answer (reset or draw_acti
                  "is killed and it forfeits the game (the 20 ms rule is the match's)")
 
 
-def _add_game_options(group: argparse._ArgumentGroup, resumable: bool) -> None:
-    """--steps, --seed, --realism, --timeout. For a resumable tournament they default to None, so that a resume
-    tells an option the user gave from one left out; the help states the default a new tournament uses."""
+def _add_game_options(group: argparse._ArgumentGroup, resumable: bool, steps: int = QUICK_STEPS,
+                      seed_help: str | None = None) -> None:
+    """--steps (default ``steps``), --seed (``seed_help`` says what it seeds), --realism, --timeout. For a
+    resumable tournament they default to None, so that a resume tells an option the user gave from one left out;
+    the help states the default a new tournament uses."""
     def default(value: Any) -> Any:
         return None if resumable else value
 
     stored = "; with --resume: the stored value" if resumable else ""
-    group.add_argument("--steps", type=_positive_int, default=default(QUICK_STEPS), metavar="N",
-                       help=f"control steps (20 ms) per game (default: {QUICK_STEPS}, one minute; a challenge game "
-                            f"is {DEFAULT_MATCH_STEPS}{stored})")
-    seeded = "the tournament's seed: each game's seed follows from it and the pair" if resumable else \
-        "the game's seed: serves and realism noise"
+    length = {QUICK_STEPS: f"one minute; a challenge game is {DEFAULT_MATCH_STEPS}",
+              DEFAULT_MATCH_STEPS: "a challenge game"}[steps]
+    group.add_argument("--steps", type=_positive_int, default=default(steps), metavar="N",
+                       help=f"control steps (20 ms) per game (default: {steps}, {length}{stored})")
+    seeded = seed_help or ("the tournament's seed: each game's seed follows from it and the pair" if resumable else
+                           "the game's seed: serves and realism noise")
     group.add_argument("--seed", type=int, default=default(DEFAULT_SEED),
                        help=f"{seeded} (default: {DEFAULT_SEED}{stored})")
     group.add_argument("--realism", default=default(MATCH_DEFAULTS["realism"]), metavar="PROFILE",
@@ -401,6 +445,50 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also write the standings and the games as JSON to PATH (default: not written)")
     out.add_argument("--quiet", action="store_true", help="no progress bar (default: a progress bar)")
     p.set_defaults(fn=cmd_tournament)
+
+    p = sub.add_parser("sprt", help="play home/away pairs of A vs B until an SPRT decides which is stronger",
+                       description="A sequential probability ratio test of A against B, as chess-engine testers run "
+                                   "one: home/away pairs (the same seed, sides swapped) until the log-likelihood "
+                                   "ratio reaches a bound. After each pair it prints the LLR against its bounds, "
+                                   "the Elo of A over B with its 95 % interval, W/D/L and the pair counts. Every "
+                                   "game is saved as it ends; the same command with --resume continues a stopped "
+                                   "test.")
+    who = p.add_argument_group("participants")
+    who.add_argument("a", metavar="A", help="the agent under test, at home in each pair's first game: a version name, "
+                                            "a version YAML file or module:function")
+    who.add_argument("b", metavar="B", help="its opponent, at home in each pair's second game, in the same forms")
+    test = p.add_argument_group("test")
+    test.add_argument("--elo0", type=float, default=SPRT_DEFAULTS["elo0"], metavar="ELO",
+                      help=f"H0: A is ELO stronger than B (logistic Elo) (default: {SPRT_DEFAULTS['elo0']:g})")
+    test.add_argument("--elo1", type=float, default=SPRT_DEFAULTS["elo1"], metavar="ELO",
+                      help=f"H1: A is ELO stronger than B; more than --elo0 (default: {SPRT_DEFAULTS['elo1']:g})")
+    test.add_argument("--alpha", type=float, default=SPRT_DEFAULTS["alpha"], metavar="P",
+                      help=f"the chance of accepting H1 when H0 holds, in (0, 0.5) "
+                           f"(default: {SPRT_DEFAULTS['alpha']:g})")
+    test.add_argument("--beta", type=float, default=SPRT_DEFAULTS["beta"], metavar="P",
+                      help=f"the chance of accepting H0 when H1 holds, in (0, 0.5) "
+                           f"(default: {SPRT_DEFAULTS['beta']:g})")
+    test.add_argument("--model", choices=MODELS, default=SPRT_DEFAULTS["model"],
+                      help=f"pentanomial: one observation per complete pair; trinomial: one per game "
+                           f"(docs/tournament.md) (default: {SPRT_DEFAULTS['model']})")
+    test.add_argument("--max-games", type=_positive_int, default=SPRT_DEFAULTS["max_games"], metavar="N",
+                      help="stop without a decision after N games, an even number (default: no limit)")
+    _add_game_options(p.add_argument_group("games"), resumable=False, steps=SPRT_DEFAULTS["steps"],
+                      seed_help="the test's seed: each pair's seed (serves and realism noise of both its games) "
+                                "follows from it and the pair's number")
+    run = p.add_argument_group("concurrency")
+    run.add_argument("--workers", type=_positive_int, default=SPRT_DEFAULTS["workers"], metavar="N",
+                     help=f"1: a pair's two games one after the other; 2: side by side, in two worker processes "
+                          f"(default: {SPRT_DEFAULTS['workers']})")
+    keep = p.add_argument_group("persistence and resume")
+    keep.add_argument("--db", default=DEFAULT_SPRT_DB, metavar="PATH",
+                      help=f"SQLite results database, written after every game; each pair is one tournament in it "
+                           f"(default: {DEFAULT_SPRT_DB})")
+    keep.add_argument("--resume", action="store_true",
+                      help="continue the latest test in --db: give the same A, B and options as when it started "
+                           "(--workers and --max-games may change); an unfinished pair is finished first "
+                           "(default: start a new test)")
+    p.set_defaults(fn=cmd_sprt)
 
     p = sub.add_parser("leaderboard", help="standings of a stored tournament",
                        description="The standings of a stored tournament.")

@@ -5,6 +5,12 @@ Tie-breaks, in order (applied to agents level on points):
   2. goal difference over all games; 3. goals for; 4. fewer penalty points; 5. name (alphabetical, so the order is
   always total).
 
+Goals and faults per game: ``goals_per_game`` counts the goals an agent scored on the table (the referee's ``goal``
+events in :attr:`GameResult.events`), not the points it got from its opponent's faults or forfeits, which ``goals_for``
+includes; ``faults_per_game`` counts the faults it committed (the puck over 15 s on its side: the referee's ``fault``
+and ``fault_point`` events, whose ``side`` is the faulting agent, 1 = home). A game that ended before it was played
+(an agent failed to build) has no such events and counts 0 of each.
+
 Deployability: the challenge classes are defined on the penalty points of 1000 task episodes (<= 500 deployable,
 <= 1500 improvable, else non-deployable), and a game counts as ``steps / 500`` such episodes (90 for a full game).
 So an agent's class is :func:`arena.penalties.deployability_class` of its mean penalty per 500-step block scaled to
@@ -55,6 +61,10 @@ class StandingRow:
     penalty_points: float = 0.0
     deployability: str = "deployable"
     forfeits: int = 0
+    table_goals: int = 0
+    faults: int = 0
+    goals_per_game: float = 0.0
+    faults_per_game: float = 0.0
     rating: float = ELO_MEAN
     rating_ci95: list[float] = field(default_factory=lambda: [ELO_MEAN, ELO_MEAN])
     rank: int = 0
@@ -73,6 +83,31 @@ def _outcome(result: GameResult, agent: str) -> str:
     if result.result == "draw":
         return "draw"
     return "win" if (result.result == "home") == (agent == result.home) else "loss"
+
+
+#: the referee's event kinds that are a fault of the agent on ``side``
+FAULT_EVENTS = ("fault", "fault_point")
+
+
+def _side(result: GameResult, agent: str) -> int:
+    """The referee's side number of ``agent`` in ``result``: 1 at home, 2 away."""
+    if agent == result.home:
+        return 1
+    if agent == result.away:
+        return 2
+    raise ValueError(f"game {result.index}: {agent!r} played neither side ({result.home!r} vs {result.away!r})")
+
+
+def table_goals_of(result: GameResult, agent: str) -> int:
+    """Goals ``agent`` scored on the table in ``result`` (its ``goal`` events; fault points and forfeits excluded)."""
+    side = _side(result, agent)
+    return sum(1 for e in result.events if e.get("kind") == "goal" and e.get("side") == side)
+
+
+def faults_of(result: GameResult, agent: str) -> int:
+    """Faults ``agent`` committed in ``result`` (its ``fault`` and ``fault_point`` events)."""
+    side = _side(result, agent)
+    return sum(1 for e in result.events if e.get("kind") in FAULT_EVENTS and e.get("side") == side)
 
 
 def game_points(result: GameResult) -> dict[str, int]:
@@ -179,9 +214,13 @@ def compute_standings(results: Iterable[GameResult], participants: Sequence[str]
             row.points += pts[a]
             row.penalty_points += pen
             row.forfeits += r.forfeits_of(a)
+            row.table_goals += table_goals_of(r, a)
+            row.faults += faults_of(r, a)
     for row in rows.values():
         row.goal_difference = row.goals_for - row.goals_against
         if row.played:
+            row.goals_per_game = row.table_goals / row.played
+            row.faults_per_game = row.faults / row.played
             per_1000 = row.penalty_points / (row.played * blocks_per_game) * 1000.0
             row.deployability = deployability_class(per_1000)
     if names:
@@ -220,12 +259,14 @@ def standings_table(rows: Sequence[StandingRow], title: str = "Standings") -> Ta
     table = Table(title=title)
     for name, justify in (("#", "right"), ("agent", "left"), ("P", "right"), ("W", "right"), ("D", "right"),
                           ("L", "right"), ("GF", "right"), ("GA", "right"), ("GD", "right"), ("Pts", "right"),
-                          ("penalty", "right"), ("class", "left"), ("forfeits", "right"), ("rating", "right"),
+                          ("penalty", "right"), ("class", "left"), ("forfeits", "right"), ("goals/game", "right"),
+                          ("faults/game", "right"), ("rating", "right"),
                           ("95% CI", "right")):
         table.add_column(name, justify=justify)
     for row in rows:
         table.add_row(str(row.rank), row.agent, str(row.played), str(row.won), str(row.drawn), str(row.lost),
                       str(row.goals_for), str(row.goals_against), f"{row.goal_difference:+d}", str(row.points),
-                      f"{row.penalty_points:.1f}", row.deployability, str(row.forfeits), f"{row.rating:.0f}",
+                      f"{row.penalty_points:.1f}", row.deployability, str(row.forfeits), f"{row.goals_per_game:.2f}",
+                      f"{row.faults_per_game:.2f}", f"{row.rating:.0f}",
                       f"{row.rating_ci95[0]:.0f}-{row.rating_ci95[1]:.0f}")
     return table
