@@ -165,7 +165,7 @@ def _subcommands() -> dict[str, argparse.ArgumentParser]:
 
 def test_every_option_has_help_with_its_default_in_a_named_group():
     commands = _subcommands()
-    assert set(commands) == {"agents", "match", "tournament", "leaderboard", "replay", "fsm", "evaluate",
+    assert set(commands) == {"agents", "match", "tournament", "sprt", "leaderboard", "replay", "fsm", "evaluate",
                              *TRAINING_COMMANDS}
     # the training commands are listed here only; their parsers are curricula.cli's (checked below)
     commands = {name: parser for name, parser in commands.items() if name not in TRAINING_COMMANDS}
@@ -266,3 +266,75 @@ def test_training_commands_go_to_the_training_floor(tmp_path, capsys):
     assert main(["plot", str(tmp_path / "no-such-run"), "--out", str(tmp_path / "x.png")]) == 2
     assert "no-such-run" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
+
+
+SPRT_LINE = "LLR 0.00 (-2.94, 2.94) [0, 50]  Elo 0.0 [0.0, 0.0]"
+
+
+def test_sprt_plays_pairs_prints_the_test_and_resumes(tmp_path, capsys):
+    db = tmp_path / "sprt.sqlite"
+    tiny = ["sprt", "guard", "statue", "--steps", "300", "--workers", "1", "--db", str(db)]
+    assert main([*tiny, "--max-games", "2"]) == 0
+    out = capsys.readouterr().out
+    # guard and statue draw 0-0 in 300 steps: one drawn pair, no spread, LLR 0
+    assert f"pair 1 (games 1-2): {SPRT_LINE}  W/D/L 0/2/0  pairs(0-2) [0, 0, 1, 0, 0]" in out
+    assert "SPRT test 1: no decision after 2 games (--max-games 2)" in out
+    assert "goals/game" in out and "faults/game" in out
+    # the same command with --resume and a higher limit reads pair 1 and plays pair 2 only
+    assert main([*tiny, "--max-games", "4", "--resume"]) == 0
+    out = capsys.readouterr().out
+    assert "pair 1 (games 1-2)" in out
+    pair_2 = f"pair 2 (games 3-4): {SPRT_LINE}  W/D/L 0/4/0  pairs(0-2) [0, 0, 2, 0, 0]"
+    assert pair_2 in out
+    assert _games_in(db) == 4
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT COUNT(*) FROM tournaments").fetchone()[0] == 2  # one tournament per pair
+        # a test killed in the middle of pair 2: its second game never finished
+        con.execute("DELETE FROM games WHERE tournament_id = 2 AND idx = 1")
+    assert main([*tiny, "--max-games", "4", "--resume"]) == 0
+    assert pair_2 in capsys.readouterr().out and _games_in(db) == 4
+    # a resume with other settings is refused in one line and plays nothing
+    assert main(["sprt", "guard", "statue", "--steps", "200", "--elo1", "30", "--db", str(db), "--resume"]) == 2
+    assert _error_line(capsys) == "error: cannot resume SPRT test 1: its elo1, steps differ from this run's"
+    assert _games_in(db) == 4
+
+
+def test_sprt_replays_a_game_with_its_pair_seed(tmp_path, capsys):
+    db = tmp_path / "sprt.sqlite"
+    assert main(["sprt", "guard", "statue", "--steps", "40", "--workers", "1", "--max-games", "2", "--db",
+                 str(db)]) == 0
+    capsys.readouterr()
+    from tournament.storage import ResultsDB
+
+    with ResultsDB(db, create=False) as store:
+        stored = store.results(1)[1]
+    # re-simulated from the stored tournament, the away game serves as it was played
+    video = tmp_path / "game.gif"
+    assert main(["replay", "1", "--db", str(db), "--video", str(video), "--every", "20", "--width", "64",
+                 "--height", "48"]) == 0
+    assert video.stat().st_size > 0
+    from tournament.game import run_match
+    from tournament.sprt import pair_seed
+
+    match, _, _ = run_match("statue", "guard", 40, pair_seed(0, 0))
+    assert [e for e in match.events if e["kind"] == "serve"] == [e for e in stored.events if e["kind"] == "serve"]
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--alpha", "0.6"], "error: alpha must be a probability in (0, 0.5), got 0.6"),
+    (["--elo0", "20", "--elo1", "10"], "error: elo0 must be less than elo1, got elo0 = 20, elo1 = 10"),
+    (["--max-games", "3"], "error: max_games must be a positive even number (games come in pairs), got 3"),
+    (["--workers", "3"], "error: workers must be 1 (a pair's games one after the other) or 2 (side by side), got 3"),
+    (["--realism", "foggy"], None),
+])
+def test_sprt_bad_settings_are_one_line_and_write_nothing(tmp_path, capsys, options, message):
+    db = tmp_path / "sprt.sqlite"
+    assert main(["sprt", "guard", "statue", "--db", str(db), *options]) == 2
+    line = _error_line(capsys)
+    assert line == message if message else "unknown realism profile 'foggy'" in line
+    assert not db.exists()
+    assert main(["sprt", "guard", "guard", "--db", str(db)]) == 2
+    assert _error_line(capsys).startswith("error: the two agents must differ, got 'guard' twice")
+    assert main(["sprt", "guard", "statue", "--db", str(db), "--resume"]) == 2
+    assert _error_line(capsys) == f"error: nothing to resume: no results database at {db}"
+    assert not db.exists()

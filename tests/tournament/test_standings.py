@@ -10,7 +10,16 @@ from rich.console import Console
 from scipy.optimize import brentq, minimize
 
 from tournament.results import BOTH, GameResult, decide_result, forfeit_result, result_from_match
-from tournament.standings import ELO_SCALE, Z95, bradley_terry, compute_standings, standings_json, standings_table
+from tournament.standings import (
+    ELO_SCALE,
+    Z95,
+    bradley_terry,
+    compute_standings,
+    faults_of,
+    standings_json,
+    standings_table,
+    table_goals_of,
+)
 
 
 def game(i: int, home: str, away: str, hg: int, ag: int, hp: float = 0.0, ap: float = 0.0) -> GameResult:
@@ -194,3 +203,42 @@ def test_result_from_match() -> None:
     match.forfeit, match.forfeit_reason, match.result = None, "", "draw"
     r = result_from_match(7, "red", "blue", match)
     assert (r.forfeit, r.forfeit_reason, r.result) == (None, None, "draw")
+
+
+def test_goals_and_faults_per_game_from_the_events() -> None:
+    # A (home) scores twice on the table and faults three times, the third a point for B: score 2-1.
+    first = GameResult(index=0, home="A", away="B", home_goals=2, away_goals=1, home_penalty=0.0, away_penalty=0.0,
+                       result="home", events=[
+                           {"step": 0, "kind": "serve", "side": 1}, {"step": 90, "kind": "goal", "side": 1},
+                           {"step": 900, "kind": "fault", "side": 1}, {"step": 1700, "kind": "fault", "side": 1},
+                           {"step": 2500, "kind": "fault_point", "side": 1}, {"step": 2600, "kind": "goal", "side": 1},
+                           {"kind": "summary", "faults": [3, 0], "goals": [2, 0]}])
+    # B (home) scores once and faults once
+    second = GameResult(index=1, home="B", away="A", home_goals=1, away_goals=0, home_penalty=0.0, away_penalty=0.0,
+                        result="home", events=[{"step": 0, "kind": "serve", "side": 2},
+                                               {"step": 40, "kind": "goal", "side": 1},
+                                               {"step": 800, "kind": "fault", "side": 1}])
+    # B fails to build: A gets the forfeit's 3 goals, none of them on the table
+    third = forfeit_result(2, "A", "B", "B", "build: no such module")
+    assert (table_goals_of(first, "A"), table_goals_of(first, "B"), faults_of(first, "A"), faults_of(first, "B")) == (
+        2, 0, 3, 0)
+    assert (table_goals_of(second, "A"), table_goals_of(second, "B"), faults_of(second, "B")) == (0, 1, 1)
+    with pytest.raises(ValueError, match="'C' played neither side"):
+        faults_of(first, "C")
+    rows = by_agent(compute_standings([first, second, third]))
+    a, b = rows["A"], rows["B"]
+    assert (a.goals_for, a.table_goals, a.faults, a.played) == (5, 2, 3, 3)
+    assert (a.goals_per_game, a.faults_per_game) == (pytest.approx(2 / 3), 1.0)
+    assert (b.goals_for, b.table_goals, b.faults) == (2, 1, 1)
+    assert (b.goals_per_game, b.faults_per_game) == (pytest.approx(1 / 3), pytest.approx(1 / 3))
+    data = {row["agent"]: row for row in standings_json(compute_standings([first, second, third]))["standings"]}
+    assert (data["A"]["goals_per_game"], data["A"]["faults_per_game"]) == (pytest.approx(2 / 3), 1.0)
+    console = Console(record=True, width=250)
+    console.print(standings_table(compute_standings([first, second, third])))
+    text = console.export_text()
+    assert "goals/game" in text and "faults/game" in text
+    line_a = next(line for line in text.splitlines() if " A " in line)
+    assert "0.67" in line_a and "1.00" in line_a
+    # an agent without games has 0 of each
+    idle = by_agent(compute_standings([first], participants=["A", "B", "C"]))["C"]
+    assert (idle.goals_per_game, idle.faults_per_game) == (0.0, 0.0)
