@@ -220,11 +220,12 @@ def cmd_sprt(args: argparse.Namespace) -> int:
     load_realism(args.realism)  # a bad profile is one line here, not a failed game
     console.print(f"SPRT {args.a} vs {args.b}: H0 elo0 = {args.elo0:g}, H1 elo1 = {args.elo1:g}, alpha = "
                   f"{args.alpha:g}, beta = {args.beta:g}, {args.model} model, {args.steps} steps per game",
-                  highlight=False)
+                  highlight=False, markup=False)
 
     def report(pair: int, state: SprtState, games: Sequence[Any]) -> None:
         line = status_line(state, hypotheses, args.model)
-        console.print(f"pair {pair + 1} (games {state.games - 1}-{state.games}): {line}", highlight=False)
+        console.print(f"pair {pair + 1} (games {state.games - 1}-{state.games}): {line}", highlight=False,
+                      markup=False)  # the line's brackets are not rich markup
 
     outcome = run_sprt(args.a, args.b, args.db, elo0=args.elo0, elo1=args.elo1, alpha=args.alpha, beta=args.beta,
                        steps=args.steps, workers=args.workers, max_games=args.max_games, seed=args.seed,
@@ -237,7 +238,7 @@ def cmd_sprt(args: argparse.Namespace) -> int:
         accepted = args.elo1 if outcome.decision == "H1" else args.elo0
         verdict = f"{outcome.decision} accepted (Elo {accepted:g}) after {state.games} games"
     console.print(f"SPRT test {outcome.test_id}: {verdict}: {status_line(state, hypotheses, args.model)}",
-                  highlight=False)
+                  highlight=False, markup=False)
     rows = compute_standings(outcome.results, [args.a, args.b], blocks_per_game=blocks_for_steps(args.steps))
     console.print(standings_table(rows, title=f"SPRT test {outcome.test_id}: {state.games} games"))
     return 0

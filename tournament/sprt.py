@@ -10,9 +10,17 @@ observation the test accepts H1 when LLR >= upper, H0 when LLR <= lower, and oth
 
 Log-likelihood ratio: fastchess's logistic model in its normal approximation of the generalised SPRT, with no draw
 model (the draw ratio is whatever the data show, so no BayesElo draw parameter). With N observations of mean score
-m and variance v (the sample's own, divided by N),
+m and variance v > 0 (the sample's own, divided by N),
 
     LLR = N (s1 - s0) (2 m - s0 - s1) / (2 v),    s0 = s(elo0), s1 = s(elo1).
+
+That expansion needs spread. A sample without it (v = 0: every observation scored the same x, e.g. only drawn
+pairs, or only won ones) gets the exact generalised likelihood ratio instead, which is simple there:
+LLR = N ln(p(s1) / p(s0)), where p(s) is the largest probability of x among score distributions on [0, 1] with mean
+s: s / x for x > s (the rest of the mass on 0), (1 - s) / (1 - x) for x < s, 1 for x = s. So a clean sweep
+accepts H1 of [0, 50] after 23 observations (ln(s1 / s0) = 0.1336 each) and a run of draws accepts H0 after 20
+(ln(2 (1 - s1)) = -0.1542 each), where the expansion would divide by zero. (fastchess's approximation returned 0
+there, so that a test whose every pair is won never decided.)
 
 - **trinomial**: an observation is one game, scores 0, 1/2, 1 (W/D/L counts);
 - **pentanomial**: an observation is one home/away pair, scored by its points / 2: 0, 1/4, 1/2, 3/4, 1 (the pair
@@ -21,9 +29,7 @@ m and variance v (the sample's own, divided by N),
 The default is the pentanomial model, as in fastchess when games come in pairs: the two games of a pair share their
 seed (the same serves and noise, sides swapped), so they are not independent draws, while the pairs are. Luck of the
 serve or of the side then cancels within a pair; the trinomial model, which takes each game as independent, sees
-that luck as variance, overestimates the variance and needs more games for the same error rates. A sample without
-spread (v = 0: every observation scored the same, e.g. only draws, or only won pairs) has LLR 0, as in fastchess's
-approximation: the formula has no variance to scale by, so the test waits for a sample that shows some.
+that luck as variance, overestimates the variance and needs more games for the same error rates.
 
 Elo estimate: s^-1(m), with the 95 % interval s^-1(m +- 1.96 sqrt(v / N)) (the normal interval of the mean score
 mapped to Elo; a score bound at or beyond 0 or 1 is -inf or +inf Elo).
@@ -185,12 +191,25 @@ def sample_moments(state: SprtState, model: str = DEFAULT_MODEL) -> tuple[int, f
     return n, mean, variance
 
 
+def _likeliest(score: float, value: float) -> float:
+    """The largest probability of one observation ``value`` among score distributions on [0, 1] with mean ``score``
+    (the rest of the mass at the far end: 0 above the mean, 1 below it)."""
+    if value > score:
+        return score / value
+    if value < score:
+        return (1.0 - score) / (1.0 - value)
+    return 1.0
+
+
 def llr(state: SprtState, hypotheses: SprtHypotheses, model: str = DEFAULT_MODEL) -> float:
-    """The log-likelihood ratio of H1 against H0 (module docstring); 0 with no observations or no spread."""
+    """The log-likelihood ratio of H1 against H0 (module docstring); 0 with no observations. A sample without
+    spread gets the exact generalised likelihood ratio, the others its normal approximation."""
     n, mean, variance = sample_moments(state, model)
-    if n == 0 or variance == 0.0:
+    if n == 0:
         return 0.0
     s0, s1 = hypotheses.scores
+    if variance == 0.0:
+        return n * math.log(_likeliest(s1, mean) / _likeliest(s0, mean))
     return n * (s1 - s0) * (2.0 * mean - s0 - s1) / (2.0 * variance)
 
 

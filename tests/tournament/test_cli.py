@@ -268,7 +268,7 @@ def test_training_commands_go_to_the_training_floor(tmp_path, capsys):
     assert not (tmp_path / "x.png").exists()
 
 
-SPRT_LINE = "LLR 0.00 (-2.94, 2.94) [0, 50]  Elo 0.0 [0.0, 0.0]"
+SPRT_BOUNDS = "(-2.94, 2.94) [0, 50]  Elo 0.0 [0.0, 0.0]"
 
 
 def test_sprt_plays_pairs_prints_the_test_and_resumes(tmp_path, capsys):
@@ -276,15 +276,15 @@ def test_sprt_plays_pairs_prints_the_test_and_resumes(tmp_path, capsys):
     tiny = ["sprt", "guard", "statue", "--steps", "300", "--workers", "1", "--db", str(db)]
     assert main([*tiny, "--max-games", "2"]) == 0
     out = capsys.readouterr().out
-    # guard and statue draw 0-0 in 300 steps: one drawn pair, no spread, LLR 0
-    assert f"pair 1 (games 1-2): {SPRT_LINE}  W/D/L 0/2/0  pairs(0-2) [0, 0, 1, 0, 0]" in out
+    # guard and statue draw 0-0 in 300 steps: one drawn pair, no spread: LLR ln(2 (1 - s(50))) = -0.154
+    assert f"pair 1 (games 1-2): LLR -0.15 {SPRT_BOUNDS}  W/D/L 0/2/0  pairs(0-2) [0, 0, 1, 0, 0]" in out
     assert "SPRT test 1: no decision after 2 games (--max-games 2)" in out
     assert "goals/game" in out and "faults/game" in out
     # the same command with --resume and a higher limit reads pair 1 and plays pair 2 only
     assert main([*tiny, "--max-games", "4", "--resume"]) == 0
     out = capsys.readouterr().out
     assert "pair 1 (games 1-2)" in out
-    pair_2 = f"pair 2 (games 3-4): {SPRT_LINE}  W/D/L 0/4/0  pairs(0-2) [0, 0, 2, 0, 0]"
+    pair_2 = f"pair 2 (games 3-4): LLR -0.31 {SPRT_BOUNDS}  W/D/L 0/4/0  pairs(0-2) [0, 0, 2, 0, 0]"
     assert pair_2 in out
     assert _games_in(db) == 4
     with sqlite3.connect(db) as con:
@@ -338,3 +338,16 @@ def test_sprt_bad_settings_are_one_line_and_write_nothing(tmp_path, capsys, opti
     assert main(["sprt", "guard", "statue", "--db", str(db), "--resume"]) == 2
     assert _error_line(capsys) == f"error: nothing to resume: no results database at {db}"
     assert not db.exists()
+
+
+def test_sprt_accepts_h1_for_a_sweep_and_stops(tmp_path, capsys):
+    """guard wins every game against an agent that always raises: at [0, 400] each won pair adds ln(s(400) / s(0))
+    = ln(1.818182) = 0.597837, and 2.944439 / 0.597837 = 4.93: H1 after the fifth pair, 10 games."""
+    db = tmp_path / "sprt.sqlite"
+    assert main(["sprt", "guard", f"{FA}:raises", "--elo1", "400", "--steps", "100", "--workers", "2", "--db",
+                 str(db)]) == 0
+    out = capsys.readouterr().out
+    assert "pair 4 (games 7-8): LLR 2.39 (-2.94, 2.94) [0, 400]" in out
+    assert ("SPRT test 1: H1 accepted (Elo 400) after 10 games: LLR 2.99 (-2.94, 2.94) [0, 400]  Elo inf [inf, inf]  "
+            "W/D/L 10/0/0  pairs(0-2) [0, 0, 0, 0, 5]") in out
+    assert "pair 6" not in out and _games_in(db) == 10

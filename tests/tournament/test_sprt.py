@@ -60,8 +60,8 @@ def test_trinomial_llr_sign_and_size() -> None:
     mirrored = SprtState(wins=2, draws=2, losses=6)
     assert llr(mirrored, H, TRINOMIAL) == pytest.approx(10 * (S1 - 0.5) * (0.6 - 0.5 - S1) / 0.32, rel=1e-12)
     assert llr(mirrored, H, TRINOMIAL) < -1.0
-    # a mean score halfway between s0 and s1 is no evidence either way
-    assert llr(SprtState(wins=0, draws=1, losses=0), H, TRINOMIAL) == 0.0
+    # W/D/L 1/0/1 (mean 1/2, variance 1/4): evidence against H1, as strong as the shift from s0 to s1 allows
+    assert llr(SprtState(wins=1, losses=1), H, TRINOMIAL) == pytest.approx(2 * (S1 - 0.5) * (0.5 - S1) / 0.5)
 
 
 def test_pentanomial_llr_uses_pair_scores() -> None:
@@ -124,14 +124,24 @@ def test_losing_pairs_accept_h0_at_pair_19() -> None:
     assert llr(before, H) == pytest.approx(-2.8823, abs=1e-4)
 
 
-def test_no_spread_no_evidence() -> None:
-    # every pair drawn twice, or every pair won twice: the variance is 0 and the approximation gives LLR 0
-    for first, second in ((0.5, 0.5), (1.0, 1.0)):
-        state = SprtState()
-        for _ in range(50):
-            state = state.add_pair(first, second)
-        assert llr(state, H) == 0.0 and decision(state, H) is None
+def test_a_sample_without_spread_gets_the_exact_ratio() -> None:
+    # Every pair won twice: the likeliest distribution with mean s puts s / 1 on a won pair (the rest on 0), so each
+    # pair adds ln(s1 / s0) = ln(1.142926) = 0.133592; 2.944439 / 0.133592 = 22.04, so H1 at pair 23.
+    before, state, verdict = _first_decision([(1.0, 1.0)], lambda s, p: s.add_pair(*p), PENTANOMIAL)
+    assert verdict == "H1" and state.pairs == (0, 0, 0, 0, 23)
+    assert llr(state, H) == pytest.approx(23 * math.log(S1 / 0.5), rel=1e-12)
+    assert llr(before, H) == pytest.approx(2.9390, abs=1e-4)
+    # Every pair drawn (x = 1/2 < s1): (1 - s1) / (1 - 1/2) under H1, 1 under H0: ln(0.857074) = -0.154231 per
+    # pair; 2.944439 / 0.154231 = 19.09, so H0 at pair 20.
+    before, state, verdict = _first_decision([(0.5, 0.5)], lambda s, p: s.add_pair(*p), PENTANOMIAL)
+    assert verdict == "H0" and state.pairs == (0, 0, 20, 0, 0)
+    assert llr(state, H) == pytest.approx(20 * math.log(2 * (1 - S1)), rel=1e-12)
+    # Every game lost (trinomial, x = 0): ln((1 - s1) / (1 - s0)), the same -0.154231 per game
+    state = SprtState(losses=5)
+    assert llr(state, H, TRINOMIAL) == pytest.approx(5 * math.log((1 - S1) / 0.5), rel=1e-12)
+    # no observation, no evidence
     assert llr(SprtState(), H) == 0.0 and decision(SprtState(), H) is None
+    assert llr(SprtState().add_game(1.0), H) == 0.0  # a game outside a complete pair
     with pytest.raises(ValueError, match="no complete pairs to estimate an Elo from"):
         elo_estimate(SprtState().add_game(1.0))
 
