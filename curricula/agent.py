@@ -30,11 +30,14 @@ class PolicyAgent:
         atacom_config: the controller config the policy was trained with.
         weights: the importance coefficients appended to the observation when the policy was trained with
             ``observe_weights`` (None otherwise).
+        observe_command: the policy was trained with ``observe_command``: its observation ends with this agent's
+            controller's command observation, as the training env's ``CommandObservation`` appends its own.
     """
 
     def __init__(self, policy: PolicyFunction, robot: str, atacom_config: AtacomConfig,
-                 weights: np.ndarray | None = None) -> None:
+                 weights: np.ndarray | None = None, observe_command: bool = False) -> None:
         self.policy = policy
+        self.observe_command = observe_command
         self.observer = LearningObserver(robot, None if weights is None else list(weights))
         self.controller = AtacomController(robot, atacom_config)
         self.n = self.controller.n
@@ -45,8 +48,11 @@ class PolicyAgent:
         self._started = False
 
     def observation(self, challenge_obs: np.ndarray) -> np.ndarray:
-        """The learning observation of this control step (call once per step: it advances the EE velocity)."""
-        return self.observer.observe(challenge_obs)
+        """The policy's observation of this control step (call once per step: it advances the EE velocity)."""
+        learning = self.observer.observe(challenge_obs)
+        if not self.observe_command:
+            return learning
+        return np.concatenate([learning, self.controller.command_observation()])
 
     def draw_action(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=float)

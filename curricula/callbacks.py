@@ -119,12 +119,13 @@ class EvaluationCallback(BaseCallback):
 
     def __init__(self, out_dir: Path, task: str, robot: str, atacom_config: AtacomConfig, episodes: int, seed: int,
                  every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None,
-                 evaluate_at_start: bool = False) -> None:
+                 evaluate_at_start: bool = False, observe_command: bool = False) -> None:
         super().__init__()
         self.out_dir = Path(out_dir)
         self.task, self.robot, self.atacom_config = task, robot, atacom_config
         self.episodes, self.seed, self.every_steps, self.realism = episodes, seed, every_steps, realism
         self.weights = weights
+        self.observe_command = observe_command
         #: evaluate the starting policy too (a warm-started or initialised one) before the first step
         self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
@@ -155,7 +156,7 @@ class EvaluationCallback(BaseCallback):
         def policy(obs: np.ndarray) -> np.ndarray:
             return model.predict(obs, deterministic=True)[0]
 
-        return PolicyAgent(policy, self.robot, self.atacom_config, self.weights)
+        return PolicyAgent(policy, self.robot, self.atacom_config, self.weights, self.observe_command)
 
     def run_evaluation(self) -> dict[str, Any]:
         result = evaluate(self.make_agent, self.task, episodes=self.episodes, robot=self.robot,

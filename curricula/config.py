@@ -7,6 +7,7 @@ Keys (docs/training.md has the full table)::
     algorithm: SAC
     algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
     env: {realism: ideal, observe_weights: false}   # task env kwargs
+    observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
     atacom: {}                     # overrides of the shipped AtacomConfig defaults
     reward_scale: 0.001            # training reward = task reward x reward_scale
     constraint_weight: 1.0         # raw weight of the constraint feature in reward stage 3
@@ -19,7 +20,7 @@ Keys (docs/training.md has the full table)::
     evaluation: {episodes: 100, seed: 10000, every_steps: 25000, realism: ideal}
     checkpoint: {every_steps: 25000, replay_buffer: true}
     init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
-    warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning before SAC
+    warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning (and DAgger) before SAC
 
 Every error is a :class:`ConfigError` that names the key.
 """
@@ -79,8 +80,11 @@ class CheckpointConfig:
 @dataclass(frozen=True)
 class WarmStartConfig:
     """Behaviour cloning of an agent version before SAC (curricula.warmstart): ``episodes`` episodes of ``agent``
-    recorded from ``seed`` on, ``epochs`` passes of maximum likelihood in batches of ``batch_size`` at
-    ``learning_rate``; the recorded transitions also go into the replay buffer."""
+    recorded from ``seed`` on, ``epochs`` passes of the cloning loss in batches of ``batch_size`` at
+    ``learning_rate``; the recorded transitions also go into the replay buffer. Then ``dagger_iterations`` rounds of
+    DAgger: the clone plays ``dagger_episodes`` episodes, the agent labels the states it visits, and the actor is
+    fitted ``dagger_epochs`` more passes on all labels so far (these transitions are the clone's, and also go into
+    the replay buffer)."""
 
     agent: str = "baseline"
     episodes: int = 200
@@ -88,6 +92,9 @@ class WarmStartConfig:
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 0.001
+    dagger_iterations: int = 0
+    dagger_episodes: int = 150
+    dagger_epochs: int = 15
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,7 @@ class TrainConfig:
     algorithm: str = "SAC"
     algorithm_kwargs: dict[str, Any] = field(default_factory=dict)
     env: dict[str, Any] = field(default_factory=dict)
+    observe_command: bool = False
     atacom: AtacomConfig = field(default_factory=load_atacom_config)
     atacom_overrides: dict[str, Any] = field(default_factory=dict)
     reward_scale: float = 1.0
@@ -119,9 +127,9 @@ class TrainConfig:
     name: str = ""
 
 
-_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "atacom", "reward_scale", "constraint_weight",
-             "n_envs", "vec_env", "total_steps", "torch_threads", "schedule", "curriculum_update_steps",
-             "evaluation", "checkpoint", "init_from", "warm_start")
+_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "atacom", "reward_scale",
+             "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
+             "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start")
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -156,6 +164,9 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if reserved:
         raise ConfigError(f"env.{reserved[0]} is set by the trainer (robot: the top-level key; ranges and weights: "
                           "the schedule)")
+    observe_command = raw.get("observe_command", _default("observe_command"))
+    if not isinstance(observe_command, bool):
+        raise ConfigError(f"observe_command must be true or false, got {observe_command!r}")
     atacom_overrides = _mapping("atacom", raw.get("atacom") or {})
     try:
         atacom = load_atacom_config(None, **atacom_overrides)
@@ -184,7 +195,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
             raise ConfigError("init_from and warm_start both set the starting policy: choose one")
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
-        env=env, atacom=atacom, atacom_overrides=atacom_overrides,
+        env=env, observe_command=observe_command, atacom=atacom, atacom_overrides=atacom_overrides,
         total_steps=_positive_int("total_steps", raw["total_steps"]),
         reward_scale=_positive_float("reward_scale", raw.get("reward_scale", _default("reward_scale"))),
         constraint_weight=_non_negative_float("constraint_weight",
@@ -244,7 +255,9 @@ def _section(name: str, value: Any, cls: type) -> Any:
                 raise ConfigError(f"{label} must be true or false, got {item!r}")
             checked[key] = item
         elif isinstance(default, int):
-            checked[key] = _positive_int(label, item) if key != "seed" else _non_negative_int(label, item)
+            # a seed and a count of optional rounds may be 0
+            zero_ok = key in ("seed", "dagger_iterations")
+            checked[key] = _non_negative_int(label, item) if zero_ok else _positive_int(label, item)
         elif isinstance(default, float):
             checked[key] = _positive_float(label, item)
         else:

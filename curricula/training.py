@@ -48,7 +48,15 @@ from curricula.callbacks import (
 )
 from curricula.config import ConfigError, TrainConfig
 from curricula.rewards import stage_weights
-from curricula.warmstart import add_to_replay, behaviour_clone, collect_demonstrations, demonstration_log_likelihood
+from curricula.warmstart import (
+    add_to_replay,
+    behaviour_clone,
+    collect_demonstrations,
+    concatenate,
+    demonstration_log_likelihood,
+    deterministic_policy,
+    mean_absolute_error,
+)
 from curricula.wrappers import make_training_env
 
 DEVICES = ("cpu", "cuda")
@@ -90,7 +98,7 @@ def build_vec_env(config: TrainConfig) -> VecEnv:
     """The VecEnv of ``config.n_envs`` training env copies (DummyVecEnv or SubprocVecEnv)."""
     env_kwargs = {**config.env, "robot": config.robot}
     make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
-                             config.reward_scale)
+                             config.reward_scale, observe_command=config.observe_command)
     fns = [make] * config.n_envs
     return SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
 
@@ -180,31 +188,50 @@ def _load_init_weights(model: SAC, path: Path) -> None:
 
 
 def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
-    """Behaviour cloning of ``config.warm_start.agent`` into the model's actor and its transitions into the replay
-    buffer (curricula.warmstart), on the training env at the schedule's first point; returns the figures."""
+    """Behaviour cloning of ``config.warm_start.agent`` into the model's actor, then its DAgger rounds, and every
+    transition into the replay buffer (curricula.warmstart), on the training env at the schedule's first point;
+    returns the figures."""
     ws = config.warm_start
     if ws is None:
         raise ValueError("the config has no warm_start section")
     t0 = time.perf_counter()
     version = resolve_participant(ws.agent)
     version.verify_checkpoints()
+    factory = load_factory(version.factory)
     env = make_training_env(config.skill, {**config.env, "robot": config.robot}, dict(config.atacom_overrides),
-                            config.reward_scale)
+                            config.reward_scale, observe_command=config.observe_command)
     cls = task_class(config.skill)
     start = config.schedule.at(0)
     env.get_wrapper_attr("set_curriculum")(start.ranges.as_dict(), stage_weights(
         cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
+    rounds = []
     try:
-        demos = collect_demonstrations(env, load_factory(version.factory), version.params, ws.episodes, ws.seed)
+        demos = collect_demonstrations(env, factory, version.params, ws.episodes, ws.seed)
+        before = demonstration_log_likelihood(model, demos)
+        losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
+        figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
+                   "demo_success_rate": demos.success_rate, "log_likelihood_before": before,
+                   "log_likelihood_after": demonstration_log_likelihood(model, demos), "epoch_loss": losses,
+                   "mean_abs_error": mean_absolute_error(model, demos)}
+        labelled = [demos]
+        for k in range(ws.dagger_iterations):
+            # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
+            round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
+            visited = collect_demonstrations(env, factory, version.params, ws.dagger_episodes, round_seed,
+                                             policy=deterministic_policy(model))
+            labelled.append(visited)
+            everything = concatenate(labelled)
+            round_losses = behaviour_clone(model, everything, ws.dagger_epochs, ws.batch_size, ws.learning_rate,
+                                           seed + 1 + k)
+            rounds.append({"round": k + 1, "steps": visited.steps, "clone_success_rate": visited.success_rate,
+                           "labels": everything.steps, "epoch_loss": round_losses,
+                           "mean_abs_error": mean_absolute_error(model, everything)})
     finally:
         env.close()
-    before = demonstration_log_likelihood(model, demos)
-    losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
-    add_to_replay(model, demos)
-    figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
-               "demo_success_rate": demos.success_rate, "log_likelihood_before": before,
-               "log_likelihood_after": demonstration_log_likelihood(model, demos), "epoch_nll": losses,
-               "wall_s": time.perf_counter() - t0}
+    for part in labelled:
+        add_to_replay(model, part)
+    figures["dagger"] = rounds
+    figures["wall_s"] = time.perf_counter() - t0
     return figures
 
 
@@ -272,7 +299,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         ev = config.evaluation
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
                                         ev.every_steps, ev.realism, observed_weights(config),
-                                        evaluate_at_start=config.init_from is not None or config.warm_start is not None)
+                                        evaluate_at_start=config.init_from is not None or config.warm_start is not None,
+                                        observe_command=config.observe_command)
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer)
         callbacks: list[BaseCallback] = [curriculum, evaluation, checkpoint]
         if progress:
@@ -326,4 +354,4 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     training = {"run": str(run), "model": which, "steps": int(model.num_timesteps), "seed": info["seed"],
                 "config_name": info.get("name"), "config": info["config"], "starts": info["starts"]}
     return export_sac_actor(model, out_dir, config.skill, config.robot, config.atacom, training, evaluation,
-                            observed_coefficients(config))
+                            observed_coefficients(config), config.observe_command)

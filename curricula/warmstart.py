@@ -8,21 +8,24 @@ ATACOM wrapper integrates it into the same command the agent's controller sends 
 config from the same observed state; the agent's config must equal the run's). So each transition is one of the
 training MDP: learning observation, ATACOM action, the training reward (the run's first reward stage, scaled).
 
-:func:`behaviour_clone` fits the SAC actor to the recorded actions by maximising their likelihood under the squashed
-Gaussian (mean and spread both learn: a clone that keeps SB3's initial spread would explore far off the
-demonstration), and :func:`add_to_replay` puts the transitions into the replay buffer so that the critics learn
-their values from the first update on.
+:func:`behaviour_clone` fits the SAC actor to the recorded actions (the squared error of its deterministic action,
+and a spread fitted around it: a clone that keeps SB3's initial spread would explore far off the demonstration).
+Cloning alone drifts: the clone's small errors lead it to states the agent never showed. With ``policy``,
+:func:`collect_demonstrations` lets the clone play and the agent label the states it reaches (DAgger, Ross et al.
+2011), and the actor is fitted again on all labels. :func:`add_to_replay` puts the transitions into the replay
+buffer so that the critics learn their values from the first update on.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 
 from control.atacom import AtacomController
 
@@ -33,7 +36,9 @@ ACTION_MARGIN = 1e-3
 
 @dataclass
 class Demonstrations:
-    """Transitions of a scripted agent in a training env (arrays with one row per step)."""
+    """Transitions in a training env labelled by a scripted agent (arrays with one row per step): ``actions`` are
+    the agent's, ``executed_actions`` what was played (the same when the agent played; the policy's in DAgger), so
+    ``rewards`` and ``next_observations`` follow ``executed_actions``."""
 
     observations: np.ndarray
     actions: np.ndarray
@@ -42,6 +47,7 @@ class Demonstrations:
     dones: np.ndarray
     episodes: int
     successes: int
+    executed_actions: np.ndarray
 
     @property
     def steps(self) -> int:
@@ -53,11 +59,18 @@ class Demonstrations:
 
 
 def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
-                           episodes: int, seed: int) -> Demonstrations:
-    """Play ``episodes`` episodes of the agent built by ``agent_factory(env_info, **agent_kwargs)`` on the training
-    env ``env`` (``curricula.wrappers.make_training_env``; seeded with ``seed``, then ``seed + 1``, ...) and record
-    its transitions. The agent must control the arm through an ``AtacomController`` in its ``ctrl`` attribute with
-    the env's ATACOM config and keep the action it handed it in ``last_action`` (as the hierarchical agent does)."""
+                           episodes: int, seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None
+                           ) -> Demonstrations:
+    """Play ``episodes`` episodes on the training env ``env`` (``curricula.wrappers.make_training_env``; seeded with
+    ``seed``, then ``seed + 1``, ...) and record the ATACOM actions of the agent built by
+    ``agent_factory(env_info, **agent_kwargs)`` in every state.
+
+    Without ``policy`` the agent plays (demonstrations). With ``policy`` (learning observation -> ATACOM action)
+    the policy plays and the agent only labels the states the policy visits (DAgger): each step the agent's
+    controller takes over the training env's controller state before the agent acts, so its label means what it
+    would mean there, and the agent's own bookkeeping (puck filter, skill state) follows the episode as observed.
+    The agent must control the arm through an ``AtacomController`` in its ``ctrl`` attribute with the env's ATACOM
+    config and keep the action it handed it in ``last_action`` (as the hierarchical agent does)."""
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive int, got {episodes!r}")
     task = env.unwrapped
@@ -71,18 +84,24 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
     if agent_controller.cfg != controller.cfg:
         raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
                          "commands there")
-    obs_rows, action_rows, reward_rows, next_rows, done_rows = [], [], [], [], []
+    obs_rows, label_rows, action_rows, reward_rows, next_rows, done_rows = [], [], [], [], [], []
     successes = 0
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed + episode)
         agent.reset()
+        first = True
         while True:
+            if not first:
+                # (the agent resets its controller on an episode's first observation, as the env's wrapper does)
+                agent_controller.copy_state_from(controller)
+            first = False
             agent.draw_action(task.last_raw_observation.copy())
-            # the env executes the float32 action the replay buffer keeps (the agent's own controller integrates
-            # the float64 value, about 1e-8 away)
-            action = np.clip(np.asarray(agent.last_action, dtype=float), -1.0, 1.0).astype(np.float32)
+            # float32, as the replay buffer keeps it (the agent's controller integrated the float64 value)
+            label = np.clip(np.asarray(agent.last_action, dtype=float), -1.0, 1.0).astype(np.float32)
+            action = label if policy is None else np.asarray(policy(obs), dtype=np.float32).reshape(label.shape)
             next_obs, reward, terminated, truncated, info = env.step(action)
             obs_rows.append(obs)
+            label_rows.append(label)
             action_rows.append(action)
             reward_rows.append(reward)
             next_rows.append(next_obs)
@@ -91,9 +110,20 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
             if terminated or truncated:
                 successes += bool(info.get("is_success", False))
                 break
-    return Demonstrations(np.array(obs_rows, dtype=np.float32), np.array(action_rows, dtype=np.float32),
+    return Demonstrations(np.array(obs_rows, dtype=np.float32), np.array(label_rows, dtype=np.float32),
                           np.array(reward_rows, dtype=np.float32), np.array(next_rows, dtype=np.float32),
-                          np.array(done_rows, dtype=bool), episodes, successes)
+                          np.array(done_rows, dtype=bool), episodes, successes,
+                          np.array(action_rows, dtype=np.float32))
+
+
+def concatenate(parts: Sequence[Demonstrations]) -> Demonstrations:
+    """One set of the transitions of several (in order)."""
+    if not parts:
+        raise ValueError("nothing to concatenate")
+    return Demonstrations(*(np.concatenate([getattr(p, name) for p in parts]) for name in
+                            ("observations", "actions", "rewards", "next_observations", "dones")),
+                          sum(p.episodes for p in parts), sum(p.successes for p in parts),
+                          np.concatenate([p.executed_actions for p in parts]))
 
 
 def demonstration_log_likelihood(model: Any, demos: Demonstrations) -> float:
@@ -108,12 +138,19 @@ def demonstration_log_likelihood(model: Any, demos: Demonstrations) -> float:
 
 def behaviour_clone(model: Any, demos: Demonstrations, epochs: int, batch_size: int, learning_rate: float,
                     seed: int) -> list[float]:
-    """Fit the SAC actor of ``model`` to the demonstrations (maximum likelihood, Adam); returns the mean negative
-    log-likelihood of each epoch."""
+    """Fit the SAC actor of ``model`` to the labelled actions (Adam); returns the mean loss of each epoch.
+
+    The loss is the squared error of the deterministic action tanh(mu) plus the negative log-likelihood of the
+    labels under the squashed Gaussian with mu and the hidden layers held fixed: the mean, which is what an
+    evaluation and the exported skill play, fits the labels as a regression does, and the spread head only learns
+    how far off it is (maximising the likelihood of mean and spread together fitted the mean worse:
+    docs/training.md, "Warm start"). The model's actor must use SB3's default Gaussian head (no gSDE)."""
     if epochs < 1 or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"epochs and batch_size must be >= 1 and learning_rate > 0, got {epochs}, {batch_size}, "
                          f"{learning_rate}")
     actor = model.actor
+    if actor.use_sde:
+        raise ValueError("behaviour cloning needs an actor without gSDE (use_sde=False)")
     optimiser = torch.optim.Adam(actor.parameters(), lr=learning_rate)
     obs = torch.as_tensor(demos.observations, device=model.device)
     actions = torch.as_tensor(np.clip(demos.actions, -1 + ACTION_MARGIN, 1 - ACTION_MARGIN), device=model.device)
@@ -125,8 +162,13 @@ def behaviour_clone(model: Any, demos: Demonstrations, epochs: int, batch_size: 
         total = 0.0
         for start in range(0, len(obs), batch_size):
             idx = order[start:start + batch_size]
-            mean, log_std, _ = actor.get_action_dist_params(obs[idx])
-            loss = -actor.action_dist.proba_distribution(mean, log_std).log_prob(actions[idx]).mean()
+            # SB3's Actor.get_action_dist_params, with the spread head fed detached features
+            latent = actor.latent_pi(actor.extract_features(obs[idx], actor.features_extractor))
+            mean = actor.mu(latent)
+            log_std = torch.clamp(actor.log_std(latent.detach()), LOG_STD_MIN, LOG_STD_MAX)
+            squared_error = ((torch.tanh(mean) - actions[idx]) ** 2).sum(dim=1).mean()
+            spread = -actor.action_dist.proba_distribution(mean.detach(), log_std).log_prob(actions[idx]).mean()
+            loss = squared_error + spread
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -136,14 +178,29 @@ def behaviour_clone(model: Any, demos: Demonstrations, epochs: int, batch_size: 
     return losses
 
 
+def deterministic_policy(model: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """The model's deterministic action of one observation (what evaluations and exported skills play)."""
+    def act(observation: np.ndarray) -> np.ndarray:
+        return model.predict(observation, deterministic=True)[0]
+    return act
+
+
+def mean_absolute_error(model: Any, demos: Demonstrations) -> float:
+    """Mean |tanh(mu) - label| of the actor on the labelled states."""
+    with torch.no_grad():
+        obs = torch.as_tensor(demos.observations, device=model.device)
+        mean, _, _ = model.actor.get_action_dist_params(obs)
+        return float((torch.tanh(mean).cpu() - torch.as_tensor(demos.actions)).abs().mean())
+
+
 def add_to_replay(model: Any, demos: Demonstrations) -> None:
-    """Add the demonstrations to the model's replay buffer (one env copy's transitions at a time)."""
+    """Add the transitions (with the actions that were played) to the model's replay buffer."""
     buffer = model.replay_buffer
     n_envs = buffer.n_envs
     for k in range(demos.steps):
         # the buffer stores n_envs transitions per add; the demonstrations fill each row with the same one
         buffer.add(np.repeat(demos.observations[k][None], n_envs, axis=0),
                    np.repeat(demos.next_observations[k][None], n_envs, axis=0),
-                   np.repeat(demos.actions[k][None], n_envs, axis=0),
+                   np.repeat(demos.executed_actions[k][None], n_envs, axis=0),
                    np.full(n_envs, demos.rewards[k]), np.full(n_envs, demos.dones[k]),
                    [{} for _ in range(n_envs)])

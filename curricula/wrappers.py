@@ -75,15 +75,16 @@ class ScaleReward(gym.RewardWrapper):
 
 def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
                       atacom_config: Mapping[str, Any] | str | None = None, reward_scale: float = 1.0,
-                      monitor_file: str | None = None) -> gym.Env:
+                      monitor_file: str | None = None, observe_command: bool = False) -> gym.Env:
     """``ScaleReward(Monitor(CurriculumWrapper(AtacomAction(task env))))``: the env of one training copy (without
-    ScaleReward when ``reward_scale`` is 1).
+    ScaleReward when ``reward_scale`` is 1; with ``observe_command`` a ``CommandObservation`` around the
+    ``AtacomAction``).
 
     ``env_kwargs`` go to the task env (robot, observation, realism, observe_weights, ...); the Monitor records the
     unscaled episode return, length and ``is_success``.
     """
     kwargs = dict(env_kwargs or {})
     kwargs.setdefault("observation", "learning")
-    env: gym.Env = CurriculumWrapper(make_atacom_env(task, atacom_config, **kwargs))
+    env: gym.Env = CurriculumWrapper(make_atacom_env(task, atacom_config, observe_command, **kwargs))
     monitor = Monitor(env, filename=monitor_file, info_keywords=("is_success",))
     return ScaleReward(monitor, reward_scale) if reward_scale != 1.0 else monitor

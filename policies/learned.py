@@ -58,7 +58,8 @@ _SKILL_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
 _MANIFEST_KEYS = ("format", "format_version", "skill", "robot", "observation", "action_dim", "atacom_config",
                   "network", "weights", "training", "evaluation")
-_OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values")
+_OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values",
+                     "command_size")
 _NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
 _WEIGHTS_KEYS = ("file", "sha256")
 
@@ -82,8 +83,10 @@ def _file_kind(path: Path) -> str:
 
 @dataclass(frozen=True)
 class ObservationSpec:
-    """The observation the actor was trained on: the ``learning`` layout, its size and scaling, and the importance
-    coefficients it observes (``observe_weights``: their names in order and the values fed at play time)."""
+    """The observation the actor was trained on: the ``learning`` layout, its size and scaling, the importance
+    coefficients it observes (``observe_weights``: their names in order and the values fed at play time) and, with
+    ``command_size`` > 0, the ATACOM controller's command observation appended after it (trained with
+    ``observe_command``; ``AtacomController.command_observation``)."""
 
     size: int
     low: tuple[float, ...]
@@ -91,24 +94,27 @@ class ObservationSpec:
     weight_names: tuple[str, ...] = ()
     weight_values: tuple[float, ...] = ()
     layout: str = OBSERVATION_LAYOUT
+    command_size: int = 0
 
     @property
     def observe_weights(self) -> bool:
         return bool(self.weight_names)
 
     @classmethod
-    def of_layout(cls, robot: str, observed_weights: Mapping[str, float] | None = None) -> ObservationSpec:
-        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed)."""
+    def of_layout(cls, robot: str, observed_weights: Mapping[str, float] | None = None,
+                  command_size: int = 0) -> ObservationSpec:
+        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed and
+        ``command_size`` command entries appended)."""
         weights = dict(observed_weights or {})
         layout = LearningLayout(robot_spec(robot), len(weights))
-        return cls(size=layout.size, low=tuple(float(v) for v in layout.low),
+        return cls(size=layout.size + command_size, low=tuple(float(v) for v in layout.low),
                    high=tuple(float(v) for v in layout.high), weight_names=tuple(weights),
-                   weight_values=tuple(float(v) for v in weights.values()))
+                   weight_values=tuple(float(v) for v in weights.values()), command_size=command_size)
 
     def to_json(self) -> dict[str, Any]:
         return {"layout": self.layout, "size": self.size, "low": list(self.low), "high": list(self.high),
                 "observe_weights": self.observe_weights, "weight_names": list(self.weight_names),
-                "weight_values": list(self.weight_values)}
+                "weight_values": list(self.weight_values), "command_size": self.command_size}
 
 
 @dataclass(frozen=True)
@@ -176,7 +182,14 @@ class SkillManifest:
             raise bad(f"observation.observe_weights must be {bool(names)} with weight_names {names!r}")
         values = _numbers(obs["weight_values"], len(names), "observation.weight_values", bad)
         size = _positive_int(obs["size"], "observation.size", bad)
-        n_scaled = size - len(names) - 1  # the scaled entries; then the weights, then the contact flag
+        command_size = obs["command_size"]
+        # the command observation is q, dq and the action (AtacomController.command_observation)
+        full = 2 * robot_spec(robot).n_joints + action_dim
+        if isinstance(command_size, bool) or command_size not in (0, full):
+            raise bad(f"observation.command_size must be 0 or {full} (2 x joints + action dimension), got "
+                      f"{command_size!r}")
+        # the scaled entries; then the weights, the contact flag and the command observation
+        n_scaled = size - len(names) - 1 - command_size
         low = _numbers(obs["low"], n_scaled, "observation.low", bad)
         high = _numbers(obs["high"], n_scaled, "observation.high", bad)
         if not all(lo < hi for lo, hi in zip(low, high, strict=True)):
@@ -211,7 +224,7 @@ class SkillManifest:
                 raise bad(f"{key} must be a mapping, got {type(raw[key]).__name__}")
         return cls(skill=skill, robot=robot,
                    observation=ObservationSpec(size=size, low=low, high=high, weight_names=tuple(names),
-                                               weight_values=values),
+                                               weight_values=values, command_size=command_size),
                    action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
                    activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
                    evaluation=raw["evaluation"])
@@ -235,7 +248,8 @@ class SkillManifest:
             raise bad("trained with another ATACOM config (" + "; ".join(differing) + "); give the version the "
                       "checkpoint's atacom_config")
         expected = ObservationSpec.of_layout(self.robot, dict(zip(self.observation.weight_names,
-                                                                  self.observation.weight_values, strict=True)))
+                                                                  self.observation.weight_values, strict=True)),
+                                             self.observation.command_size)
         if self.observation.size != expected.size:
             raise bad(f"observation size {self.observation.size}, the learning layout's is {expected.size}")
         if (self.observation.low, self.observation.high) != (expected.low, expected.high):
@@ -279,12 +293,13 @@ def _json_value(value: Any) -> Any:
 def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_config: AtacomConfig,
                      hidden_sizes: tuple[int, ...], activation: str, tensors: Mapping[str, np.ndarray],
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
-                     observed_weights: Mapping[str, float] | None = None) -> Path:
+                     observed_weights: Mapping[str, float] | None = None, observe_command: bool = False) -> Path:
     """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
 
     ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
     are the importance coefficients the actor observes (training with ``observe_weights``), in the env's feature
-    order, fed at play time. The manifest is validated before anything is written, then read back.
+    order, fed at play time; ``observe_command``: the actor observes the controller's command observation (2 n +
+    action dimension entries). The manifest is validated before anything is written, then read back.
     """
     from safetensors.numpy import save
 
@@ -298,7 +313,9 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"training and evaluation records must be JSON-serialisable: {exc}") from None
     weights = save(dict(sorted(arrays.items())))
-    manifest = SkillManifest(skill=skill, robot=robot, observation=ObservationSpec.of_layout(robot, observed_weights),
+    command_size = 2 * robot_spec(robot).n_joints + action_dim if observe_command else 0
+    manifest = SkillManifest(skill=skill, robot=robot,
+                             observation=ObservationSpec.of_layout(robot, observed_weights, command_size),
                              action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=tuple(hidden_sizes),
                              activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
                              training=record["training"], evaluation=record["evaluation"])
@@ -485,11 +502,16 @@ class LearnedSkill(Skill):
         self.observer.reset()
 
     def observation(self, ctx: SkillContext) -> np.ndarray:
-        """The learning observation of this step (what :meth:`act` feeds the actor); changes nothing."""
-        return self.observer.build(ctx.obs)[0]
+        """The actor's observation of this step (what :meth:`act` feeds it); changes nothing."""
+        return self._with_command(self.observer.build(ctx.obs)[0], ctx)
+
+    def _with_command(self, learning: np.ndarray, ctx: SkillContext) -> np.ndarray:
+        if not self.manifest.observation.command_size:
+            return learning
+        return np.concatenate([learning, ctx.ctrl.command_observation()])
 
     def act(self, ctx: SkillContext) -> np.ndarray:
-        observation = self.observer.observe(ctx.obs)
+        observation = self._with_command(self.observer.observe(ctx.obs), ctx)
         self.steps += 1
         if self.elapsed >= self.done_after:
             self._done = True

@@ -203,6 +203,33 @@ class AtacomController:
         """The controller's own (q, dq) from which the next step integrates (pass it to project_* for skills)."""
         return self._q.copy(), self._dq.copy()
 
+    @property
+    def command_observation_size(self) -> int:
+        """Length of :meth:`command_observation`: 2 n + action_dim."""
+        return 2 * self.n + self.action_dim
+
+    def command_observation(self) -> np.ndarray:
+        """What the next step starts from, scaled to [-1, 1] for a learner: the command state q (by the joint
+        position limits), dq (by the joint velocity limits) and the smoothed last action.
+
+        An ATACOM action is a coordinate of the tangent space at the *command* state, which lags the observed joints
+        while the arm moves; a learner that sees only the observed joints cannot tell what its action will do there
+        (docs/training.md, "Command observation").
+        """
+        low, high = self.spec.joint_pos_limit
+        q = 2.0 * (self._q - low) / (high - low) - 1.0
+        dq = self._dq / self.spec.joint_vel_limit[1]
+        return np.clip(np.concatenate([q, dq, self._a_f]), -1.0, 1.0).astype(np.float32)
+
+    def copy_state_from(self, other: AtacomController) -> None:
+        """Take over ``other``'s episode state (command state, smoothed action, last solve, pending projection), so
+        that an action given here means what it means there. Both must have the same robot and config."""
+        if other.robot != self.robot or other.cfg != self.cfg:
+            raise ValueError("copy_state_from needs a controller of the same robot and ATACOM config")
+        self._q, self._dq, self._a_f = other._q.copy(), other._dq.copy(), other._a_f.copy()
+        self._started, self.last_info, self._pending = other._started, other.last_info, other._pending
+        self.rows.forget_cached_state()
+
     def step(self, action: np.ndarray, q_obs: np.ndarray, dq_obs: np.ndarray) -> np.ndarray:
         """One 20 ms control step: the (2, n) [q; dq] command at the end of the step for interpolation order 3."""
         a = self._sanitize_action(action)

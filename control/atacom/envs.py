@@ -58,10 +58,38 @@ class AtacomAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
         return command.reshape(-1)
 
 
+class CommandObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Appends the ATACOM controller's :meth:`~AtacomController.command_observation` to a flat observation.
+
+    It wraps an :class:`AtacomAction` env (possibly wrapped) and reads its controller after each reset and step, so
+    the vector describes the state the next action is projected at. A learned skill appends the same vector from
+    the agent's controller (``policies.learned.LearnedSkill``).
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
+        self.controller: AtacomController = env.get_wrapper_attr("controller")
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise TypeError(f"CommandObservation extends a flat Box observation, got {space}")
+        extra = self.controller.command_observation_size
+        self.observation_space = gym.spaces.Box(np.concatenate([space.low, -np.ones(extra)]).astype(space.dtype),
+                                                np.concatenate([space.high, np.ones(extra)]).astype(space.dtype),
+                                                dtype=space.dtype)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        return np.concatenate([observation, self.controller.command_observation()]).astype(
+            self.observation_space.dtype)
+
+
 def make_atacom_env(task: str, atacom_config: AtacomConfig | str | Mapping[str, Any] | None = None,
-                    **task_kwargs: Any) -> AtacomAction:
+                    observe_command: bool = False, **task_kwargs: Any) -> gym.Env:
     """A task env (short name: ``hit``, ``defend``, ``prepare``, ``counter_attack``) in the ATACOM action space;
-    ``task_kwargs`` go to ``gymnasium.make`` (robot, observation, realism, reward_weights, task_ranges, ...)."""
+    with ``observe_command`` the observation ends with the controller's command observation
+    (:class:`CommandObservation`). ``task_kwargs`` go to ``gymnasium.make`` (robot, observation, realism,
+    reward_weights, task_ranges, ...)."""
     if task not in TASK_NAMES:
         raise ValueError(f"unknown task {task!r}; valid: {sorted(TASK_NAMES)}")
-    return AtacomAction(gym.make(TASK_NAMES[task], **task_kwargs), atacom_config)
+    env: gym.Env = AtacomAction(gym.make(TASK_NAMES[task], **task_kwargs), atacom_config)
+    return CommandObservation(env) if observe_command else env

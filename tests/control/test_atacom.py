@@ -185,6 +185,28 @@ def test_constructor_warm_up_leaves_no_trace() -> None:
 
 
 # ------------------------------------------------------------------------------------------ the method's properties
+def test_copy_state_from_makes_the_next_commands_equal() -> None:
+    """A controller that took over another's episode state sends the same commands for the same actions; a
+    controller of another config is refused."""
+    rng = np.random.default_rng(12)
+    source, copy = AtacomController("iiwa14"), AtacomController("iiwa14")
+    q, dq = IIWA14.q0.copy(), np.zeros(7)
+    source.reset(q, dq)
+    copy.reset(q + 0.1, dq)  # another state that the copy must forget
+    for _ in range(5):
+        command = source.step(rng.uniform(-1, 1, 7), q, dq)
+        q, dq = command[0], command[1]
+    copy.copy_state_from(source)
+    np.testing.assert_array_equal(copy.command_observation(), source.command_observation())
+    for _ in range(5):
+        action = rng.uniform(-1, 1, 7)
+        expected = source.step(action, q, dq)
+        np.testing.assert_array_equal(copy.step(action, q, dq), expected)
+        q, dq = expected[0], expected[1]
+    with pytest.raises(ValueError, match="same robot and ATACOM config"):
+        AtacomController("iiwa14", load_atacom_config(None, ee_x_upper=1.45)).copy_state_from(source)
+
+
 def test_1_structure(ctrl: AtacomController) -> None:
     rng = np.random.default_rng(11)
     K = ctrl.n_slack

@@ -49,3 +49,33 @@ def test_overrides_and_bad_config():
         AtacomAction(gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="unknown task"):
         make_atacom_env("juggle")
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version:UserWarning")
+def test_command_observation_ends_the_observation():
+    """With observe_command the observation ends with the command state the next action is projected at: at reset the
+    observed joints and no action, after a step the integrated command and the (unsmoothed) action."""
+    env = make_atacom_env("defend", observe_command=True, robot="iiwa14", observation="learning")
+    plain = make_atacom_env("defend", robot="iiwa14", observation="learning")
+    gym_check_env(env, skip_render_check=True)
+    controller = env.get_wrapper_attr("controller")
+    n, m = 7, controller.action_dim
+    assert env.observation_space.shape == (plain.observation_space.shape[0] + 2 * n + m,)
+    obs, _ = env.reset(seed=3)
+    inner, _ = plain.reset(seed=3)
+    np.testing.assert_array_equal(obs[: len(inner)], inner)
+    q, dq = env.unwrapped.joint_state()
+    low, high = controller.spec.joint_pos_limit
+    np.testing.assert_allclose(obs[len(inner):len(inner) + n], 2 * (q - low) / (high - low) - 1, atol=1e-6)
+    np.testing.assert_allclose(obs[len(inner) + n:len(inner) + 2 * n], dq / controller.spec.joint_vel_limit[1],
+                               atol=1e-6)
+    np.testing.assert_array_equal(obs[-m:], np.zeros(m))
+    action = np.linspace(-0.5, 0.5, m).astype(np.float32)
+    command = controller.step(action, q, dq)  # what the wrapper's step will send (from the same state)
+    controller.reset(q, dq)
+    obs, *_ = env.step(action)
+    assert controller.cfg.action_smoothing == 1.0
+    np.testing.assert_allclose(obs[-m:], action, atol=1e-7)
+    np.testing.assert_allclose(obs[len(inner):len(inner) + n], 2 * (command[0] - low) / (high - low) - 1, atol=1e-6)
+    env.close()
+    plain.close()

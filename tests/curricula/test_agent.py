@@ -45,3 +45,27 @@ def test_command_matches_the_atacom_wrapper():
         wrapped.step(action)
         raw.step(agent.draw_action(raw.last_raw_observation).reshape(-1))
         np.testing.assert_array_equal(raw.last_raw_observation, wrapped.unwrapped.last_raw_observation)
+
+
+def test_command_observation_matches_the_training_env():
+    """With observe_command the evaluation agent appends its own controller's command observation, and it equals
+    the training env's (CommandObservation) step by step, the command state included."""
+    learning = make_atacom_env("defend", observe_command=True, robot="iiwa14", observation="learning")
+    raw = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped
+    actions = _actions(learning)
+    seen: list[np.ndarray] = []
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        seen.append(obs)
+        return actions[len(seen) - 1]
+
+    agent = PolicyAgent(policy, "iiwa14", load_atacom_config(), observe_command=True)
+    obs, _ = learning.reset(seed=5)
+    raw.reset(seed=5)
+    agent.reset()
+    for k, action in enumerate(actions):
+        raw.step(agent.draw_action(raw.last_raw_observation).reshape(-1))
+        np.testing.assert_allclose(seen[k], obs, atol=1e-6)
+        obs, *_ = learning.step(action)
+    command = np.array([s[-21:] for s in seen])
+    assert np.ptp(command[:, :7], axis=0).max() > 0.05  # the command state moved

@@ -172,10 +172,17 @@ def test_init_from_starts_with_the_other_runs_policy(smoke_run, tmp_path):
 
 def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
     warm = {**SMOKE, "total_steps": 32, "atacom": {"ee_x_upper": 1.45},
-            "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 64}}
+            "observe_command": True,
+            "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 64, "dagger_iterations": 2, "dagger_episodes": 1,
+                           "dagger_epochs": 1}}
     train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "warm", progress=False)
     figures = json.loads((tmp_path / "warm" / "run.json").read_text())["warm_start"]
-    assert figures["agent"] == "baseline" and figures["episodes"] == 1 and len(figures["epoch_nll"]) == 2
+    assert figures["agent"] == "baseline" and figures["episodes"] == 1 and len(figures["epoch_loss"]) == 2
     assert figures["log_likelihood_after"] > figures["log_likelihood_before"]
+    # each DAgger round adds the clone's own episode to the labels
+    rounds = figures["dagger"]
+    assert [r["round"] for r in rounds] == [1, 2] and all(len(r["epoch_loss"]) == 1 for r in rounds)
+    assert rounds[0]["labels"] == figures["steps"] + rounds[0]["steps"]
+    assert rounds[1]["labels"] == rounds[0]["labels"] + rounds[1]["steps"]
     evaluations = [json.loads(line) for line in (tmp_path / "warm" / "evaluations.jsonl").read_text().splitlines()]
     assert [e["num_timesteps"] for e in evaluations] == [0]

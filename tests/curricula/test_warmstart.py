@@ -1,5 +1,6 @@
 """Warm start: the scripted agent's recorded transitions belong to the training env's MDP (replayed open loop they
-give the same rewards), cloning raises their likelihood, and they land in the replay buffer."""
+give the same rewards), cloning raises their likelihood, they land in the replay buffer, and in DAgger the agent
+labels the states another policy visits as it would label them when playing itself."""
 
 from __future__ import annotations
 
@@ -10,7 +11,14 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from agent.hierarchical import ATACOM_OVERRIDES, build_agent
 from arena.agents import hold_agent
-from curricula.warmstart import add_to_replay, behaviour_clone, collect_demonstrations, demonstration_log_likelihood
+from curricula.warmstart import (
+    add_to_replay,
+    behaviour_clone,
+    collect_demonstrations,
+    concatenate,
+    demonstration_log_likelihood,
+    mean_absolute_error,
+)
 from curricula.wrappers import make_training_env
 
 ENV_KWARGS = {"robot": "iiwa14"}
@@ -52,9 +60,9 @@ def test_cloning_raises_the_likelihood_and_fills_the_replay(demos):
     model = SAC("MlpPolicy", DummyVecEnv([_env]), seed=0, device="cpu", buffer_size=10_000,
                 policy_kwargs={"net_arch": [32, 32]})
     before = demonstration_log_likelihood(model, demos)
-    losses = behaviour_clone(model, demos, epochs=5, batch_size=64, learning_rate=1e-3, seed=0)
+    losses = behaviour_clone(model, demos, epochs=20, batch_size=64, learning_rate=1e-3, seed=0)
     after = demonstration_log_likelihood(model, demos)
-    assert len(losses) == 5 and losses[-1] < losses[0]
+    assert len(losses) == 20 and losses[-1] < losses[0]
     assert after > before + 1.0
     add_to_replay(model, demos)
     assert model.replay_buffer.size() == demos.steps
@@ -71,3 +79,44 @@ def test_an_agent_without_an_atacom_controller_or_with_another_config_is_refused
     with pytest.raises(ValueError, match="ATACOM config differs"):
         collect_demonstrations(default_env, build_agent, {}, episodes=1, seed=0)
     default_env.close()
+
+
+def test_dagger_labels_are_the_agents_actions_in_the_visited_states(demos):
+    """A policy that replays the agent's own first episode visits the agent's states, so the labels must be the
+    agent's actions there, step for step (the agent's controller follows the env's); a policy that does nothing
+    gets labels that still defend while its own zero actions are what was played."""
+    second_start = _reset_observation(7 + 1)
+    first = next(k for k in range(1, demos.steps) if np.array_equal(demos.observations[k], second_start))
+    replay = iter(demos.actions[:first])
+    env = _env()
+    visited = collect_demonstrations(env, build_agent, {}, episodes=1, seed=7, policy=lambda obs: next(replay))
+    assert visited.steps == first
+    np.testing.assert_array_equal(visited.actions, demos.actions[:first])
+    np.testing.assert_array_equal(visited.executed_actions, demos.actions[:first])
+    idle = collect_demonstrations(env, build_agent, {}, episodes=1, seed=7, policy=lambda obs: np.zeros(7))
+    env.close()
+    assert not idle.executed_actions.any()
+    assert np.abs(idle.actions).max() > 0.1
+    both = concatenate([visited, idle])
+    assert both.steps == visited.steps + idle.steps and both.episodes == 2
+    np.testing.assert_array_equal(both.executed_actions[visited.steps:], idle.executed_actions)
+
+
+def _reset_observation(seed: int) -> np.ndarray:
+    env = _env()
+    obs, _ = env.reset(seed=seed)
+    env.close()
+    return obs
+
+
+def test_the_clone_fits_the_labels(demos):
+    """The cloning loss fits the deterministic action: its error falls well below the labels' own size (fitting
+    mean and spread by likelihood through shared layers left 0.09 of 0.13 on these labels after 150 epochs)."""
+    model = SAC("MlpPolicy", DummyVecEnv([_env]), seed=0, device="cpu", buffer_size=10_000,
+                policy_kwargs={"net_arch": [64, 64]})
+    before = mean_absolute_error(model, demos)
+    behaviour_clone(model, demos, epochs=120, batch_size=64, learning_rate=1e-3, seed=0)
+    after = mean_absolute_error(model, demos)
+    assert after < 0.5 * before
+    assert after < 0.5 * float(np.abs(demos.actions).mean())
+    model.get_env().close()

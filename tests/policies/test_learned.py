@@ -23,6 +23,7 @@ from torch import nn
 
 from arena.specs import CONTROL_DT
 from control.atacom import AtacomController, load_atacom_config
+from control.atacom.envs import make_atacom_env
 from control.puck_filter import PuckFilter
 from curricula.export import export_sac_actor
 from policies.learned import (
@@ -248,6 +249,39 @@ def test_observation_parity_with_the_task_env(exported):
     np.testing.assert_array_equal(skill_vectors[:, :-1], env_vectors[:, :-1])
     assert list(env_vectors[[0, 1, 2, 4], -1]) == [0.0, 0.0, 0.0, 1.0]
     np.testing.assert_array_equal(skill_vectors[[0, 1, 2, 4]], env_vectors[[0, 1, 2, 4]])
+
+
+def test_command_observation_parity_with_the_training_env(tmp_path):
+    """A checkpoint trained with observe_command: the skill appends the agent's controller's command observation,
+    equal to the training env's along a closed-loop episode; a manifest with another command size is refused."""
+    cfg = agent_atacom_config()
+    env = make_atacom_env("defend", atacom_config=cfg, observe_command=True, robot="iiwa14")
+    model = tiny_sac(env)
+    path = export_sac_actor(model, tmp_path / "c", "defend", "iiwa14", cfg, TRAINING, EVALUATION,
+                            observe_command=True)
+    controller = env.get_wrapper_attr("controller")
+    skill = LearnedSkill("defend", LearnedSkillParams(str(path)), controller, ROOT)
+    assert skill.manifest.observation.command_size == 21 and skill.manifest.observation.size == 46
+    obs, _ = env.reset(seed=3)
+    task = env.unwrapped
+    skill.start(_context(task.last_raw_observation, controller))
+    env_vectors, skill_vectors = [], []
+    for _ in range(10):
+        ctx = _context(task.last_raw_observation, controller)
+        env_vectors.append(obs)
+        skill_vectors.append(skill.observation(ctx))
+        action = skill.act(ctx)
+        np.testing.assert_allclose(action, model.predict(obs, deterministic=True)[0], atol=1e-5)
+        obs, *_ = env.step(action)
+    env_vectors, skill_vectors = np.array(env_vectors), np.array(skill_vectors)
+    assert np.ptp(env_vectors[:, 25:32], axis=0).max() > 0.01  # the command state moves
+    np.testing.assert_array_equal(skill_vectors[:, 25:], env_vectors[:, 25:])
+    np.testing.assert_array_equal(skill_vectors[:, :24], env_vectors[:, :24])
+    spoiled = _copy(path, tmp_path)
+    _edit_manifest(spoiled, lambda m: m["observation"].update(command_size=14, size=39))
+    with pytest.raises(CheckpointError, match=r"command_size must be 0 or 21 \(2 x joints \+ action dimension\), "
+                                              r"got 14"):
+        LearnedSkill("defend", LearnedSkillParams(str(spoiled)), controller, ROOT)
 
 
 def test_the_first_step_velocity_is_the_observed_joint_velocity_mapped_by_the_jacobian(exported, controller):

@@ -1,0 +1,38 @@
+# The shipped defend skill: behaviour cloning of the scripted defend with DAgger rounds, then SAC, on the challenge
+# distribution throughout (SAC from scratch under either schedule stays near 0.25: docs/training.md). The actor also
+# observes the controller's command state (observe_command), on which the meaning of an ATACOM action depends.
+#   airhockey train defend --config curricula/configs/defend_dagger.yaml --seed 0 --out runs/defend-dagger-s0
+skill: defend
+robot: iiwa14
+algorithm: SAC
+algorithm_kwargs:
+  learning_rate: 0.0001
+  buffer_size: 500000
+  # the policy acts from the first step (SB3 plays random actions before learning_starts): the replay buffer
+  # already holds the demonstrations and the DAgger rounds
+  learning_starts: 0
+  batch_size: 256
+  gamma: 0.99
+  train_freq: 2
+  gradient_steps: 1
+  ent_coef: auto_0.01
+  policy_kwargs: {net_arch: [256, 256]}
+env: {realism: ideal, observe_weights: false}
+observe_command: true
+atacom: {ee_x_upper: 1.45}
+reward_scale: 0.001
+constraint_weight: 1.0
+n_envs: 1
+vec_env: dummy
+total_steps: 150000
+torch_threads: 1
+# the challenge distribution and the full reward (stage 3: the constraint term too) from the start: the clone
+# already defends, and the fine-tuning must not trade constraint points for stops
+schedule:
+  classes: {hard: {}}
+  phases: [{hold: hard, steps: 150000, reward_stage: 3}]
+curriculum_update_steps: 1000
+warm_start: {agent: baseline, episodes: 300, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
+             dagger_iterations: 6, dagger_episodes: 150, dagger_epochs: 15}
+evaluation: {episodes: 200, seed: 10000, every_steps: 25000, realism: ideal}
+checkpoint: {every_steps: 25000, replay_buffer: true}
