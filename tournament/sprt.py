@@ -51,7 +51,7 @@ from tournament.game import HARD_TIMEOUT_S, play_game, run_match
 from tournament.results import GameResult
 from tournament.runner import TournamentError, run_tournament
 from tournament.schedule import GameSpec
-from tournament.standings import Z95
+from tournament.standings import Z95, outcome
 from tournament.storage import ResultsDB, ResultsDBError, TournamentInfo
 
 TRINOMIAL = "trinomial"
@@ -258,11 +258,7 @@ def _elo_text(estimate: EloEstimate) -> str:
 # ---------------------------------------------------------------------------------------------- playing the test
 def game_score(result: GameResult, agent: str) -> float:
     """``agent``'s score in ``result``: 1 for a win, 0.5 for a draw, 0 for a loss."""
-    if agent not in (result.home, result.away):
-        raise ValueError(f"game {result.index}: {agent!r} played neither side ({result.home!r} vs {result.away!r})")
-    if result.result == "draw":
-        return 0.5
-    return 1.0 if (result.result == "home") == (agent == result.home) else 0.0
+    return {"win": 1.0, "draw": 0.5, "loss": 0.0}[outcome(result, agent)]
 
 
 def pair_seed(test_seed: int, pair: int) -> int:

@@ -78,17 +78,6 @@ def blocks_for_steps(steps: int) -> float:
     return steps / MATCH_BLOCK_STEPS
 
 
-def _outcome(result: GameResult, agent: str) -> str:
-    """'win', 'draw' or 'loss' from ``agent``'s side of ``result``."""
-    if result.result == "draw":
-        return "draw"
-    return "win" if (result.result == "home") == (agent == result.home) else "loss"
-
-
-#: the referee's event kinds that are a fault of the agent on ``side``
-FAULT_EVENTS = ("fault", "fault_point")
-
-
 def _side(result: GameResult, agent: str) -> int:
     """The referee's side number of ``agent`` in ``result``: 1 at home, 2 away."""
     if agent == result.home:
@@ -96,6 +85,18 @@ def _side(result: GameResult, agent: str) -> int:
     if agent == result.away:
         return 2
     raise ValueError(f"game {result.index}: {agent!r} played neither side ({result.home!r} vs {result.away!r})")
+
+
+def outcome(result: GameResult, agent: str) -> str:
+    """'win', 'draw' or 'loss' from ``agent``'s side of ``result``."""
+    side = _side(result, agent)
+    if result.result == "draw":
+        return "draw"
+    return "win" if result.result == ("home" if side == 1 else "away") else "loss"
+
+
+#: the referee's event kinds that are a fault of the agent on ``side``
+FAULT_EVENTS = ("fault", "fault_point")
 
 
 def table_goals_of(result: GameResult, agent: str) -> int:
@@ -112,7 +113,7 @@ def faults_of(result: GameResult, agent: str) -> int:
 
 def game_points(result: GameResult) -> dict[str, int]:
     """League points each side earned in one game (3 / 1 / 0)."""
-    return {a: POINTS[_outcome(result, a)] for a in (result.home, result.away)}
+    return {a: POINTS[outcome(result, a)] for a in (result.home, result.away)}
 
 
 def head_to_head_points(results: Iterable[GameResult], group: set[str]) -> dict[str, int]:
@@ -205,10 +206,10 @@ def compute_standings(results: Iterable[GameResult], participants: Sequence[str]
                                (r.away, r.away_goals, r.home_goals, r.away_penalty)):
             row = rows[a]
             row.played += 1
-            outcome = _outcome(r, a)
-            row.won += outcome == "win"
-            row.drawn += outcome == "draw"
-            row.lost += outcome == "loss"
+            result_for_a = outcome(r, a)
+            row.won += result_for_a == "win"
+            row.drawn += result_for_a == "draw"
+            row.lost += result_for_a == "loss"
             row.goals_for += gf
             row.goals_against += ga
             row.points += pts[a]
