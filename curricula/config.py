@@ -20,6 +20,7 @@ Keys (docs/training.md has the full table)::
     evaluation: {episodes: 100, seed: 10000, every_steps: 25000, realism: ideal}
     checkpoint: {every_steps: 25000, replay_buffer: true}
     init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
+                                   # (and, with warm_start, to start the cloning from)
     warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning (and DAgger) before SAC
 
 Every error is a :class:`ConfigError` that names the key.
@@ -84,7 +85,8 @@ class WarmStartConfig:
     ``learning_rate``; the recorded transitions also go into the replay buffer. Then ``dagger_iterations`` rounds of
     DAgger: the clone plays ``dagger_episodes`` episodes, the agent labels the states it visits, and the actor is
     fitted ``dagger_epochs`` more passes on all labels so far (these transitions are the clone's, and also go into
-    the replay buffer)."""
+    the replay buffer). Last, ``critic_steps`` gradient steps of the critics alone on the replay buffer (the actor
+    held), so that SAC's first actor updates follow a critic of the clone."""
 
     agent: str = "baseline"
     episodes: int = 200
@@ -95,6 +97,7 @@ class WarmStartConfig:
     dagger_iterations: int = 0
     dagger_episodes: int = 150
     dagger_epochs: int = 15
+    critic_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -190,9 +193,8 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     checkpoint = _section("checkpoint", raw.get("checkpoint") or {}, CheckpointConfig)
     warm_start = None
     if raw.get("warm_start") is not None:
+        # with init_from too, the cloning starts from those weights (counter-attack from a defend policy)
         warm_start = _section("warm_start", raw["warm_start"], WarmStartConfig)
-        if init_from is not None:
-            raise ConfigError("init_from and warm_start both set the starting policy: choose one")
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, observe_command=observe_command, atacom=atacom, atacom_overrides=atacom_overrides,
@@ -256,7 +258,7 @@ def _section(name: str, value: Any, cls: type) -> Any:
             checked[key] = item
         elif isinstance(default, int):
             # a seed and a count of optional rounds may be 0
-            zero_ok = key in ("seed", "dagger_iterations")
+            zero_ok = key in ("seed", "dagger_iterations", "critic_steps")
             checked[key] = _non_negative_int(label, item) if zero_ok else _positive_int(label, item)
         elif isinstance(default, float):
             checked[key] = _positive_float(label, item)

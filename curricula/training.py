@@ -56,6 +56,7 @@ from curricula.warmstart import (
     demonstration_log_likelihood,
     deterministic_policy,
     mean_absolute_error,
+    pretrain_critics,
 )
 from curricula.wrappers import make_training_env
 
@@ -231,6 +232,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
     for part in labelled:
         add_to_replay(model, part)
     figures["dagger"] = rounds
+    if ws.critic_steps:
+        figures["critic_loss"] = pretrain_critics(model, ws.critic_steps, ws.batch_size)
     figures["wall_s"] = time.perf_counter() - t0
     return figures
 

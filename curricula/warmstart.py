@@ -13,7 +13,8 @@ and a spread fitted around it: a clone that keeps SB3's initial spread would exp
 Cloning alone drifts: the clone's small errors lead it to states the agent never showed. With ``policy``,
 :func:`collect_demonstrations` lets the clone play and the agent label the states it reaches (DAgger, Ross et al.
 2011), and the actor is fitted again on all labels. :func:`add_to_replay` puts the transitions into the replay
-buffer so that the critics learn their values from the first update on.
+buffer, and :func:`pretrain_critics` fits the critics to them before SAC starts, so that its first actor updates
+follow the clone's values rather than a random critic.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN
 
 from control.atacom import AtacomController
@@ -191,6 +193,40 @@ def mean_absolute_error(model: Any, demos: Demonstrations) -> float:
         obs = torch.as_tensor(demos.observations, device=model.device)
         mean, _, _ = model.actor.get_action_dist_params(obs)
         return float((torch.tanh(mean).cpu() - torch.as_tensor(demos.actions)).abs().mean())
+
+
+def pretrain_critics(model: Any, steps: int, batch_size: int) -> list[float]:
+    """``steps`` gradient steps of the SAC critics alone on the model's replay buffer, the actor and the entropy
+    coefficient held: the critics learn the value of the cloned policy before SAC's first actor update follows
+    them (a random critic's gradient took a 0.80 clone to 0.29 success in 25k steps: docs/training.md, "Warm
+    start"). The update is SAC's own critic update (soft Bellman target of the current actor, the clipped double Q,
+    Polyak-averaged targets). Returns the critic loss every 100 steps."""
+    if steps < 1 or batch_size < 1:
+        raise ValueError(f"steps and batch_size must be >= 1, got {steps}, {batch_size}")
+    if model.replay_buffer.size() < batch_size:
+        raise ValueError(f"the replay buffer holds {model.replay_buffer.size()} transitions, fewer than one batch")
+    ent_coef = float(torch.exp(model.log_ent_coef.detach())) if model.ent_coef_optimizer is not None \
+        else float(model.ent_coef_tensor)
+    critic, target = model.critic, model.critic_target
+    losses = []
+    model.policy.set_training_mode(True)
+    for step in range(steps):
+        batch = model.replay_buffer.sample(batch_size)
+        with torch.no_grad():
+            next_actions, next_log_prob = model.actor.action_log_prob(batch.next_observations)
+            next_q = torch.min(torch.cat(target(batch.next_observations, next_actions), dim=1), dim=1,
+                               keepdim=True).values - ent_coef * next_log_prob.reshape(-1, 1)
+            target_q = batch.rewards + (1 - batch.dones) * model.gamma * next_q
+        loss = 0.5 * sum(torch.nn.functional.mse_loss(q, target_q) for q in critic(batch.observations,
+                                                                                   batch.actions))
+        critic.optimizer.zero_grad()
+        loss.backward()
+        critic.optimizer.step()
+        polyak_update(critic.parameters(), target.parameters(), model.tau)
+        if step % 100 == 0:
+            losses.append(float(loss.detach()))
+    model.policy.set_training_mode(False)
+    return losses
 
 
 def add_to_replay(model: Any, demos: Demonstrations) -> None:

@@ -15,7 +15,9 @@ algorithm_kwargs:
   gamma: 0.99
   train_freq: 2
   gradient_steps: 1
-  ent_coef: auto_0.01
+  # a fixed, small entropy coefficient: the clone's spread is narrow (log-likelihood ~11 per action), and the
+  # automatic one (target entropy -7) grew to widen it, which undid the clone
+  ent_coef: 0.001
   policy_kwargs: {net_arch: [256, 256]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true
@@ -33,6 +35,6 @@ schedule:
   phases: [{hold: hard, steps: 150000, reward_stage: 3}]
 curriculum_update_steps: 1000
 warm_start: {agent: baseline, episodes: 300, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
-             dagger_iterations: 6, dagger_episodes: 150, dagger_epochs: 15}
-evaluation: {episodes: 200, seed: 10000, every_steps: 25000, realism: ideal}
-checkpoint: {every_steps: 25000, replay_buffer: true}
+             dagger_iterations: 6, dagger_episodes: 150, dagger_epochs: 15, critic_steps: 20000}
+evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: ideal}
+checkpoint: {every_steps: 10000, replay_buffer: true}

@@ -49,7 +49,8 @@ def test_minimal_config_takes_the_defaults():
     ({"init_from": 3}, "init_from must be a path"),
     ({"warm_start": {"agent": "baseline", "epoch": 3}}, "unknown key warm_start.epoch"),
     ({"warm_start": {"learning_rate": 0}}, "warm_start.learning_rate must be a number > 0"),
-    ({"warm_start": {}, "init_from": "x.zip"}, "init_from and warm_start both set the starting policy"),
+    ({"warm_start": {"dagger_iterations": -1}}, r"warm_start\.dagger_iterations must be an integer >= 0"),
+    ({"observe_command": "yes"}, "observe_command must be true or false"),
 ])
 def test_bad_values_are_refused_with_the_key_named(change, message):
     with pytest.raises(ConfigError, match=message):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -18,6 +19,7 @@ from curricula.warmstart import (
     concatenate,
     demonstration_log_likelihood,
     mean_absolute_error,
+    pretrain_critics,
 )
 from curricula.wrappers import make_training_env
 
@@ -119,4 +121,20 @@ def test_the_clone_fits_the_labels(demos):
     after = mean_absolute_error(model, demos)
     assert after < 0.5 * before
     assert after < 0.5 * float(np.abs(demos.actions).mean())
+    model.get_env().close()
+
+
+def test_critic_pretraining_fits_the_critics_and_leaves_the_actor(demos):
+    model = SAC("MlpPolicy", DummyVecEnv([_env]), seed=0, device="cpu", buffer_size=10_000,
+                policy_kwargs={"net_arch": [32, 32]})
+    add_to_replay(model, demos)
+    actor_before = {k: v.clone() for k, v in model.actor.state_dict().items()}
+    ent_before = float(model.log_ent_coef.detach())
+    losses = pretrain_critics(model, steps=600, batch_size=64)
+    assert len(losses) == 6 and losses[-1] < 0.5 * losses[0]
+    for key, value in model.actor.state_dict().items():
+        assert torch.equal(value, actor_before[key]), key
+    assert float(model.log_ent_coef.detach()) == ent_before
+    with pytest.raises(ValueError, match="fewer than one batch"):
+        pretrain_critics(SAC("MlpPolicy", DummyVecEnv([_env]), device="cpu", buffer_size=100), 1, 64)
     model.get_env().close()
