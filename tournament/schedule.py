@@ -5,6 +5,10 @@ circle method's n - 1 rounds (n rounded up to even with a bye), with the fixed p
 nobody is at home all the time; the return leg repeats the first leg's rounds with sides swapped. Every game carries
 a seed derived only from the tournament seed and its (home, away) pair, so the same pair gets the same seed whatever
 the participants' order or the game's position.
+
+A caller may also give its own schedule (the SPRT's home/away pairs, which may pit an agent against itself):
+:func:`check_schedule` validates it, and :func:`schedule_to_json` / :func:`schedule_from_json` store it in a
+tournament's config and read it back.
 """
 
 from __future__ import annotations
@@ -12,6 +16,9 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 from typing import Any
+
+#: one stored game of a given schedule: [home, away, seed, round] (its index is its position)
+ScheduleRow = list[Any]
 
 
 @dataclass(frozen=True)
@@ -79,4 +86,53 @@ def double_round_robin(participants: list[str], seed: int, steps: int = 45_000,
                 specs.append(GameSpec(index=len(specs), home=home, away=away, seed=game_seed(seed, home, away),
                                       steps=steps, options=dict(options or {}), round=round_no))
             round_no += 1
+    return specs
+
+
+def check_schedule(schedule: list[GameSpec], participants: list[str], steps: int,
+                   options: dict[str, Any] | None) -> None:
+    """Raise ValueError (one line) unless ``schedule`` is a playable schedule of a tournament of ``participants``:
+    at least one game, indices 0, 1, ... in order, every side one of the (distinct) participants (an agent may
+    meet itself), integer seeds, and every game with the tournament's ``steps`` and ``options``, which the
+    tournament stores once for all its games."""
+    if not participants:
+        raise ValueError("a tournament needs at least 1 participant")
+    if len(set(participants)) != len(participants):
+        dupes = sorted({p for p in participants if participants.count(p) > 1})
+        raise ValueError(f"participant names must be unique; repeated: {', '.join(dupes)}")
+    if steps <= 0:
+        raise ValueError(f"steps must be positive, got {steps}")
+    if not isinstance(schedule, list) or not schedule:
+        raise ValueError("a given schedule must be a non-empty list of GameSpec")
+    known = set(participants)
+    for position, spec in enumerate(schedule):
+        if not isinstance(spec, GameSpec):
+            raise ValueError(f"schedule entry {position} is a {type(spec).__name__}, not a GameSpec")
+        if spec.index != position:
+            raise ValueError(f"schedule entry {position} has index {spec.index}; indices must be 0, 1, ... in order")
+        strangers = sorted({spec.home, spec.away} - known)
+        if strangers:
+            raise ValueError(f"game {position} names {', '.join(strangers)}, not among the participants")
+        if not isinstance(spec.seed, int) or isinstance(spec.seed, bool):
+            raise ValueError(f"game {position} has seed {spec.seed!r}, not an integer")
+        if spec.steps != steps:
+            raise ValueError(f"game {position} has {spec.steps} steps, the tournament {steps}")
+        if spec.options != dict(options or {}):
+            raise ValueError(f"game {position}'s options differ from the tournament's")
+
+
+def schedule_to_json(schedule: list[GameSpec]) -> list[ScheduleRow]:
+    """A checked schedule as JSON rows [home, away, seed, round]; steps and options are the tournament's."""
+    return [[spec.home, spec.away, int(spec.seed), int(spec.round)] for spec in schedule]
+
+
+def schedule_from_json(rows: list[ScheduleRow], steps: int, options: dict[str, Any] | None) -> list[GameSpec]:
+    """The schedule stored by :func:`schedule_to_json`, with the tournament's ``steps`` and ``options``."""
+    specs = []
+    for index, row in enumerate(rows):
+        if not (isinstance(row, list) and len(row) == 4):
+            raise ValueError(f"stored schedule row {index} is {row!r}, not [home, away, seed, round]")
+        home, away, seed, round_no = row
+        specs.append(GameSpec(index=index, home=str(home), away=str(away), seed=int(seed), steps=int(steps),
+                              options=dict(options or {}), round=int(round_no)))
     return specs

@@ -166,7 +166,21 @@ class ResultsDB:
             "SELECT id, created, config, participants FROM tournaments WHERE id = ?", (tournament_id,)).fetchone())
         if row is None:
             raise ResultsDBError(f"results database {self.path} has no tournament {tournament_id}")
-        return TournamentInfo(id=row[0], created=row[1], config=json.loads(row[2]), participants=json.loads(row[3]))
+        return self._info(row)
+
+    def tournaments(self) -> list[TournamentInfo]:
+        """Every stored tournament, by id (one query)."""
+        rows = self._run("reading tournaments", lambda: self.conn.execute(
+            "SELECT id, created, config, participants FROM tournaments ORDER BY id").fetchall())
+        return [self._info(row) for row in rows]
+
+    def _info(self, row: tuple[Any, ...]) -> TournamentInfo:
+        try:
+            return TournamentInfo(id=int(row[0]), created=row[1], config=json.loads(row[2]),
+                                  participants=json.loads(row[3]))
+        except (ValueError, TypeError) as exc:
+            raise ResultsDBError(f"results database {self.path} holds an invalid tournament row: "
+                                 f"{_one_line(exc)}") from None
 
     def latest_tournament(self) -> int | None:
         """The id of the most recently created tournament, or None if there is none."""

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from tournament.results import GameResult, decide_result
-from tournament.runner import TournamentError, run_tournament
-from tournament.schedule import GameSpec
+from tournament.runner import TournamentError, run_tournament, tournament_schedule
+from tournament.schedule import GameSpec, game_seed
 from tournament.storage import ResultsDB, ResultsDBError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,6 +51,12 @@ def draw_game(spec: GameSpec) -> GameResult:
     """Another game function: every game a goalless draw (a resume must not switch game functions)."""
     return GameResult(index=spec.index, home=spec.home, away=spec.away, home_goals=0, away_goals=0,
                       home_penalty=0.0, away_penalty=0.0, result="draw")
+
+
+def shifted_seed_game(spec: GameSpec) -> GameResult:
+    """A game function that plays another seed than the schedule's (the schedule's + 1) and says so."""
+    played = dataclasses.replace(spec, seed=spec.seed + 1)
+    return dataclasses.replace(fake_game(played), seed=played.seed)
 
 
 def comparable(results: list[GameResult]) -> list[GameResult]:
@@ -165,3 +171,119 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None
                                       progress=False, options=options)
     assert comparable(resumed) == comparable(uninterrupted)
     assert len(resumed) == 20
+
+
+def given_schedule(steps: int = 10, options: dict | None = None) -> list[GameSpec]:
+    """Three games of a caller's own: a self-pair (ann against ann) and one pair of games sharing seed 42."""
+    rows = [("ann", "ann", 7, 0), ("ann", "bob", 42, 1), ("bob", "ann", 42, 1)]
+    return [GameSpec(index=i, home=h, away=a, seed=seed, steps=steps, options=dict(options or {}), round=r)
+            for i, (h, a, seed, r) in enumerate(rows)]
+
+
+def test_a_given_schedule_is_played_stored_and_read_back(tmp_path: Path) -> None:
+    db_path = tmp_path / "given.db"
+    schedule = given_schedule(options={"sleep_s": 0.0})
+    tid, results = run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, progress=False,
+                                  options={"sleep_s": 0.0}, schedule=schedule)
+    assert [(r.index, r.home, r.away, r.seed) for r in results] == [(0, "ann", "ann", 7), (1, "ann", "bob", 42),
+                                                                     (2, "bob", "ann", 42)]
+    # each game was played with the schedule's seed, not one derived from the tournament seed
+    assert comparable(results) == comparable([dataclasses.replace(fake_game(spec), seed=spec.seed)
+                                              for spec in schedule])
+    with ResultsDB(db_path) as db:
+        config = db.tournament(tid).config
+    assert config["schedule"] == [["ann", "ann", 7, 0], ["ann", "bob", 42, 1], ["bob", "ann", 42, 1]]
+    assert tournament_schedule(config) == schedule
+    # the default schedule reads back as the double round-robin it played
+    tid2, league = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=3, progress=False)
+    with ResultsDB(db_path) as db:
+        stored = tournament_schedule(db.tournament(tid2).config)
+    assert [(s.index, s.home, s.away, s.seed) for s in stored] == [(r.index, r.home, r.away, r.seed) for r in league]
+    assert stored[0].seed == game_seed(3, stored[0].home, stored[0].away)
+
+
+def test_a_resume_with_another_schedule_is_refused(tmp_path: Path) -> None:
+    db_path = tmp_path / "given.db"
+    schedule = given_schedule()
+    run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, progress=False, schedule=schedule, limit=1)
+    other = [dataclasses.replace(spec, seed=spec.seed + 1) if spec.index == 2 else spec for spec in schedule]
+    with pytest.raises(TournamentError) as info:
+        run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, resume=True, progress=False,
+                       schedule=other)
+    assert str(info.value) == "cannot resume tournament 1: its schedule differ from this run's"
+    with pytest.raises(TournamentError, match="^cannot resume tournament 1: its schedule differ"):
+        run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, resume=True, progress=False)
+    with ResultsDB(db_path) as db:
+        assert db.finished_indices(1) == {0}, "a refused resume plays nothing"
+    # the same schedule resumes and plays the two games that limit=1 left out
+    _, results = run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, resume=True, progress=False,
+                                schedule=given_schedule())
+    assert [r.index for r in results] == [0, 1, 2]
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: s[1:], "schedule entry 0 has index 1; indices must be 0, 1, ... in order"),
+    (lambda s: [*s[:2], dataclasses.replace(s[2], home="cy")], "game 2 names cy, not among the participants"),
+    (lambda s: [dataclasses.replace(s[0], steps=11), *s[1:]], "game 0 has 11 steps, the tournament 10"),
+    (lambda s: [dataclasses.replace(s[0], options={"realism": "noisy"}), *s[1:]],
+     "game 0's options differ from the tournament's"),
+    (lambda s: [dataclasses.replace(s[0], seed=1.5), *s[1:]], "game 0 has seed 1.5, not an integer"),
+    (lambda s: [], "a given schedule must be a non-empty list of GameSpec"),
+])
+def test_a_bad_schedule_is_refused_in_one_line(tmp_path: Path, change, message) -> None:
+    db_path = tmp_path / "bad.db"
+    with pytest.raises(TournamentError) as info:
+        run_tournament(["ann", "bob"], fake_game, db_path, steps=10, seed=3, progress=False,
+                       schedule=change(given_schedule()))
+    assert str(info.value) == message
+    with pytest.raises(TournamentError, match="participant names must be unique; repeated: ann"):
+        run_tournament(["ann", "ann"], fake_game, db_path, steps=10, seed=3, progress=False,
+                       schedule=given_schedule())
+    assert not db_path.exists()
+
+
+def test_the_stored_seed_is_the_one_the_game_was_played_with(tmp_path: Path) -> None:
+    tid, results = run_tournament(NAMES[:2], shifted_seed_game, tmp_path / "s.db", steps=10, seed=4, progress=False)
+    assert [r.seed for r in results] == [game_seed(4, r.home, r.away) + 1 for r in results]
+    # and the result is the one of that seed, as a replay from the stored seed finds it
+    for r in results:
+        replayed = fake_game(GameSpec(index=r.index, home=r.home, away=r.away, seed=r.seed, steps=10))
+        assert (replayed.home_goals, replayed.away_goals) == (r.home_goals, r.away_goals)
+
+
+class StopAfter:
+    """A stop rule that records what it saw and stops once game ``index`` is stored."""
+
+    def __init__(self, index: int) -> None:
+        self.index, self.seen = index, []
+
+    def __call__(self, spec: GameSpec, result: GameResult | None) -> bool:
+        self.seen.append((spec.index, None if result is None else result.index))
+        return spec.index == self.index
+
+
+def test_until_stops_the_run_and_a_resume_plays_the_rest(tmp_path: Path) -> None:
+    db_path = tmp_path / "u.db"
+    rule = StopAfter(2)
+    tid, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, progress=False, until=rule)
+    assert [r.index for r in results] == [0, 1, 2] and rule.seen == [(0, 0), (1, 1), (2, 2)]
+    _, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
+    assert [r.index for r in results] == list(range(6))
+    # with two workers the game in play when the rule stops the run finishes and is stored; no other starts
+    rule = StopAfter(3)
+    tid, results = run_tournament(NAMES, fake_game, tmp_path / "u2.db", steps=10, seed=1, workers=2,
+                                  progress=False, options={"sleep_s": 0.05}, until=rule)
+    assert {0, 1, 2, 3} <= {r.index for r in results} <= {0, 1, 2, 3, 4}
+    # a failed game reaches the rule as None
+    marker = tmp_path / "broken"
+    marker.touch()
+    rule = StopAfter(1)
+    run_tournament(NAMES[:3], fake_game, tmp_path / "u3.db", steps=10, seed=1, progress=False, until=rule,
+                   options={"fail_marker": str(marker), "fail_index": 1})
+    assert rule.seen == [(0, 0), (1, None)]
+    with pytest.raises(TournamentError, match="a stop rule .until. needs local workers"):
+        run_tournament(NAMES[:2], fake_game, tmp_path / "u4.db", steps=10, seed=1, progress=False, until=rule,
+                       ray_address="local")
+    with pytest.raises(TournamentError, match="limit must be at least 1 game, got 0"):
+        run_tournament(NAMES[:2], fake_game, tmp_path / "u4.db", steps=10, seed=1, progress=False, limit=0)
+    assert not (tmp_path / "u4.db").exists()
