@@ -26,6 +26,7 @@ nothing is half-written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
 import json
 import os
@@ -45,8 +46,9 @@ from arena.specs import ROBOTS
 from arena.tasks import TASK_NAMES
 from arena.tasks.evaluation import evaluate
 from tournament.game import HARD_TIMEOUT_S, play_game, run_match
+from tournament.results import BOTH
 from tournament.runner import TournamentError, run_tournament, tournament_to_resume
-from tournament.sprt import MODELS, SprtHypotheses, SprtState, played_seed, run_sprt, status_line
+from tournament.sprt import MODELS, SprtHypotheses, SprtState, run_sprt, status_line
 
 DEFAULT_DB = "results/tournament.sqlite"
 #: the SPRT's own database, so that its one-pair tournaments stay out of the league's leaderboard
@@ -239,9 +241,25 @@ def cmd_sprt(args: argparse.Namespace) -> int:
         verdict = f"{outcome.decision} accepted (Elo {accepted:g}) after {state.games} games"
     console.print(f"SPRT test {outcome.test_id}: {verdict}: {status_line(state, hypotheses, args.model)}",
                   highlight=False, markup=False)
-    rows = compute_standings(outcome.results, [args.a, args.b], blocks_per_game=blocks_for_steps(args.steps))
+    results, names = _by_role(outcome.results, args.a, args.b)
+    rows = compute_standings(results, names, blocks_per_game=blocks_for_steps(args.steps))
     console.print(standings_table(rows, title=f"SPRT test {outcome.test_id}: {state.games} games"))
     return 0
+
+
+def _by_role(results: Sequence[Any], a: str, b: str) -> tuple[list[Any], list[str]]:
+    """The SPRT's games (in pair order: A at home in the even games) and the standings' names. A version tested
+    against itself appears as two rows, 'NAME (A)' and 'NAME (B)', instead of one row that mixes both sides."""
+    if a != b:
+        return list(results), [a, b]
+    label_a, label_b = f"{a} (A)", f"{b} (B)"
+    relabelled = []
+    for r in results:
+        home, away = (label_a, label_b) if r.index % 2 == 0 else (label_b, label_a)
+        # a forfeit names the agent, the same on both sides here: the side that forfeited is the one that lost
+        forfeit = r.forfeit if r.forfeit in (None, BOTH) else (home if r.result == "away" else away)
+        relabelled.append(dataclasses.replace(r, home=home, away=away, forfeit=forfeit))
+    return relabelled, [label_a, label_b]
 
 
 def _open_db(path: str) -> Any:
@@ -289,14 +307,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
             if tid is None:
                 raise UsageError(f"{args.db} holds no tournament")
             games = {r.index: r for r in db.results(tid)}
-            config = db.tournament(tid).config
-            settings = _stored_settings(config)
+            settings = _stored_settings(db.tournament(tid).config)
         if index not in games:
             raise UsageError(f"game {index} is not among the finished games of tournament {tid}")
         game = games[index]
         with console.status(f"re-simulating game {index}: {game.home} vs {game.away}"):
-            # the game's own realism and timeout, so that it replays as it was played
-            match, _, _ = run_match(game.home, game.away, settings["steps"], int(played_seed(config, game)),
+            # the game's own seed (the one it was played with), realism and timeout, so that it replays as it was played
+            match, _, _ = run_match(game.home, game.away, settings["steps"], int(game.seed),
                                     realism=settings["realism"], record=True, timeout_s=settings["timeout"])
         if match is None:
             raise UsageError("an agent failed to start; cannot replay")
@@ -457,7 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
     who = p.add_argument_group("participants")
     who.add_argument("a", metavar="A", help="the agent under test, at home in each pair's first game: a version name, "
                                             "a version YAML file or module:function")
-    who.add_argument("b", metavar="B", help="its opponent, at home in each pair's second game, in the same forms")
+    who.add_argument("b", metavar="B", help="its opponent, at home in each pair's second game, in the same forms; "
+                                            "A itself checks that the test finds no difference where there is none")
     test = p.add_argument_group("test")
     test.add_argument("--elo0", type=float, default=SPRT_DEFAULTS["elo0"], metavar="ELO",
                       help=f"H0: A is ELO stronger than B (logistic Elo) (default: {SPRT_DEFAULTS['elo0']:g})")
@@ -479,11 +497,11 @@ def build_parser() -> argparse.ArgumentParser:
                                 "follows from it and the pair's number")
     run = p.add_argument_group("concurrency")
     run.add_argument("--workers", type=_positive_int, default=SPRT_DEFAULTS["workers"], metavar="N",
-                     help=f"1: a pair's two games one after the other; 2: side by side, in two worker processes "
-                          f"(default: {SPRT_DEFAULTS['workers']})")
+                     help=f"games played at the same time in worker processes; the test counts pairs in order and "
+                          f"starts no game once it decides (default: {SPRT_DEFAULTS['workers']})")
     keep = p.add_argument_group("persistence and resume")
     keep.add_argument("--db", default=DEFAULT_SPRT_DB, metavar="PATH",
-                      help=f"SQLite results database, written after every game; each pair is one tournament in it "
+                      help=f"SQLite results database, written after every game; each test is one tournament in it "
                            f"(default: {DEFAULT_SPRT_DB})")
     keep.add_argument("--resume", action="store_true",
                       help="continue the latest test in --db: give the same A, B and options as when it started "

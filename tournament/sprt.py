@@ -1,6 +1,6 @@
 """A sequential probability ratio test (SPRT) of agent A against agent B, the way chess-engine testers run one
-(fastchess, cutechess-cli), and :func:`run_sprt`, which plays it as home/away pairs through the tournament's
-machinery (process isolation, results database, resume).
+(fastchess, cutechess-cli), and :func:`run_sprt`, which plays it as home/away pairs in one tournament of the
+tournament's machinery (process isolation, results database, parallel workers, resume).
 
 Hypotheses, on the logistic Elo scale: A's advantage over B is ``elo0`` (H0) or ``elo1`` (H1), ``elo0 < elo1``. An
 advantage of e Elo is an expected score per game of s(e) = 1 / (1 + 10^(-e / 400)) (win 1, draw 1/2, loss 0).
@@ -52,7 +52,7 @@ from tournament.results import GameResult
 from tournament.runner import TournamentError, run_tournament
 from tournament.schedule import GameSpec
 from tournament.standings import Z95, outcome
-from tournament.storage import ResultsDB, ResultsDBError, TournamentInfo
+from tournament.storage import ResultsDB, TournamentInfo
 
 TRINOMIAL = "trinomial"
 PENTANOMIAL = "pentanomial"
@@ -62,12 +62,14 @@ DEFAULT_MODEL = PENTANOMIAL
 GAME_SCORES = (0.0, 0.5, 1.0)
 #: a pair's points (0, 1/2, 1, 3/2, 2) divided by 2: the pentanomial model's observation values
 PAIR_SCORES = (0.0, 0.25, 0.5, 0.75, 1.0)
-#: both games of a pair at the same time (each game runs two agent processes)
+#: the default worker count: both games of a pair at the same time (each game runs two agent processes)
 PAIR_WORKERS = 2
-#: the game option that carries a pair's seed to :func:`play_paired_game`
-PAIR_SEED_OPTION = "pair_seed"
-#: the game option that marks a stored tournament as one pair of an SPRT test
+#: the game option that marks a stored tournament as an SPRT test and holds the test's settings
 SPRT_OPTION = "sprt"
+#: the pairs a test's schedule holds: a test still undecided after them ends without a decision. The mean length
+#: of a [0, 50] test at the worst true Elo (between the hypotheses) is about ln(19)^2 v / (s1 - s0)^2 pairs,
+#: about 130 at a pair variance v of 0.075, so this bound is rarely reached; it keeps the stored schedule small.
+MAX_PAIRS = 1000
 #: run_match's default realism profile, so that an SPRT game and a match default alike
 DEFAULT_REALISM: str = inspect.signature(run_match).parameters["realism"].default
 
@@ -261,30 +263,40 @@ def game_score(result: GameResult, agent: str) -> float:
     return {"win": 1.0, "draw": 0.5, "loss": 0.0}[outcome(result, agent)]
 
 
+def side_score(result: GameResult, side: str) -> float:
+    """The score of the agent on ``side`` ('home' or 'away') of ``result``. By side, not by name, so that it also
+    holds for an agent playing itself; the away side scores what the home side does not (1 - home score)."""
+    if side not in ("home", "away"):
+        raise ValueError(f"side must be 'home' or 'away', got {side!r}")
+    home = game_score(result, result.home)
+    return home if side == "home" else 1.0 - home
+
+
 def pair_seed(test_seed: int, pair: int) -> int:
     """The 63-bit seed both games of pair ``pair`` of a test play with; stable across Python versions."""
     digest = hashlib.sha256(f"airhockey-sprt-pair:{test_seed}:{pair}".encode()).digest()
     return int.from_bytes(digest[:8], "big") >> 1
 
 
-def play_paired_game(spec: GameSpec) -> GameResult:
-    """The SPRT's game function: :func:`tournament.game.play_game` with the pair's seed (the option
-    :data:`PAIR_SEED_OPTION`) in place of the schedule's per-game seed, so that the two games of a pair see the
-    same serves and noise with sides swapped. (The runner stores the schedule's seed with each game; the seed a
-    game was played with is the option, see :func:`played_seed`.)"""
-    return play_game(dataclasses.replace(spec, seed=int(spec.options[PAIR_SEED_OPTION])))
-
-
-def played_seed(config: dict[str, Any], result: GameResult) -> int | None:
-    """The seed a stored game was played with: its pair's seed for an SPRT game, else the stored one."""
-    seed = config.get("options", {}).get(PAIR_SEED_OPTION)
-    return result.seed if seed is None else int(seed)
+def sprt_schedule(a: str, b: str, seed: int, steps: int, options: dict[str, Any],
+                  pairs: int = MAX_PAIRS) -> list[GameSpec]:
+    """The test's games: pair k is game 2k (``a`` at home) and game 2k + 1 (``b`` at home), both with
+    :func:`pair_seed` (``seed``, k), so that they see the same serves and noise with sides swapped; round k.
+    ``a`` may equal ``b``."""
+    specs: list[GameSpec] = []
+    for pair in range(pairs):
+        seed_of_pair = pair_seed(seed, pair)
+        for home, away in ((a, b), (b, a)):
+            specs.append(GameSpec(index=len(specs), home=home, away=away, seed=seed_of_pair, steps=steps,
+                                  options=dict(options), round=pair))
+    return specs
 
 
 @dataclass(frozen=True)
 class SprtOutcome:
-    """Where a test stands after :func:`run_sprt`: its id (the tournament id of its first pair), the state, the
-    decision (None when it stopped at ``max_games``) and every game of the test in pair order."""
+    """Where a test stands after :func:`run_sprt`: its id (the id of its tournament), the state, the decision
+    (None when it stopped at ``max_games`` or at the end of its schedule) and the games the test counted, in pair
+    order (games still in play when the test decided are stored, but not counted)."""
 
     test_id: int
     hypotheses: SprtHypotheses
@@ -298,30 +310,67 @@ class SprtOutcome:
 PairReport = Callable[[int, SprtState, Sequence[GameResult]], None]
 
 
-def _stored_pairs(db_path: str | Path) -> tuple[int, list[TournamentInfo]]:
-    """The latest SPRT test in ``db_path``: its id and its pairs' tournaments by pair index."""
+class _PairTracker:
+    """Takes the test's games in any order and counts complete pairs in pair order, so that the test's course does
+    not depend on how many workers played it; finished once it decides or reaches ``max_games``."""
+
+    def __init__(self, hypotheses: SprtHypotheses, model: str, max_games: int | None,
+                 on_pair: PairReport | None) -> None:
+        self.hypotheses, self.model, self.max_games, self.on_pair = hypotheses, model, max_games, on_pair
+        self.games: dict[int, GameResult] = {}
+        self.state = SprtState()
+        self.results: list[GameResult] = []
+        self.verdict: str | None = None
+        self.finished = False
+        #: a game whose game function failed: the test cannot count past its pair
+        self.failed = False
+
+    def add(self, result: GameResult) -> None:
+        self.games[result.index] = result
+        pair = self.state.pair_count
+        while not self.finished and 2 * pair in self.games and 2 * pair + 1 in self.games:
+            games = (self.games[2 * pair], self.games[2 * pair + 1])
+            self.state = self.state.add_pair(side_score(games[0], "home"), side_score(games[1], "away"))
+            self.results.extend(games)
+            self.verdict = decision(self.state, self.hypotheses, self.model)
+            if self.on_pair is not None:
+                self.on_pair(pair, self.state, games)
+            reached_max = self.max_games is not None and self.state.games >= self.max_games
+            self.finished = self.verdict is not None or reached_max
+            pair += 1
+
+    def until(self, spec: GameSpec, result: GameResult | None) -> bool:
+        """The runner's stop rule: stop once the test is finished, or at a failed game."""
+        if result is None:
+            self.failed = True
+        else:
+            self.add(result)
+        return self.finished or self.failed
+
+
+def _stored_test(db_path: str | Path) -> TournamentInfo:
+    """The latest SPRT test in ``db_path`` (one tournament)."""
     if not Path(db_path).exists():
         raise TournamentError(f"nothing to resume: no results database at {db_path}")
     with ResultsDB(db_path, create=False) as db:
-        latest = db.latest_tournament()
-        infos: dict[int, TournamentInfo] = {}
-        for tid in range(1, (latest or 0) + 1):
-            try:
-                infos[tid] = db.tournament(tid)
-            except ResultsDBError:
-                continue  # an id that was never used
-    marked = {tid: info for tid, info in infos.items() if SPRT_OPTION in info.config.get("options", {})}
-    if not marked:
+        tests = [info for info in db.tournaments() if SPRT_OPTION in info.config.get("options", {})]
+    if not tests:
         raise TournamentError(f"nothing to resume: {db_path} holds no SPRT test")
-    last = marked[max(marked)].config["options"][SPRT_OPTION]
-    test_id = max(marked) if last["pair"] == 0 else int(last["test"])
-    pairs = sorted((info for tid, info in marked.items()
-                    if tid == test_id or info.config["options"][SPRT_OPTION].get("test") == test_id),
-                   key=lambda info: info.config["options"][SPRT_OPTION]["pair"])
-    indices = [info.config["options"][SPRT_OPTION]["pair"] for info in pairs]
-    if indices != list(range(len(pairs))):
-        raise TournamentError(f"SPRT test {test_id} in {db_path} has pairs {indices}, not 0, 1, ...")
-    return test_id, pairs
+    latest = tests[-1]
+    if "pair" in latest.config["options"][SPRT_OPTION]:
+        raise TournamentError(f"cannot resume the SPRT test in {db_path}: it was stored one pair per tournament, by "
+                              f"an earlier version; start a new test in another database")
+    return latest
+
+
+def _check_run_settings(workers: int, max_games: int | None) -> None:
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    if max_games is not None and (max_games < 2 or max_games % 2):
+        raise ValueError(f"max_games must be a positive even number (games come in pairs), got {max_games}")
+    if max_games is not None and max_games > 2 * MAX_PAIRS:
+        raise ValueError(f"max_games must be at most {2 * MAX_PAIRS} (a test's schedule holds {MAX_PAIRS} pairs), "
+                         f"got {max_games}")
 
 
 def run_sprt(a: str, b: str, db_path: str | Path, elo0: float = 0.0, elo1: float = 50.0, alpha: float = 0.05,
@@ -329,68 +378,54 @@ def run_sprt(a: str, b: str, db_path: str | Path, elo0: float = 0.0, elo1: float
              max_games: int | None = None, seed: int = 0, realism: str = DEFAULT_REALISM,
              timeout_s: float = HARD_TIMEOUT_S, model: str = DEFAULT_MODEL, resume: bool = False,
              on_pair: PairReport | None = None) -> SprtOutcome:
-    """Play home/away pairs of ``a`` against ``b`` until the SPRT decides or ``max_games`` are played.
+    """Play home/away pairs of ``a`` against ``b`` until the SPRT decides, ``max_games`` are counted or the
+    schedule's :data:`MAX_PAIRS` pairs are played.
 
-    Each pair is one stored tournament of the two agents (``run_tournament`` with :func:`play_paired_game`): ``a``
-    at home in its first game, ``b`` in its second, both with the pair's seed. ``resume`` continues the latest test
-    in ``db_path``: every setting but ``workers`` and ``max_games`` must equal the stored one; an unfinished pair
-    is finished first, then the test goes on. ``on_pair`` sees the state after every pair. Raises ValueError for
-    bad settings and :class:`TournamentError` for an impossible resume or a game whose game function failed.
+    The test is one stored tournament of :func:`sprt_schedule` played by ``run_tournament`` with
+    :func:`tournament.game.play_game` in ``workers`` worker processes; each stored pair updates the test, and once
+    it decides no further game starts (the games in play finish and are stored, uncounted). ``a`` may equal ``b``
+    (a version against itself, where H0 of elo0 = 0 holds). ``resume`` continues the latest test in ``db_path``:
+    every setting but ``workers`` and ``max_games`` must equal the stored one; its stored pairs are counted first
+    (an unfinished pair is finished), then the test goes on. ``on_pair`` sees the state after every pair. Raises
+    ValueError for bad settings and :class:`TournamentError` for an impossible resume or a game whose game
+    function failed.
     """
     hypotheses = SprtHypotheses(float(elo0), float(elo1), float(alpha), float(beta))
     _check_model(model)
-    if a == b:
-        raise ValueError(f"the two agents must differ, got {a!r} twice (to test a version against itself, name "
-                         f"one copy by its version file)")
-    if workers not in (1, PAIR_WORKERS):
-        raise ValueError(f"workers must be 1 (a pair's games one after the other) or {PAIR_WORKERS} (side by "
-                         f"side), got {workers}")
-    if max_games is not None and (max_games < 2 or max_games % 2):
-        raise ValueError(f"max_games must be a positive even number (games come in pairs), got {max_games}")
-    settings = {"elo0": hypotheses.elo0, "elo1": hypotheses.elo1, "alpha": hypotheses.alpha,
+    _check_run_settings(workers, max_games)
+    settings = {"agents": [a, b], "elo0": hypotheses.elo0, "elo1": hypotheses.elo1, "alpha": hypotheses.alpha,
                 "beta": hypotheses.beta, "model": model, "seed": int(seed)}
     game_options = {"realism": realism, "timeout_s": float(timeout_s)}
+    options = {**game_options, SPRT_OPTION: settings}
+    tracker = _PairTracker(hypotheses, model, max_games, on_pair)
 
     test_id: int | None = None
-    stored: list[TournamentInfo] = []
     if resume:
-        test_id, stored = _stored_pairs(db_path)
-        first = stored[0].config
-        given = {"agents": [a, b], "steps": int(steps), **game_options, **settings}
-        kept = {"agents": first["participants"], "steps": first["steps"],
-                **{k: first["options"].get(k) for k in game_options}, **first["options"][SPRT_OPTION]}
+        stored = _stored_test(db_path)
+        given = {"steps": int(steps), **game_options, **settings}
+        kept = {"steps": stored.config["steps"], **{k: stored.config["options"].get(k) for k in game_options},
+                **stored.config["options"][SPRT_OPTION]}
         differ = sorted(k for k in given if given[k] != kept.get(k))
         if differ:
-            raise TournamentError(f"cannot resume SPRT test {test_id}: its {', '.join(differ)} differ from this "
+            raise TournamentError(f"cannot resume SPRT test {stored.id}: its {', '.join(differ)} differ from this "
                                   f"run's")
-
-    def play_pair(pair: int, tournament_id: int | None) -> tuple[int, list[GameResult]]:
-        ps = pair_seed(int(seed), pair)
-        options = {**game_options, PAIR_SEED_OPTION: ps,
-                   SPRT_OPTION: {**settings, "pair": pair, "test": None if pair == 0 else test_id}}
-        tid, games = run_tournament([a, b], play_paired_game, db_path, steps=int(steps), seed=ps, workers=workers,
-                                    resume=tournament_id is not None, tournament_id=tournament_id, progress=False,
-                                    options=options)
-        if len(games) != 2:
+        test_id = stored.id
+        with ResultsDB(db_path, create=False) as db:
+            for result in db.results(test_id):
+                tracker.add(result)
+    if not tracker.finished:
+        participants = [a] if a == b else [a, b]
+        schedule = sprt_schedule(a, b, int(seed), int(steps), options)
+        test_id, _ = run_tournament(participants, play_game, db_path, steps=int(steps), seed=int(seed),
+                                    workers=workers, resume=resume, tournament_id=test_id, progress=False,
+                                    options=options, schedule=schedule, until=tracker.until, limit=max_games)
+        if tracker.failed and not tracker.finished:
             with ResultsDB(db_path, create=False) as db:
-                errors = db.errors(tid)
-            first_error = next(iter(errors.values()), "no result")
-            raise TournamentError(f"pair {pair + 1} of SPRT test {test_id if test_id is not None else tid}: "
-                                  f"{len(errors)} game(s) failed ({first_error.splitlines()[0]}); run it again "
+                errors = db.errors(test_id)
+            index, message = next(iter(errors.items()))
+            raise TournamentError(f"SPRT test {test_id}: game {index} (pair {index // 2 + 1}) failed "
+                                  f"({message.splitlines()[0]}); {len(errors)} game(s) failed in all; run it again "
                                   f"with --resume to replay them")
-        return tid, games
-
-    state, results = SprtState(), []
-    pair = 0
-    while True:  # max_games >= 2, so a test plays (or reads) at least one pair
-        tid, games = play_pair(pair, stored[pair].id if pair < len(stored) else None)
-        test_id = tid if test_id is None else test_id
-        state = state.add_pair(game_score(games[0], a), game_score(games[1], a))
-        results.extend(games)
-        verdict = decision(state, hypotheses, model)
-        if on_pair is not None:
-            on_pair(pair, state, games)
-        pair += 1
-        if verdict is not None or (max_games is not None and state.games >= max_games):
-            return SprtOutcome(test_id=test_id, hypotheses=hypotheses, model=model, state=state, decision=verdict,
-                               results=results)
+    assert test_id is not None  # a resume sets it, and so does a run
+    return SprtOutcome(test_id=test_id, hypotheses=hypotheses, model=model, state=tracker.state,
+                       decision=tracker.verdict, results=tracker.results)

@@ -288,9 +288,9 @@ def test_sprt_plays_pairs_prints_the_test_and_resumes(tmp_path, capsys):
     assert pair_2 in out
     assert _games_in(db) == 4
     with sqlite3.connect(db) as con:
-        assert con.execute("SELECT COUNT(*) FROM tournaments").fetchone()[0] == 2  # one tournament per pair
+        assert con.execute("SELECT COUNT(*) FROM tournaments").fetchone()[0] == 1  # the test is one tournament
         # a test killed in the middle of pair 2: its second game never finished
-        con.execute("DELETE FROM games WHERE tournament_id = 2 AND idx = 1")
+        con.execute("DELETE FROM games WHERE tournament_id = 1 AND idx = 3")
     assert main([*tiny, "--max-games", "4", "--resume"]) == 0
     assert pair_2 in capsys.readouterr().out and _games_in(db) == 4
     # a resume with other settings is refused in one line and plays nothing
@@ -324,7 +324,7 @@ def test_sprt_replays_a_game_with_its_pair_seed(tmp_path, capsys):
     (["--alpha", "0.6"], "error: alpha must be a probability in (0, 0.5), got 0.6"),
     (["--elo0", "20", "--elo1", "10"], "error: elo0 must be less than elo1, got elo0 = 20, elo1 = 10"),
     (["--max-games", "3"], "error: max_games must be a positive even number (games come in pairs), got 3"),
-    (["--workers", "3"], "error: workers must be 1 (a pair's games one after the other) or 2 (side by side), got 3"),
+    (["--max-games", "2002"], "error: max_games must be at most 2000 (a test's schedule holds 1000 pairs), got 2002"),
     (["--realism", "foggy"], None),
 ])
 def test_sprt_bad_settings_are_one_line_and_write_nothing(tmp_path, capsys, options, message):
@@ -333,8 +333,6 @@ def test_sprt_bad_settings_are_one_line_and_write_nothing(tmp_path, capsys, opti
     line = _error_line(capsys)
     assert line == message if message else "unknown realism profile 'foggy'" in line
     assert not db.exists()
-    assert main(["sprt", "guard", "guard", "--db", str(db)]) == 2
-    assert _error_line(capsys).startswith("error: the two agents must differ, got 'guard' twice")
     assert main(["sprt", "guard", "statue", "--db", str(db), "--resume"]) == 2
     assert _error_line(capsys) == f"error: nothing to resume: no results database at {db}"
     assert not db.exists()
@@ -350,4 +348,22 @@ def test_sprt_accepts_h1_for_a_sweep_and_stops(tmp_path, capsys):
     assert "pair 4 (games 7-8): LLR 2.39 (-2.94, 2.94) [0, 400]" in out
     assert ("SPRT test 1: H1 accepted (Elo 400) after 10 games: LLR 2.99 (-2.94, 2.94) [0, 400]  Elo inf [inf, inf]  "
             "W/D/L 10/0/0  pairs(0-2) [0, 0, 0, 0, 5]") in out
-    assert "pair 6" not in out and _games_in(db) == 10
+    # no game starts once the test decides; the one in play then (pair 6's first, with 2 workers) is stored
+    assert "pair 6" not in out and _games_in(db) in (10, 11)
+
+
+def test_sprt_of_a_version_against_itself(tmp_path, capsys):
+    """statue against statue with two workers: every pair drawn, no decision at --max-games 4, one row per side in
+    the standings, and a resume that plays the third pair only."""
+    db = tmp_path / "sprt.sqlite"
+    tiny = ["sprt", "statue", "statue", "--steps", "300", "--workers", "2", "--db", str(db)]
+    assert main([*tiny, "--max-games", "4"]) == 0
+    out = capsys.readouterr().out
+    assert f"pair 2 (games 3-4): LLR -0.31 {SPRT_BOUNDS}  W/D/L 0/4/0  pairs(0-2) [0, 0, 2, 0, 0]" in out
+    assert "SPRT test 1: no decision after 4 games (--max-games 4)" in out
+    assert "statue (A)" in out and "statue (B)" in out
+    assert _games_in(db) == 4
+    assert main([*tiny, "--max-games", "6", "--resume"]) == 0
+    out = capsys.readouterr().out
+    assert "pair 1 (games 1-2)" in out and "pair 3 (games 5-6): LLR -0.46" in out
+    assert "SPRT test 1: no decision after 6 games (--max-games 6)" in out and _games_in(db) == 6

@@ -21,12 +21,14 @@ from tournament.sprt import (
     game_score,
     llr,
     pair_seed,
-    played_seed,
     run_sprt,
     sample_moments,
     score_to_elo,
+    side_score,
     sprt_bounds,
+    sprt_schedule,
 )
+from tournament.storage import ResultsDB
 
 H = SprtHypotheses(elo0=0.0, elo1=50.0, alpha=0.05, beta=0.05)
 S1 = 1.0 / (1.0 + 10.0 ** (-50.0 / 400.0))  # s(50) = 0.571463...; s(0) = 0.5
@@ -197,12 +199,26 @@ def test_game_score_from_either_side() -> None:
         game_score(result(1, 0), "c")
 
 
-def test_played_seed_of_a_pair_game() -> None:
-    stored = GameResult(index=1, home="b", away="a", home_goals=0, away_goals=0, home_penalty=0.0,
-                        away_penalty=0.0, result="draw", seed=123)
-    assert played_seed({"options": {"pair_seed": pair_seed(7, 3)}}, stored) == pair_seed(7, 3) != 123
-    assert played_seed({"options": {"realism": "ideal"}}, stored) == 123
+def test_side_score_holds_for_an_agent_against_itself() -> None:
+    won_away = GameResult(index=1, home="a", away="a", home_goals=0, away_goals=2, home_penalty=0.0,
+                          away_penalty=0.0, result="away")
+    assert (side_score(won_away, "home"), side_score(won_away, "away")) == (0.0, 1.0)
+    drawn = GameResult(index=0, home="a", away="b", home_goals=1, away_goals=1, home_penalty=0.0,
+                       away_penalty=0.0, result="draw")
+    assert (side_score(drawn, "home"), side_score(drawn, "away")) == (0.5, 0.5)
+    with pytest.raises(ValueError, match="side must be 'home' or 'away', got 'a'"):
+        side_score(drawn, "a")
+
+
+def test_the_schedule_pairs_games_with_one_seed_and_sides_swapped() -> None:
+    games = sprt_schedule("x", "x", seed=7, steps=300, options={"realism": "ideal"}, pairs=3)
+    assert [(g.index, g.round, g.seed) for g in games] == [(2 * k + i, k, pair_seed(7, k)) for k in range(3)
+                                                           for i in range(2)]
+    assert all(g.home == g.away == "x" and g.steps == 300 and g.options == {"realism": "ideal"} for g in games)
+    assert [(g.home, g.away) for g in sprt_schedule("x", "y", 7, 300, {}, pairs=2)] == [("x", "y"), ("y", "x")] * 2
+    # sha256 of the test seed and the pair: the same value in every Python version and process
     assert pair_seed(7, 3) != pair_seed(7, 4) and pair_seed(7, 3) != pair_seed(8, 3)
+    assert len(sprt_schedule("x", "y", 0, 300, {})) == 2000
 
 
 # ------------------------------------------------------------------------------------------- real pairs
@@ -246,16 +262,42 @@ def test_run_sprt_stops_at_its_decision_and_pairs_share_their_seed(tmp_path) -> 
         serves = [next(e for e in g.events if e["kind"] == "serve") for g in (home_game, away_game)]
         assert serves[0] == serves[1]
     assert len({g.events[0]["puck"][1] for g in outcome.results if g.events[0]["kind"] == "serve"}) > 1
+    # the test is one tournament, and each game is stored with the seed it was played with: its pair's
+    with ResultsDB(db, create=False) as store:
+        assert [info.id for info in store.tournaments()] == [outcome.test_id] == [1]
+        assert [r.seed for r in store.results(1)] == [pair_seed(0, k // 2) for k in range(outcome.state.games)]
 
 
 def test_run_sprt_refuses_bad_settings(tmp_path) -> None:
     db = tmp_path / "sprt.sqlite"
-    with pytest.raises(ValueError, match="the two agents must differ"):
-        run_sprt("statue", "statue", db)
     with pytest.raises(ValueError, match="max_games must be a positive even number"):
         run_sprt("guard", "statue", db, max_games=3)
-    with pytest.raises(ValueError, match="workers must be 1"):
-        run_sprt("guard", "statue", db, workers=3)
+    with pytest.raises(ValueError, match=r"max_games must be at most 2000 \(a test's schedule holds 1000 pairs\)"):
+        run_sprt("guard", "statue", db, max_games=2002)
+    with pytest.raises(ValueError, match="workers must be at least 1, got 0"):
+        run_sprt("guard", "statue", db, workers=0)
     with pytest.raises(ValueError, match="alpha must be a probability"):
         run_sprt("guard", "statue", db, alpha=0.7)
     assert not db.exists()
+
+
+def test_a_version_against_itself_reaches_max_games_undecided_and_resumes(tmp_path) -> None:
+    """statue against statue: every game 0-0, every pair DD (1 point of 2); at [-200, 200] each drawn pair adds
+    ln 1 = 0 (the mean is s(0) = 1/2, between the hypotheses at equal distance), so the test never decides."""
+    db = tmp_path / "self.sqlite"
+    seen: list[int] = []
+    settings = {"elo0": -200.0, "elo1": 200.0, "steps": 300, "workers": 2,
+                "on_pair": lambda pair, state, games: seen.append(pair)}
+    outcome = run_sprt("statue", "statue", db, max_games=4, **settings)
+    assert (outcome.decision, outcome.state.pairs, outcome.state.games) == (None, (0, 0, 2, 0, 0), 4)
+    assert seen == [0, 1] and [(r.home, r.away, r.result) for r in outcome.results] == [("statue", "statue",
+                                                                                         "draw")] * 4
+    with ResultsDB(db, create=False) as store:
+        assert len(store.results(outcome.test_id)) == 4, "no game beyond max_games is played"
+        assert store.tournament(outcome.test_id).participants == ["statue"]
+    resumed = run_sprt("statue", "statue", db, max_games=6, resume=True, **settings)
+    assert (resumed.test_id, resumed.decision, resumed.state.pairs) == (outcome.test_id, None, (0, 0, 3, 0, 0))
+    assert seen == [0, 1, 0, 1, 2], "the stored pairs are read, then the third is played"
+    assert resumed.results[:4] == outcome.results
+    with ResultsDB(db, create=False) as store:
+        assert len(store.results(outcome.test_id)) == 6 and len(store.tournaments()) == 1

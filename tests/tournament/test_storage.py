@@ -20,7 +20,7 @@ def sample(i: int = 0) -> GameResult:
 def test_roundtrip(tmp_path: Path) -> None:
     path = tmp_path / "sub" / "results.db"
     with ResultsDB(path) as db:
-        assert db.latest_tournament() is None
+        assert db.latest_tournament() is None and db.tournaments() == []
         tid = db.create_tournament({"seed": 1, "options": {"realism": "ideal"}}, ["red", "blue"])
         db.record(tid, sample(0))
         forfeit = forfeit_result(1, "blue", "red", "blue", "timeout: no answer", home_penalty=1.0)
@@ -41,6 +41,8 @@ def test_roundtrip(tmp_path: Path) -> None:
         assert db.errors(tid) == {}
         second = db.create_tournament({}, ["a", "b"])
         assert db.latest_tournament() == second > tid
+        assert db.tournaments() == [db.tournament(tid), db.tournament(second)]
+        assert [info.participants for info in db.tournaments()] == [["red", "blue"], ["a", "b"]]
         assert db.results(second) == []
         with pytest.raises(ResultsDBError, match="no tournament 99"):
             db.tournament(99)
