@@ -51,7 +51,7 @@ from tournament.runner import TournamentError, run_tournament, tournament_to_res
 from tournament.sprt import MODELS, SprtHypotheses, SprtState, run_sprt, status_line
 
 DEFAULT_DB = "results/tournament.sqlite"
-#: the SPRT's own database, so that its one-pair tournaments stay out of the league's leaderboard
+#: the SPRT's own database, so that its tests (one tournament each) stay out of the league's leaderboard
 DEFAULT_SPRT_DB = "results/sprt.sqlite"
 #: the README's quick tournament: one minute of game time per game
 QUICK_STEPS = 3000

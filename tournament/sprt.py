@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from arena.match import DEFAULT_MATCH_STEPS
-from tournament.game import HARD_TIMEOUT_S, play_game, run_match
+from tournament.game import HARD_TIMEOUT_S, MATCH_OPTIONS, play_game, run_match
 from tournament.results import GameResult
 from tournament.runner import TournamentError, run_tournament
 from tournament.schedule import GameSpec
@@ -66,9 +66,10 @@ PAIR_SCORES = (0.0, 0.25, 0.5, 0.75, 1.0)
 PAIR_WORKERS = 2
 #: the game option that marks a stored tournament as an SPRT test and holds the test's settings
 SPRT_OPTION = "sprt"
-#: the pairs a test's schedule holds: a test still undecided after them ends without a decision. The mean length
-#: of a [0, 50] test at the worst true Elo (between the hypotheses) is about ln(19)^2 v / (s1 - s0)^2 pairs,
-#: about 130 at a pair variance v of 0.075, so this bound is rarely reached; it keeps the stored schedule small.
+#: the pairs a test's schedule holds: a test still undecided after them ends without a decision. At [0, 50] and
+#: alpha = beta = 0.05 a test lasts on average about ln(19)^2 v / (s1 - s0)^2 pairs at the worst true Elo (midway
+#: between the hypotheses), at most about 420 (the largest pair variance, v = 1/4), so the bound is rarely
+#: reached; it keeps the stored schedule small (about 100 kB of config).
 MAX_PAIRS = 1000
 #: run_match's default realism profile, so that an SPRT game and a match default alike
 DEFAULT_REALISM: str = inspect.signature(run_match).parameters["realism"].default
@@ -363,6 +364,21 @@ def _stored_test(db_path: str | Path) -> TournamentInfo:
     return latest
 
 
+def _resume_test(db_path: str | Path, given: dict[str, Any], tracker: _PairTracker) -> int:
+    """The id of the latest test in ``db_path``, whose stored settings must equal ``given`` (steps, game options
+    and the test's settings); its stored games go to ``tracker``."""
+    stored = _stored_test(db_path)
+    options = stored.config["options"]
+    kept = {"steps": stored.config["steps"], **{k: options.get(k) for k in MATCH_OPTIONS}, **options[SPRT_OPTION]}
+    differ = sorted(k for k in given if given[k] != kept.get(k))
+    if differ:
+        raise TournamentError(f"cannot resume SPRT test {stored.id}: its {', '.join(differ)} differ from this run's")
+    with ResultsDB(db_path, create=False) as db:
+        for result in db.results(stored.id):
+            tracker.add(result)
+    return stored.id
+
+
 def _check_run_settings(workers: int, max_games: int | None) -> None:
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
@@ -399,25 +415,14 @@ def run_sprt(a: str, b: str, db_path: str | Path, elo0: float = 0.0, elo1: float
     options = {**game_options, SPRT_OPTION: settings}
     tracker = _PairTracker(hypotheses, model, max_games, on_pair)
 
-    test_id: int | None = None
-    if resume:
-        stored = _stored_test(db_path)
-        given = {"steps": int(steps), **game_options, **settings}
-        kept = {"steps": stored.config["steps"], **{k: stored.config["options"].get(k) for k in game_options},
-                **stored.config["options"][SPRT_OPTION]}
-        differ = sorted(k for k in given if given[k] != kept.get(k))
-        if differ:
-            raise TournamentError(f"cannot resume SPRT test {stored.id}: its {', '.join(differ)} differ from this "
-                                  f"run's")
-        test_id = stored.id
-        with ResultsDB(db_path, create=False) as db:
-            for result in db.results(test_id):
-                tracker.add(result)
-    if not tracker.finished:
+    # a resume counts the stored pairs first; a new test, or a resumed one that is not finished, plays on
+    stored_id = _resume_test(db_path, {"steps": int(steps), **game_options, **settings}, tracker) if resume else None
+    test_id = stored_id
+    if stored_id is None or not tracker.finished:
         participants = [a] if a == b else [a, b]
         schedule = sprt_schedule(a, b, int(seed), int(steps), options)
         test_id, _ = run_tournament(participants, play_game, db_path, steps=int(steps), seed=int(seed),
-                                    workers=workers, resume=resume, tournament_id=test_id, progress=False,
+                                    workers=workers, resume=resume, tournament_id=stored_id, progress=False,
                                     options=options, schedule=schedule, until=tracker.until, limit=max_games)
         if tracker.failed and not tracker.finished:
             with ResultsDB(db_path, create=False) as db:
@@ -426,6 +431,5 @@ def run_sprt(a: str, b: str, db_path: str | Path, elo0: float = 0.0, elo1: float
             raise TournamentError(f"SPRT test {test_id}: game {index} (pair {index // 2 + 1}) failed "
                                   f"({message.splitlines()[0]}); {len(errors)} game(s) failed in all; run it again "
                                   f"with --resume to replay them")
-    assert test_id is not None  # a resume sets it, and so does a run
     return SprtOutcome(test_id=test_id, hypotheses=hypotheses, model=model, state=tracker.state,
                        decision=tracker.verdict, results=tracker.results)

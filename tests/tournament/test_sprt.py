@@ -10,6 +10,7 @@ import pytest
 
 from arena.agents import HoldAgent
 from tournament.results import GameResult, decide_result
+from tournament.runner import TournamentError
 from tournament.sprt import (
     PENTANOMIAL,
     TRINOMIAL,
@@ -301,3 +302,15 @@ def test_a_version_against_itself_reaches_max_games_undecided_and_resumes(tmp_pa
     assert resumed.results[:4] == outcome.results
     with ResultsDB(db, create=False) as store:
         assert len(store.results(outcome.test_id)) == 6 and len(store.tournaments()) == 1
+
+
+def test_a_resume_finds_the_latest_test_and_refuses_the_old_layout(tmp_path) -> None:
+    db = tmp_path / "sprt.sqlite"
+    with ResultsDB(db) as store:
+        store.create_tournament({"steps": 10, "options": {"realism": "ideal"}}, ["guard", "statue"])
+    with pytest.raises(TournamentError, match=f"^nothing to resume: {db} holds no SPRT test$"):
+        run_sprt("guard", "statue", db, resume=True)
+    with ResultsDB(db) as store:  # one pair per tournament, as the first version stored a test
+        store.create_tournament({"steps": 10, "options": {"sprt": {"pair": 0, "test": None}}}, ["guard", "statue"])
+    with pytest.raises(TournamentError, match="it was stored one pair per tournament, by an earlier version"):
+        run_sprt("guard", "statue", db, resume=True)
