@@ -39,6 +39,8 @@ _NAME = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
 _KEYS = {"name", "version", "description", "factory", "interpolation_order", "params", "checkpoints"}
 #: the factory whose params may name learned skills (``params.learned.<state>.checkpoint``)
 HIERARCHICAL_FACTORY = "agent.hierarchical:build_agent"
+#: a skill checkpoint playing whole episodes (agent.policy_agent)
+SKILL_AGENT_FACTORY = "agent.policy_agent:build_skill_agent"
 
 
 class AgentVersionError(ValueError):
@@ -61,12 +63,17 @@ def resolve_path(path: str) -> Path:
 
 
 def learned_checkpoints(factory: str, params: Any) -> dict[str, str]:
-    """The checkpoint directory of each learned skill a hierarchical version's params name (state -> path as
-    written); the params' other problems are the factory's to report."""
-    learned = params.get("learned") if factory == HIERARCHICAL_FACTORY and isinstance(params, dict) else None
+    """The skill checkpoint directories a version's params name, by the param that names them (``learned.<state>``
+    of a hierarchical version, ``checkpoint`` of a skill agent) -> path as written; the params' other problems are
+    the factory's to report."""
+    if not isinstance(params, dict):
+        return {}
+    if factory == SKILL_AGENT_FACTORY:
+        return {"checkpoint": params["checkpoint"]} if isinstance(params.get("checkpoint"), str) else {}
+    learned = params.get("learned") if factory == HIERARCHICAL_FACTORY else None
     if not isinstance(learned, dict):
         return {}
-    return {state: spec["checkpoint"] for state, spec in learned.items()
+    return {f"learned.{state}.checkpoint": spec["checkpoint"] for state, spec in learned.items()
             if isinstance(spec, dict) and isinstance(spec.get("checkpoint"), str)}
 
 
@@ -92,11 +99,11 @@ class AgentVersion:
             if digest != ckpt.sha256:
                 raise AgentVersionError(f"agent {self.name}: checkpoint {ckpt.path} has sha256 {digest[:12]}..., "
                                         f"the version file expects {ckpt.sha256[:12]}...")
-        for state, directory in learned_checkpoints(self.factory, self.params).items():
+        for param, directory in learned_checkpoints(self.factory, self.params).items():
             try:
                 read_checkpoint(resolve_path(directory))
             except CheckpointError as exc:
-                raise AgentVersionError(f"agent {self.name}: learned.{state}: {exc}") from None
+                raise AgentVersionError(f"agent {self.name}: {param}: {exc}") from None
 
     def isolation_request(self, robot_id: int) -> dict[str, Any]:
         """What a tournament.isolation.AgentProcess needs to build this agent for robot ``robot_id``."""
@@ -148,11 +155,11 @@ def parse_version(raw: Any, source: str) -> AgentVersion:
             raise bad(f"checkpoints[{i}].sha256 must be 64 lowercase hex digits")
         ckpts.append(Checkpoint(str(c["path"]), str(c["sha256"])))
     listed = {os.path.normpath(c.resolve()) for c in ckpts}
-    for state, directory in learned_checkpoints(raw["factory"], params).items():
+    for param, directory in learned_checkpoints(raw["factory"], params).items():
         manifest = os.path.normpath(resolve_path(directory) / MANIFEST_FILE)
         if manifest not in listed:
             shown = Path(directory) / MANIFEST_FILE
-            raise bad(f"params.learned.{state}.checkpoint {directory} is not under the sha256 check: list "
+            raise bad(f"params.{param} {directory} is not under the sha256 check: list "
                       f"{{path: {shown}, sha256: ...}} under checkpoints")
     return AgentVersion(name=raw["name"], factory=raw["factory"], version=version,
                         description=str(raw.get("description", "")), interpolation_order=order, params=params,

@@ -3,7 +3,7 @@
 - :class:`CurriculumCallback` sends the schedule's point (initial-state ranges and the reward stage's weights) to
   every env copy of the VecEnv (``env_method("set_curriculum", ...)``, DummyVecEnv and SubprocVecEnv alike); the
   :class:`curricula.wrappers.CurriculumWrapper` of each copy applies it at its next reset.
-- :class:`EvaluationCallback` plays the current policy as a challenge agent (:class:`curricula.agent.PolicyAgent`)
+- :class:`EvaluationCallback` plays the current policy as a challenge agent (:class:`agent.policy_agent.PolicyAgent`)
   with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps.
 - :class:`RunCheckpointCallback` saves the model (and on request the replay buffer) every N steps with a
   ``latest.json`` that ``--resume`` reads.
@@ -19,16 +19,17 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from agent.policy_agent import PolicyAgent
 from arena.tasks.evaluation import evaluate
 from control.atacom import AtacomConfig
-from curricula.agent import PolicyAgent
+from curricula.export import export_sac_actor
 from curricula.rewards import stage_weights
 from curricula.schedule import RANGE_FIELDS, CurriculumPoint, Schedule
 
@@ -36,6 +37,8 @@ from curricula.schedule import RANGE_FIELDS, CurriculumPoint, Schedule
 LATEST = "latest.json"
 #: the evaluation results, one JSON object per line
 EVALUATIONS = "evaluations.jsonl"
+#: where a machine evaluation exports the policy it plays (replaced at each evaluation)
+EVAL_CHECKPOINT = "eval_checkpoint"
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -119,13 +122,17 @@ class EvaluationCallback(BaseCallback):
 
     def __init__(self, out_dir: Path, task: str, robot: str, atacom_config: AtacomConfig, episodes: int, seed: int,
                  every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None,
-                 evaluate_at_start: bool = False, observe_command: bool = False) -> None:
+                 evaluate_at_start: bool = False, observe_command: bool = False,
+                 machine: tuple[str, str, Mapping[str, Any]] | None = None) -> None:
         super().__init__()
         self.out_dir = Path(out_dir)
         self.task, self.robot, self.atacom_config = task, robot, atacom_config
         self.episodes, self.seed, self.every_steps, self.realism = episodes, seed, every_steps, realism
         self.weights = weights
         self.observe_command = observe_command
+        #: (state, agent factory, agent params): evaluate the policy as that state of the agent's machine, the way a
+        #: version plays a learned skill (exported to out_dir/eval_checkpoint); None: the policy plays whole episodes
+        self.machine = machine
         #: evaluate the starting policy too (a warm-started or initialised one) before the first step
         self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
@@ -158,9 +165,26 @@ class EvaluationCallback(BaseCallback):
 
         return PolicyAgent(policy, self.robot, self.atacom_config, self.weights, self.observe_command)
 
+    def machine_agent(self) -> tuple[str, dict[str, Any]]:
+        """The factory and params of the machine agent playing the current policy as its learned skill (the
+        policy is exported for it first)."""
+        if self.machine is None:
+            raise ValueError("the evaluation has no machine state")
+        state, factory, params = self.machine
+        checkpoint = self.out_dir / EVAL_CHECKPOINT
+        export_sac_actor(self.model, checkpoint, state, self.robot, self.atacom_config,
+                         {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command)
+        learned = {**dict(params.get("learned") or {}), state: {"checkpoint": str(checkpoint.resolve())}}
+        return factory, {**dict(params), "learned": learned}
+
     def run_evaluation(self) -> dict[str, Any]:
-        result = evaluate(self.make_agent, self.task, episodes=self.episodes, robot=self.robot,
-                          realism=self.realism, workers=1, seed=self.seed, progress=False)
+        if self.machine is None:
+            result = evaluate(self.make_agent, self.task, episodes=self.episodes, robot=self.robot,
+                              realism=self.realism, workers=1, seed=self.seed, progress=False)
+        else:
+            factory, params = self.machine_agent()
+            result = evaluate(factory, self.task, episodes=self.episodes, robot=self.robot, realism=self.realism,
+                              workers=1, seed=self.seed, progress=False, agent_kwargs=params)
         result["num_timesteps"] = self.num_timesteps
         self.last_result = result
         log = self.logger.record

@@ -8,6 +8,7 @@ Keys (docs/training.md has the full table)::
     algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
     env: {realism: ideal, observe_weights: false}   # task env kwargs
     observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
+    machine_state: null            # the skill plays this state of the warm-start agent's machine (e.g. defend)
     atacom: {}                     # overrides of the shipped AtacomConfig defaults
     reward_scale: 0.001            # training reward = task reward x reward_scale
     constraint_weight: 1.0         # raw weight of the constraint feature in reward stage 3
@@ -34,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agent.strategy import STATES
 from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
 from arena.yaml_files import read_yaml
@@ -112,6 +114,8 @@ class TrainConfig:
     algorithm_kwargs: dict[str, Any] = field(default_factory=dict)
     env: dict[str, Any] = field(default_factory=dict)
     observe_command: bool = False
+    #: the state of the warm-start agent's machine the skill plays (cloned, evaluated); None: whole episodes
+    machine_state: str | None = None
     atacom: AtacomConfig = field(default_factory=load_atacom_config)
     atacom_overrides: dict[str, Any] = field(default_factory=dict)
     reward_scale: float = 1.0
@@ -130,8 +134,8 @@ class TrainConfig:
     name: str = ""
 
 
-_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "atacom", "reward_scale",
-             "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
+_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "machine_state", "atacom",
+             "reward_scale", "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
              "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start")
 
 
@@ -170,6 +174,12 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     observe_command = raw.get("observe_command", _default("observe_command"))
     if not isinstance(observe_command, bool):
         raise ConfigError(f"observe_command must be true or false, got {observe_command!r}")
+    machine_state = raw.get("machine_state")
+    if machine_state is not None and machine_state not in STATES:
+        raise ConfigError(f"machine_state must be null or one of {STATES}, got {machine_state!r}")
+    if machine_state is not None and (env.get("observe_weights") or False):
+        raise ConfigError("machine_state needs env.observe_weights false (the machine's learned skill feeds no "
+                          "weights)")
     atacom_overrides = _mapping("atacom", raw.get("atacom") or {})
     try:
         atacom = load_atacom_config(None, **atacom_overrides)
@@ -195,10 +205,14 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if raw.get("warm_start") is not None:
         # with init_from too, the cloning starts from those weights (counter-attack from a defend policy)
         warm_start = _section("warm_start", raw["warm_start"], WarmStartConfig)
+    # 0 SAC steps: the warm start (or init_from) alone, evaluated at step 0
+    total_steps = _non_negative_int("total_steps", raw["total_steps"])
+    if total_steps == 0 and warm_start is None and init_from is None:
+        raise ConfigError("total_steps 0 trains nothing: give a warm_start or init_from, or steps")
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
-        env=env, observe_command=observe_command, atacom=atacom, atacom_overrides=atacom_overrides,
-        total_steps=_positive_int("total_steps", raw["total_steps"]),
+        env=env, observe_command=observe_command, machine_state=machine_state, atacom=atacom,
+        atacom_overrides=atacom_overrides, total_steps=total_steps,
         reward_scale=_positive_float("reward_scale", raw.get("reward_scale", _default("reward_scale"))),
         constraint_weight=_non_negative_float("constraint_weight",
                                               raw.get("constraint_weight", _default("constraint_weight"))),

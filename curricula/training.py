@@ -188,6 +188,15 @@ def _load_init_weights(model: SAC, path: Path) -> None:
     model.policy.load_state_dict(theirs)
 
 
+def machine_of(config: TrainConfig) -> tuple[str, str, dict[str, Any]] | None:
+    """(state, factory, params) of the machine a ``machine_state`` skill is evaluated in: the warm-start agent's
+    (the baseline without a warm start); None without ``machine_state``."""
+    if config.machine_state is None:
+        return None
+    version = resolve_participant(config.warm_start.agent if config.warm_start is not None else "baseline")
+    return config.machine_state, version.factory, dict(version.params)
+
+
 def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
     """Behaviour cloning of ``config.warm_start.agent`` into the model's actor, then its DAgger rounds, and every
     transition into the replay buffer (curricula.warmstart), on the training env at the schedule's first point;
@@ -207,7 +216,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
         cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
     rounds = []
     try:
-        demos = collect_demonstrations(env, factory, version.params, ws.episodes, ws.seed)
+        demos = collect_demonstrations(env, factory, version.params, ws.episodes, ws.seed,
+                                       machine_state=config.machine_state)
         before = demonstration_log_likelihood(model, demos)
         losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
         figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
@@ -219,7 +229,7 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
             # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
             round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
             visited = collect_demonstrations(env, factory, version.params, ws.dagger_episodes, round_seed,
-                                             policy=deterministic_policy(model))
+                                             policy=deterministic_policy(model), machine_state=config.machine_state)
             labelled.append(visited)
             everything = concatenate(labelled)
             round_losses = behaviour_clone(model, everything, ws.dagger_epochs, ws.batch_size, ws.learning_rate,
@@ -244,8 +254,9 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     (default ``config.total_steps``) in total."""
     out = Path(out_dir)
     total = config.total_steps if steps is None else steps
-    if isinstance(total, bool) or not isinstance(total, int) or total < 1:
-        raise ValueError(f"steps must be a positive integer, got {total!r}")
+    starts_trained = config.warm_start is not None or config.init_from is not None
+    if isinstance(total, bool) or not isinstance(total, int) or total < (0 if starts_trained else 1):
+        raise ValueError(f"steps must be a positive integer (0 only after a warm start or init_from), got {total!r}")
     if device not in DEVICES:
         raise ValueError(f"device must be one of {DEVICES}, got {device!r}")
     if device == "cuda" and not torch.cuda.is_available():
@@ -302,8 +313,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         ev = config.evaluation
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
                                         ev.every_steps, ev.realism, observed_weights(config),
-                                        evaluate_at_start=config.init_from is not None or config.warm_start is not None,
-                                        observe_command=config.observe_command)
+                                        evaluate_at_start=starts_trained, observe_command=config.observe_command,
+                                        machine=machine_of(config))
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer)
         callbacks: list[BaseCallback] = [curriculum, evaluation, checkpoint]
         if progress:
@@ -356,5 +367,7 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     model = SAC.load(model_path, device="cpu")
     training = {"run": str(run), "model": which, "steps": int(model.num_timesteps), "seed": info["seed"],
                 "config_name": info.get("name"), "config": info["config"], "starts": info["starts"]}
-    return export_sac_actor(model, out_dir, config.skill, config.robot, config.atacom, training, evaluation,
+    # a skill of the machine is named after its state (counter-attack trained in its task plays counter_attack)
+    skill = config.machine_state or config.skill
+    return export_sac_actor(model, out_dir, skill, config.robot, config.atacom, training, evaluation,
                             observed_coefficients(config), config.observe_command)

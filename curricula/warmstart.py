@@ -61,8 +61,8 @@ class Demonstrations:
 
 
 def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
-                           episodes: int, seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None
-                           ) -> Demonstrations:
+                           episodes: int, seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None,
+                           machine_state: str | None = None) -> Demonstrations:
     """Play ``episodes`` episodes on the training env ``env`` (``curricula.wrappers.make_training_env``; seeded with
     ``seed``, then ``seed + 1``, ...) and record the ATACOM actions of the agent built by
     ``agent_factory(env_info, **agent_kwargs)`` in every state.
@@ -71,8 +71,12 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
     the policy plays and the agent only labels the states the policy visits (DAgger): each step the agent's
     controller takes over the training env's controller state before the agent acts, so its label means what it
     would mean there, and the agent's own bookkeeping (puck filter, skill state) follows the episode as observed.
-    The agent must control the arm through an ``AtacomController`` in its ``ctrl`` attribute with the env's ATACOM
-    config and keep the action it handed it in ``last_action`` (as the hierarchical agent does)."""
+
+    With ``machine_state`` the skill is one state of the agent's machine, as a version plays it: only the steps in
+    which the agent's strategy is in that state are recorded (and, with ``policy``, played by the policy); the agent
+    plays the others itself. Without it every step is the skill's. The agent must control the arm through an
+    ``AtacomController`` in its ``ctrl`` attribute with the env's ATACOM config and keep the action it handed it in
+    ``last_action`` (as the hierarchical agent does)."""
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive int, got {episodes!r}")
     task = env.unwrapped
@@ -86,6 +90,9 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
     if agent_controller.cfg != controller.cfg:
         raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
                          "commands there")
+    if machine_state is not None and not hasattr(getattr(agent, "strategy", None), "state"):
+        raise ValueError(f"{type(agent).__name__} has no strategy state: it cannot hand the state "
+                         f"{machine_state!r} to the policy")
     obs_rows, label_rows, action_rows, reward_rows, next_rows, done_rows = [], [], [], [], [], []
     successes = 0
     for episode in range(episodes):
@@ -100,18 +107,23 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
             agent.draw_action(task.last_raw_observation.copy())
             # float32, as the replay buffer keeps it (the agent's controller integrated the float64 value)
             label = np.clip(np.asarray(agent.last_action, dtype=float), -1.0, 1.0).astype(np.float32)
-            action = label if policy is None else np.asarray(policy(obs), dtype=np.float32).reshape(label.shape)
+            skill_step = machine_state is None or agent.strategy.state == machine_state
+            action = label if policy is None or not skill_step else np.asarray(policy(obs), dtype=np.float32).reshape(
+                label.shape)
             next_obs, reward, terminated, truncated, info = env.step(action)
-            obs_rows.append(obs)
-            label_rows.append(label)
-            action_rows.append(action)
-            reward_rows.append(reward)
-            next_rows.append(next_obs)
-            done_rows.append(terminated)  # a truncation is no terminal state (the value bootstraps on)
+            if skill_step:
+                obs_rows.append(obs)
+                label_rows.append(label)
+                action_rows.append(action)
+                reward_rows.append(reward)
+                next_rows.append(next_obs)
+                done_rows.append(terminated)  # a truncation is no terminal state (the value bootstraps on)
             obs = next_obs
             if terminated or truncated:
                 successes += bool(info.get("is_success", False))
                 break
+    if not obs_rows:
+        raise ValueError(f"the agent was never in the state {machine_state!r} in {episodes} episodes from seed {seed}")
     return Demonstrations(np.array(obs_rows, dtype=np.float32), np.array(label_rows, dtype=np.float32),
                           np.array(reward_rows, dtype=np.float32), np.array(next_rows, dtype=np.float32),
                           np.array(done_rows, dtype=bool), episodes, successes,

@@ -1,6 +1,6 @@
-# The shipped defend skill: behaviour cloning of the scripted defend with DAgger rounds, then SAC, on the challenge
-# distribution throughout (SAC from scratch under either schedule stays near 0.25: docs/training.md). The actor also
-# observes the controller's command state (observe_command), on which the meaning of an ATACOM action depends.
+# The shipped defend skill: behaviour cloning of the scripted defend with DAgger rounds on the challenge distribution
+# (SAC from scratch under either schedule stays near 0.25: docs/training.md). The actor also observes the
+# controller's command state (observe_command), on which the meaning of an ATACOM action depends.
 #   airhockey train defend --config curricula/configs/defend_dagger.yaml --seed 0 --out runs/defend-dagger-s0
 skill: defend
 robot: iiwa14
@@ -21,12 +21,18 @@ algorithm_kwargs:
   policy_kwargs: {net_arch: [256, 256]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true
+# the skill is the machine's defend state, as the version plays it: cloned and evaluated inside the baseline's
+# machine, which plays the other states (whole-episode clones lost 0.12 success when the machine played them only
+# in that state: docs/training.md, "Warm start")
+machine_state: defend
 atacom: {ee_x_upper: 1.45}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1
 vec_env: dummy
-total_steps: 150000
+# no SAC steps: SAC from the clone (whole episodes) fell from 0.80 to 0.21-0.29 success within 10-25k steps, with
+# and without critic pre-training (docs/training.md, "Warm start"); `--steps N` measures it again
+total_steps: 0
 torch_threads: 1
 # the challenge distribution and the full reward (stage 3: the constraint term too) from the start: the clone
 # already defends, and the fine-tuning must not trade constraint points for stops
@@ -34,7 +40,7 @@ schedule:
   classes: {hard: {}}
   phases: [{hold: hard, steps: 150000, reward_stage: 3}]
 curriculum_update_steps: 1000
-warm_start: {agent: baseline, episodes: 300, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
-             dagger_iterations: 6, dagger_episodes: 150, dagger_epochs: 15, critic_steps: 20000}
+warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
+             dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15}
 evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: ideal}
 checkpoint: {every_steps: 10000, replay_buffer: true}

@@ -265,14 +265,34 @@ def test_a_learned_checkpoint_must_be_under_the_sha256_check(tmp_path, tiny_defe
         load_version_file(_learned_version(tmp_path, tiny_defend, tiny_defend / "actor.safetensors"))
 
 
+def test_a_skill_agent_plays_its_checkpoint_under_the_sha256_check(tmp_path, tiny_defend):
+    """A version of agent.policy_agent:build_skill_agent names its checkpoint in params.checkpoint, which must be
+    under the sha256 check like a learned skill's; it builds and plays."""
+    path = tmp_path / "skill.yaml"
+    text = f"name: skill-defend\nfactory: agent.policy_agent:build_skill_agent\nparams: {{checkpoint: {tiny_defend}}}\n"
+    path.write_text(text)
+    with pytest.raises(AgentVersionError, match=r"params\.checkpoint .* is not under the sha256 check"):
+        load_version_file(path)
+    manifest = tiny_defend / "manifest.json"
+    path.write_text(text + f"checkpoints: [{{path: {manifest}, sha256: {file_sha256(manifest)}}}]\n")
+    version = load_version_file(path)
+    version.verify_checkpoints()
+    agent = build_agent(version, _env_info("7dof-defend"))
+    env = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped
+    env.reset(seed=2)
+    agent.reset()
+    command = agent.draw_action(env.last_raw_observation)
+    assert command.shape == (2, 7) and np.isfinite(command).all()
+
+
 def test_altered_or_foreign_learned_checkpoints_are_refused_before_a_game(tmp_path, tiny_defend):
     checkpoint = Path(shutil.copytree(tiny_defend, tmp_path / "defend"))
     version = load_version_file(_learned_version(tmp_path, checkpoint, checkpoint / "manifest.json"))
     version.verify_checkpoints()
     weights = checkpoint / "actor.safetensors"
     weights.write_bytes(weights.read_bytes()[:-1] + b"\x00")
-    with pytest.raises(AgentVersionError, match=r"agent learned-defend: learned\.defend: .*actor\.safetensors has "
-                                                 r"sha256 .*, the manifest expects"):
+    with pytest.raises(AgentVersionError, match=r"agent learned-defend: learned\.defend\.checkpoint: "
+                                                 r".*actor\.safetensors has sha256 .*, the manifest expects"):
         version.verify_checkpoints()
     manifest = checkpoint / "manifest.json"
     manifest.write_text(manifest.read_text().replace('"defend"', '"hit"'))

@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
+from stable_baselines3 import SAC
 
 import arena.tasks  # noqa: F401  (registers the task ids)
+from agent.policy_agent import PolicyAgent, build_skill_agent
 from control.atacom import load_atacom_config
 from control.atacom.envs import make_atacom_env
-from curricula.agent import PolicyAgent
+from curricula.export import export_sac_actor
 
 STEPS = 40
 
@@ -69,3 +72,27 @@ def test_command_observation_matches_the_training_env():
         obs, *_ = learning.step(action)
     command = np.array([s[-21:] for s in seen])
     assert np.ptp(command[:, :7], axis=0).max() > 0.05  # the command state moved
+
+
+def test_skill_agent_plays_a_checkpoint_as_the_training_env_plays_its_model(tmp_path):
+    """build_skill_agent (a version's factory) plays an exported actor whole episodes: the same states as the SB3
+    model acting in the training env; a checkpoint of another robot is refused."""
+    cfg = load_atacom_config(None, ee_x_upper=1.45)
+    env = make_atacom_env("defend", atacom_config=cfg, observe_command=True, robot="iiwa14", observation="learning")
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, seed=0, device="cpu", buffer_size=10)
+    path = export_sac_actor(model, tmp_path / "c", "defend", "iiwa14", cfg, {}, {}, observe_command=True)
+    raw = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped
+    agent = build_skill_agent(raw.env_info(), str(path))
+    obs, _ = env.reset(seed=4)
+    raw.reset(seed=4)
+    agent.reset()
+    q_start = raw.last_raw_observation[6:13].copy()
+    for _ in range(STEPS):
+        command = agent.draw_action(raw.last_raw_observation)
+        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
+        raw.step(command.reshape(-1))
+        np.testing.assert_allclose(raw.last_raw_observation, env.unwrapped.last_raw_observation, atol=1e-4)
+    assert np.abs(raw.last_raw_observation[6:13] - q_start).max() > 0.01  # the actor moved the arm
+    planar = gym.make("AirHockey/Defend-v0", robot="planar3", observation="challenge").unwrapped
+    with pytest.raises(ValueError, match="made for the iiwa14, the env's robot has 3 joints"):
+        build_skill_agent(planar.env_info(), str(path))

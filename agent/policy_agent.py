@@ -1,4 +1,5 @@
-"""A policy in training as a challenge-style agent, for the evaluation callback.
+"""A learning-observation policy as a challenge-style agent: a policy in training (the training's evaluation
+callback) or a skill checkpoint playing whole episodes (:func:`build_skill_agent`, a version's factory).
 
 :func:`arena.tasks.evaluation.evaluate` plays agents on the challenge observation and the raw joint command. The policy
 acts on the learning observation in the ATACOM action space, so :class:`PolicyAgent` does what the training env's
@@ -11,11 +12,17 @@ the episode's first observation as the training env's wrapper resets its control
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from arena.specs import robot_spec
 from control.atacom import AtacomConfig, AtacomController
-from policies.learned import LearningObserver
+from policies.learned import LearnedActor, LearningObserver, read_checkpoint
+
+#: relative checkpoint paths resolve from here (the project root), as in version files
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
 #: a policy: learning observation -> ATACOM action in [-1, 1]^m
 PolicyFunction = Callable[[np.ndarray], np.ndarray]
@@ -62,3 +69,20 @@ class PolicyAgent:
             self._started = True
         action = np.asarray(self.policy(self.observation(obs)), dtype=float).reshape(-1)
         return self.controller.step(action, q, dq)
+
+
+def build_skill_agent(env_info: dict, checkpoint: str, **_: Any) -> PolicyAgent:
+    """Agent factory (``agent.policy_agent:build_skill_agent``): the actor of a weights-only skill checkpoint
+    (``policies.learned``; relative paths from the project root) playing whole episodes through its own controller
+    with the checkpoint's ATACOM config, observing what it was trained on (weights, command observation). The
+    robot of ``env_info`` must be the checkpoint's."""
+    path = Path(checkpoint)
+    manifest, tensors = read_checkpoint(path if path.is_absolute() else PROJECT_ROOT / path)
+    n_joints = env_info["robot"]["n_joints"]
+    if n_joints != robot_spec(manifest.robot).n_joints:
+        raise ValueError(f"checkpoint {checkpoint} is made for the {manifest.robot}, the env's robot has {n_joints} "
+                         "joints")
+    observation = manifest.observation
+    return PolicyAgent(LearnedActor(manifest, tensors), manifest.robot, manifest.atacom_config,
+                       np.array(observation.weight_values) if observation.observe_weights else None,
+                       observe_command=observation.command_size > 0)
