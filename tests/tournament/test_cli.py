@@ -362,8 +362,10 @@ def test_sprt_of_a_version_against_itself(tmp_path, capsys):
     assert f"pair 2 (games 3-4): LLR -0.31 {SPRT_BOUNDS}  W/D/L 0/4/0  pairs(0-2) [0, 0, 2, 0, 0]" in out
     assert "SPRT test 1: no decision after 4 games (--max-games 4)" in out
     assert "statue (A)" in out and "statue (B)" in out
-    assert _games_in(db) == 4
+    assert _games_in(db) == 4, "no game beyond --max-games is started, with 2 workers either"
+    with sqlite3.connect(db) as con:
+        assert con.execute("SELECT participants FROM tournaments").fetchall() == [('["statue"]',)]
     assert main([*tiny, "--max-games", "6", "--resume"]) == 0
     out = capsys.readouterr().out
-    assert "pair 1 (games 1-2)" in out and "pair 3 (games 5-6): LLR -0.46" in out
+    assert "pair 1 (games 1-2)" in out and "pair 3 (games 5-6): LLR -0.46" in out and "pair 4" not in out
     assert "SPRT test 1: no decision after 6 games (--max-games 6)" in out and _games_in(db) == 6

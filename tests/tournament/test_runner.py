@@ -252,14 +252,14 @@ def test_the_stored_seed_is_the_one_the_game_was_played_with(tmp_path: Path) -> 
 
 
 class StopAfter:
-    """A stop rule that records what it saw and stops once game ``index`` is stored."""
+    """A stop rule that records what it saw and stops once game ``index`` or a later one is stored."""
 
     def __init__(self, index: int) -> None:
         self.index, self.seen = index, []
 
     def __call__(self, spec: GameSpec, result: GameResult | None) -> bool:
         self.seen.append((spec.index, None if result is None else result.index))
-        return spec.index == self.index
+        return spec.index >= self.index
 
 
 def test_until_stops_the_run_and_a_resume_plays_the_rest(tmp_path: Path) -> None:
@@ -269,7 +269,8 @@ def test_until_stops_the_run_and_a_resume_plays_the_rest(tmp_path: Path) -> None
     assert [r.index for r in results] == [0, 1, 2] and rule.seen == [(0, 0), (1, 1), (2, 2)]
     _, results = run_tournament(NAMES[:3], fake_game, db_path, steps=10, seed=1, resume=True, progress=False)
     assert [r.index for r in results] == list(range(6))
-    # with two workers the game in play when the rule stops the run finishes and is stored; no other starts
+    # with two workers the game in play when the rule stops the run finishes and is stored; no other starts, so
+    # the stored games are 0-3 or 0-4 (games start in index order, two at a time)
     rule = StopAfter(3)
     tid, results = run_tournament(NAMES, fake_game, tmp_path / "u2.db", steps=10, seed=1, workers=2,
                                   progress=False, options={"sleep_s": 0.05}, until=rule)

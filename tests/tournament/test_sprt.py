@@ -282,28 +282,6 @@ def test_run_sprt_refuses_bad_settings(tmp_path) -> None:
     assert not db.exists()
 
 
-def test_a_version_against_itself_reaches_max_games_undecided_and_resumes(tmp_path) -> None:
-    """statue against statue: every game 0-0, every pair DD (1 point of 2); at [-200, 200] each drawn pair adds
-    ln 1 = 0 (the mean is s(0) = 1/2, between the hypotheses at equal distance), so the test never decides."""
-    db = tmp_path / "self.sqlite"
-    seen: list[int] = []
-    settings = {"elo0": -200.0, "elo1": 200.0, "steps": 300, "workers": 2,
-                "on_pair": lambda pair, state, games: seen.append(pair)}
-    outcome = run_sprt("statue", "statue", db, max_games=4, **settings)
-    assert (outcome.decision, outcome.state.pairs, outcome.state.games) == (None, (0, 0, 2, 0, 0), 4)
-    assert seen == [0, 1] and [(r.home, r.away, r.result) for r in outcome.results] == [("statue", "statue",
-                                                                                         "draw")] * 4
-    with ResultsDB(db, create=False) as store:
-        assert len(store.results(outcome.test_id)) == 4, "no game beyond max_games is played"
-        assert store.tournament(outcome.test_id).participants == ["statue"]
-    resumed = run_sprt("statue", "statue", db, max_games=6, resume=True, **settings)
-    assert (resumed.test_id, resumed.decision, resumed.state.pairs) == (outcome.test_id, None, (0, 0, 3, 0, 0))
-    assert seen == [0, 1, 0, 1, 2], "the stored pairs are read, then the third is played"
-    assert resumed.results[:4] == outcome.results
-    with ResultsDB(db, create=False) as store:
-        assert len(store.results(outcome.test_id)) == 6 and len(store.tournaments()) == 1
-
-
 def test_a_resume_finds_the_latest_test_and_refuses_the_old_layout(tmp_path) -> None:
     db = tmp_path / "sprt.sqlite"
     with ResultsDB(db) as store:
