@@ -179,8 +179,10 @@ class HierarchicalAgent:
         self.skills: dict[str, Skill] = {}
         for state, (skill_cls, _) in SKILL_CLASSES.items():
             if state in params.learned:
-                # refused here (CheckpointError) unless made for this state, robot and ATACOM config
-                self.skills[state] = LearnedSkill(state, params.learned[state], self.ctrl, PROJECT_ROOT)
+                # refused here (CheckpointError) unless made for this state, robot and ATACOM config; the scripted
+                # skill decides when it is done if the version asks for it (done_rule: scripted)
+                self.skills[state] = LearnedSkill(state, params.learned[state], self.ctrl, PROJECT_ROOT,
+                                                  scripted=skill_cls(params.skills[state]))
             else:
                 self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)

@@ -174,7 +174,9 @@ class EvaluationCallback(BaseCallback):
         checkpoint = self.out_dir / EVAL_CHECKPOINT
         export_sac_actor(self.model, checkpoint, state, self.robot, self.atacom_config,
                          {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command)
-        learned = {**dict(params.get("learned") or {}), state: {"checkpoint": str(checkpoint.resolve())}}
+        # done when the script's skill would be: the clone learned only the steps the script's skill was running
+        learned = {**dict(params.get("learned") or {}),
+                   state: {"checkpoint": str(checkpoint.resolve()), "done_rule": "scripted"}}
         return factory, {**dict(params), "learned": learned}
 
     def run_evaluation(self) -> dict[str, Any]:

@@ -35,7 +35,7 @@ from arena.specs import CONTROL_DT, ROBOTS, robot_spec
 from arena.tasks.observations import LearningLayout
 from control.atacom import AtacomConfig, AtacomController
 from control.atacom.config import validate_config_values
-from control.params import REQUIRED, check_fields, number, param, text
+from control.params import REQUIRED, check_fields, choice, number, param, text
 from policies.geometry import R_CONTACT
 from policies.skill import Skill, SkillContext
 
@@ -52,6 +52,9 @@ SQUASHING = "tanh"
 #: puck-mallet contact at any millisecond of the step, which the agent cannot see; the margin's measured agreement
 #: with it is in docs/agent.md ("Learned skills").
 CONTACT_MARGIN = 0.005
+#: when a learned skill is done: after ``done_after`` seconds, or when its state's scripted skill would be (a skill
+#: cloned inside the machine learned only the steps in which the script's skill was still running)
+DONE_RULES = ("time", "scripted")
 #: a manifest is a few kilobytes; anything much larger is not one
 MAX_MANIFEST_BYTES = 1 << 20
 _SKILL_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -427,6 +430,8 @@ class LearnedSkillParams:
     checkpoint: str = param(REQUIRED, text(), "skill checkpoint directory (manifest.json + actor.safetensors), "
                                               "relative to the project root")
     done_after: float = param(2.0, number(0.02, 60.0), "[s] the skill reports done after this long")
+    done_rule: str = param("time", choice(*DONE_RULES), "time: done after done_after; scripted: done (and mid-stroke) "
+                                                        "as the state's scripted skill says, run alongside")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -483,10 +488,18 @@ class LearnedSkill(Skill):
     the controller's robot and action dimension, and exactly the controller's ATACOM config (one controller serves
     every skill, so a checkpoint trained with other ATACOM settings is refused at build time rather than played
     through a projection it never saw). Relative checkpoint paths are resolved from ``root``.
+
+    With ``done_rule: scripted`` the state's scripted skill ``scripted`` runs alongside on the same context: its
+    action is discarded (the controller forgets the projection it left), and its ``done`` and ``stroke_active`` are
+    this skill's, so the machine leaves the state when it would have left the script's.
     """
 
-    def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path) -> None:
+    def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path,
+                 scripted: Skill | None = None) -> None:
         super().__init__()
+        if params.done_rule == "scripted" and scripted is None:
+            raise ValueError(f"learned.{name}: done_rule 'scripted' needs the state's scripted skill")
+        self.scripted = scripted if params.done_rule == "scripted" else None
         path = Path(params.checkpoint)
         path = path if path.is_absolute() else Path(root) / path
         manifest, tensors = read_checkpoint(path)
@@ -500,6 +513,12 @@ class LearnedSkill(Skill):
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.observer.reset()
+        if self.scripted is not None:
+            self.scripted.start(ctx)
+
+    @property
+    def stroke_active(self) -> bool:
+        return self.scripted.stroke_active if self.scripted is not None else False
 
     def observation(self, ctx: SkillContext) -> np.ndarray:
         """The actor's observation of this step (what :meth:`act` feeds it); changes nothing."""
@@ -513,6 +532,10 @@ class LearnedSkill(Skill):
     def act(self, ctx: SkillContext) -> np.ndarray:
         observation = self._with_command(self.observer.observe(ctx.obs), ctx)
         self.steps += 1
-        if self.elapsed >= self.done_after:
+        if self.scripted is not None:
+            self.scripted.act(ctx)
+            ctx.ctrl.discard_pending_projection()
+            self._done = self.scripted.done
+        elif self.elapsed >= self.done_after:
             self._done = True
         return self.actor(observation)

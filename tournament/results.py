@@ -38,8 +38,9 @@ class GameResult:
     """One finished game as the standings and the results database see it.
 
     ``forfeit`` is None, the name of the agent that forfeited, or :data:`BOTH`; ``events`` is a JSON-ready list
-    of the referee's events (goals, faults, forfeits, ...). ``seed`` is the game's seed, filled in by the runner
-    from the schedule so that a stored result says how to replay it.
+    of the referee's events (goals, faults, forfeits, ...). ``seed`` is the seed the game was played with: set by a
+    game function that plays another seed than the schedule's, otherwise filled in by the runner from the schedule,
+    so that a stored result says how to replay it.
     """
 
     index: int

@@ -221,6 +221,11 @@ class AtacomController:
         dq = self._dq / self.spec.joint_vel_limit[1]
         return np.clip(np.concatenate([q, dq, self._a_f]), -1.0, 1.0).astype(np.float32)
 
+    def discard_pending_projection(self) -> None:
+        """Forget the projection a ``project_*`` call keeps for the next step (its action will not be sent: the next
+        step solves for the action it gets, as if no projection had been asked)."""
+        self._pending = None
+
     def copy_state_from(self, other: AtacomController) -> None:
         """Take over ``other``'s episode state (command state, smoothed action, last solve, pending projection), so
         that an action given here means what it means there. Both must have the same robot and config."""

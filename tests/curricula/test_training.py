@@ -12,7 +12,7 @@ import pytest
 from curricula.cli import build_plot_parser, build_train_parser, export_main, plot_main, train_main
 from curricula.config import ConfigError, config_from_mapping
 from curricula.plot import plot_runs
-from curricula.training import RunError, train
+from curricula.training import RunError, export_run, train
 
 SMOKE = {
     "skill": "defend",
@@ -186,3 +186,20 @@ def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
     assert rounds[1]["labels"] == rounds[0]["labels"] + rounds[1]["steps"]
     evaluations = [json.loads(line) for line in (tmp_path / "warm" / "evaluations.jsonl").read_text().splitlines()]
     assert [e["num_timesteps"] for e in evaluations] == [0]
+
+
+def test_a_machine_state_clone_is_evaluated_inside_the_machine(tmp_path):
+    """machine_state with total_steps 0: the warm start alone, evaluated once as the defend state of the
+    baseline's machine through an exported checkpoint; export_run names the skill after the state."""
+    warm = {**SMOKE, "total_steps": 0, "atacom": {"ee_x_upper": 1.45}, "observe_command": True,
+            "machine_state": "defend", "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 16}}
+    result = train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
+    assert result.end_steps == 0
+    evaluations = [json.loads(line) for line in (tmp_path / "m" / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["num_timesteps"] for e in evaluations] == [0] and evaluations[0]["episodes"] == 2
+    manifest = json.loads((tmp_path / "m" / "eval_checkpoint" / "manifest.json").read_text())
+    assert manifest["skill"] == "defend" and manifest["observation"]["command_size"] == 21
+    exported = export_run(tmp_path / "m", tmp_path / "ckpt")
+    assert json.loads((exported / "manifest.json").read_text())["training"]["steps"] == 0
+    with pytest.raises(ConfigError, match="total_steps 0 trains nothing"):
+        config_from_mapping({**SMOKE, "total_steps": 0})

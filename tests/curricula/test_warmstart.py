@@ -138,3 +138,16 @@ def test_critic_pretraining_fits_the_critics_and_leaves_the_actor(demos):
     with pytest.raises(ValueError, match="fewer than one batch"):
         pretrain_critics(SAC("MlpPolicy", DummyVecEnv([_env]), device="cpu", buffer_size=100), 1, 64)
     model.get_env().close()
+
+
+def test_a_machine_state_skill_gets_only_the_steps_of_its_state(demos):
+    """With machine_state the recorded steps are those in which the agent's strategy is in that state (a subset of
+    the whole-episode recording of the same episodes, in order); a state the agent never enters is an error."""
+    env = _env()
+    defend_only = collect_demonstrations(env, build_agent, {}, episodes=3, seed=7, machine_state="defend")
+    assert 0 < defend_only.steps < demos.steps
+    rows = {tuple(o) for o in demos.observations}
+    assert all(tuple(o) in rows for o in defend_only.observations)
+    with pytest.raises(ValueError, match="never in the state 'prepare' in 1 episodes from seed 7"):
+        collect_demonstrations(env, build_agent, {}, episodes=1, seed=7, machine_state="prepare")
+    env.close()

@@ -26,6 +26,7 @@ from control.atacom import AtacomController, load_atacom_config
 from control.atacom.envs import make_atacom_env
 from control.puck_filter import PuckFilter
 from curricula.export import export_sac_actor
+from policies.defend import DefendParams, DefendSkill
 from policies.learned import (
     MANIFEST_FILE,
     WEIGHTS_FILE,
@@ -282,6 +283,34 @@ def test_command_observation_parity_with_the_training_env(tmp_path):
     with pytest.raises(CheckpointError, match=r"command_size must be 0 or 21 \(2 x joints \+ action dimension\), "
                                               r"got 14"):
         LearnedSkill("defend", LearnedSkillParams(str(spoiled)), controller, ROOT)
+
+
+def test_a_scripted_done_rule_ends_the_skill_with_its_script_and_leaves_the_commands_alone(exported):
+    """done_rule scripted: done and stroke_active are the scripted skill's (here its 0.1 s time limit), and running
+    the script alongside changes no command (its projection is forgotten)."""
+    cfg = agent_atacom_config()
+    envs = [defend_env(cfg), defend_env(cfg)]
+    ruled = LearnedSkill("defend", LearnedSkillParams(str(exported[1]), done_rule="scripted"), envs[0].controller,
+                         ROOT, scripted=DefendSkill(DefendParams(max_time=0.1)))
+    plain = LearnedSkill("defend", LearnedSkillParams(str(exported[1])), envs[1].controller, ROOT)
+    for env, skill in zip(envs, (ruled, plain), strict=True):
+        env.reset(seed=6)
+        skill.start(_context(env.unwrapped.last_raw_observation, env.controller))
+    done_steps = []
+    for step in range(10):
+        commands = []
+        for env, skill in zip(envs, (ruled, plain), strict=True):
+            action = skill.act(_context(env.unwrapped.last_raw_observation, env.controller))
+            commands.append(env.action(action))
+            env.unwrapped.step(commands[-1])
+        np.testing.assert_array_equal(commands[0], commands[1])
+        assert ruled.done == ruled.scripted.done and ruled.stroke_active == (not ruled.done)
+        assert not plain.done and not plain.stroke_active
+        if ruled.done:
+            done_steps.append(step)
+    assert done_steps and done_steps[0] == 5
+    with pytest.raises(ValueError, match="done_rule 'scripted' needs the state's scripted skill"):
+        LearnedSkill("defend", LearnedSkillParams(str(exported[1]), done_rule="scripted"), envs[0].controller, ROOT)
 
 
 def test_the_first_step_velocity_is_the_observed_joint_velocity_mapped_by_the_jacobian(exported, controller):
