@@ -20,7 +20,7 @@ class DefendParams:
 
     line_x: float = param(0.80, number(0.62, 1.27), "[m] defence line (robot frame x)")
     catch_time: float = param(0.25, number(0.0, 1.0), "[s] before contact the mallet starts giving way")
-    catch_ratio: float = param(0.4, number(0.0, 1.0), "share of the puck velocity the mallet moves with at contact")
+    catch_ratio: float = param(0.3, number(0.0, 1.0), "share of the puck velocity the mallet moves with at contact")
     done_speed: float = param(0.15, number(0.0, 2.0), "[m/s] after contact, done once the puck is slower")
     leave_speed: float = param(0.6, number(0.0, 5.0), "[m/s] after contact, done once the puck leaves faster")
     max_time: float = param(3.0, number(0.1, 30.0), "[s] gives up after this long")
