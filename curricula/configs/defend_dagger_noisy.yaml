@@ -1,0 +1,48 @@
+# defend_dagger.yaml with the demonstrations, the DAgger rounds and the evaluation in the noisy realism profile
+# (observation noise and delay, model gap): the clone sees what it sees at play time under noise.
+# The rest as there: behaviour cloning of the scripted defend with DAgger rounds on the challenge distribution
+# (SAC from scratch under either schedule stays near 0.25: docs/training.md). The actor also observes the
+# controller's command state (observe_command), on which the meaning of an ATACOM action depends.
+#   airhockey train defend --config curricula/configs/defend_dagger_noisy.yaml --seed 0 --out runs/defend-dagger-noisy-s0
+skill: defend
+robot: iiwa14
+algorithm: SAC
+algorithm_kwargs:
+  learning_rate: 0.0001
+  buffer_size: 500000
+  # the policy acts from the first step (SB3 plays random actions before learning_starts): the replay buffer
+  # already holds the demonstrations and the DAgger rounds
+  learning_starts: 0
+  batch_size: 256
+  gamma: 0.99
+  train_freq: 2
+  gradient_steps: 1
+  # a fixed, small entropy coefficient: the clone's spread is narrow (log-likelihood ~11 per action), and the
+  # automatic one (target entropy -7) grew to widen it, which undid the clone
+  ent_coef: 0.001
+  policy_kwargs: {net_arch: [256, 256]}
+env: {realism: noisy, observe_weights: false}
+observe_command: true
+# the skill is the machine's defend state, as the version plays it: cloned and evaluated inside the baseline's
+# machine, which plays the other states (whole-episode clones lost 0.12 success when the machine played them only
+# in that state: docs/training.md, "Warm start")
+machine_state: defend
+atacom: {ee_x_upper: 1.45}
+reward_scale: 0.001
+constraint_weight: 1.0
+n_envs: 1
+vec_env: dummy
+# no SAC steps: SAC from the clone (whole episodes) fell from 0.80 to 0.21-0.29 success within 10-25k steps, with
+# and without critic pre-training (docs/training.md, "Warm start"); `--steps N` measures it again
+total_steps: 0
+torch_threads: 1
+# the challenge distribution and the full reward (stage 3: the constraint term too) from the start: the clone
+# already defends, and the fine-tuning must not trade constraint points for stops
+schedule:
+  classes: {hard: {}}
+  phases: [{hold: hard, steps: 150000, reward_stage: 3}]
+curriculum_update_steps: 1000
+warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
+             dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15}
+evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: noisy}
+checkpoint: {every_steps: 10000, replay_buffer: true}
