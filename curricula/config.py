@@ -88,7 +88,9 @@ class WarmStartConfig:
     DAgger: the clone plays ``dagger_episodes`` episodes, the agent labels the states it visits, and the actor is
     fitted ``dagger_epochs`` more passes on all labels so far (these transitions are the clone's, and also go into
     the replay buffer). Last, ``critic_steps`` gradient steps of the critics alone on the replay buffer (the actor
-    held), so that SAC's first actor updates follow a critic of the clone."""
+    held), so that SAC's first actor updates follow a critic of the clone. ``realisms``: the episodes (the
+    demonstrations' and each round's) are split evenly over these realism profiles, in turn (empty: the run's
+    ``env.realism``), so that one clone learns what it sees in each."""
 
     agent: str = "baseline"
     episodes: int = 200
@@ -100,6 +102,7 @@ class WarmStartConfig:
     dagger_episodes: int = 150
     dagger_epochs: int = 15
     critic_steps: int = 0
+    realisms: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -276,6 +279,10 @@ def _section(name: str, value: Any, cls: type) -> Any:
             checked[key] = _non_negative_int(label, item) if zero_ok else _positive_int(label, item)
         elif isinstance(default, float):
             checked[key] = _positive_float(label, item)
+        elif isinstance(default, tuple):  # realism profile names
+            if not isinstance(item, list) or not all(isinstance(v, str) and v in PROFILES for v in item):
+                raise ConfigError(f"{label} must be a list of realism profiles ({sorted(PROFILES)}), got {item!r}")
+            checked[key] = tuple(item)
         else:
             if not isinstance(item, str) or not item:
                 raise ConfigError(f"{label} must be a non-empty string, got {item!r}")

@@ -49,6 +49,7 @@ from curricula.callbacks import (
 from curricula.config import ConfigError, TrainConfig
 from curricula.rewards import stage_weights
 from curricula.warmstart import (
+    Demonstrations,
     add_to_replay,
     behaviour_clone,
     collect_demonstrations,
@@ -208,16 +209,31 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
     version = resolve_participant(ws.agent)
     version.verify_checkpoints()
     factory = load_factory(version.factory)
-    env = make_training_env(config.skill, {**config.env, "robot": config.robot}, dict(config.atacom_overrides),
-                            config.reward_scale, observe_command=config.observe_command)
     cls = task_class(config.skill)
     start = config.schedule.at(0)
-    env.get_wrapper_attr("set_curriculum")(start.ranges.as_dict(), stage_weights(
-        cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
+    envs = []
+    for realism in ws.realisms or (config.env.get("realism", "ideal"),):
+        env = make_training_env(config.skill, {**config.env, "robot": config.robot, "realism": realism},
+                                dict(config.atacom_overrides), config.reward_scale,
+                                observe_command=config.observe_command)
+        env.get_wrapper_attr("set_curriculum")(start.ranges.as_dict(), stage_weights(
+            cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
+        envs.append(env)
+
+    def collect(episodes: int, first_seed: int, policy: Any = None) -> Demonstrations:
+        # the episodes split evenly over the realism profiles, seeds consecutive across them
+        parts, offset = [], 0
+        for i, env in enumerate(envs):
+            count = episodes // len(envs) + (1 if i < episodes % len(envs) else 0)
+            if count:
+                parts.append(collect_demonstrations(env, factory, version.params, count, first_seed + offset,
+                                                    policy=policy, machine_state=config.machine_state))
+            offset += count
+        return concatenate(parts)
+
     rounds = []
     try:
-        demos = collect_demonstrations(env, factory, version.params, ws.episodes, ws.seed,
-                                       machine_state=config.machine_state)
+        demos = collect(ws.episodes, ws.seed)
         before = demonstration_log_likelihood(model, demos)
         losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
         figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
@@ -228,8 +244,7 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
         for k in range(ws.dagger_iterations):
             # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
             round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
-            visited = collect_demonstrations(env, factory, version.params, ws.dagger_episodes, round_seed,
-                                             policy=deterministic_policy(model), machine_state=config.machine_state)
+            visited = collect(ws.dagger_episodes, round_seed, deterministic_policy(model))
             labelled.append(visited)
             everything = concatenate(labelled)
             round_losses = behaviour_clone(model, everything, ws.dagger_epochs, ws.batch_size, ws.learning_rate,
@@ -238,7 +253,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
                            "labels": everything.steps, "epoch_loss": round_losses,
                            "mean_abs_error": mean_absolute_error(model, everything)})
     finally:
-        env.close()
+        for env in envs:
+            env.close()
     for part in labelled:
         add_to_replay(model, part)
     figures["dagger"] = rounds

@@ -41,6 +41,9 @@ schedule:
   phases: [{hold: hard, steps: 150000, reward_stage: 3}]
 curriculum_update_steps: 1000
 warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
-             dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15}
+             dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15,
+             # half the episodes in each profile: a clone of ideal episodes alone stopped 0.778 of noisy ones with 4
+             # constraint points, one of noisy episodes alone only 0.678 of ideal ones (docs/training.md)
+             realisms: [ideal, noisy]}
 evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: ideal}
 checkpoint: {every_steps: 10000, replay_buffer: true}

@@ -27,8 +27,8 @@ def test_minimal_config_takes_the_defaults():
     ({"skill": "juggle"}, "skill must be one of"),
     ({"robot": "ur5"}, "robot must be one of"),
     ({"algorithm": "PPO"}, "algorithm must be one of"),
-    ({"total_steps": 0}, "total_steps must be a positive integer"),
-    ({"total_steps": True}, "total_steps must be a positive integer"),
+    ({"total_steps": 0}, "total_steps 0 trains nothing"),
+    ({"total_steps": True}, "total_steps must be an integer >= 0"),
     ({"n_envs": 2.5}, "n_envs must be a positive integer"),
     ({"vec_env": "ray"}, "vec_env must be one of"),
     ({"reward_scale": 0}, "reward_scale must be a number > 0"),
@@ -51,6 +51,8 @@ def test_minimal_config_takes_the_defaults():
     ({"warm_start": {"learning_rate": 0}}, "warm_start.learning_rate must be a number > 0"),
     ({"warm_start": {"dagger_iterations": -1}}, r"warm_start\.dagger_iterations must be an integer >= 0"),
     ({"observe_command": "yes"}, "observe_command must be true or false"),
+    ({"warm_start": {"realisms": ["ideal", "stormy"]}}, r"warm_start\.realisms must be a list of realism profiles"),
+    ({"machine_state": "attack"}, "machine_state must be null or one of"),
 ])
 def test_bad_values_are_refused_with_the_key_named(change, message):
     with pytest.raises(ConfigError, match=message):

@@ -192,9 +192,11 @@ def test_a_machine_state_clone_is_evaluated_inside_the_machine(tmp_path):
     """machine_state with total_steps 0: the warm start alone, evaluated once as the defend state of the
     baseline's machine through an exported checkpoint; export_run names the skill after the state."""
     warm = {**SMOKE, "total_steps": 0, "atacom": {"ee_x_upper": 1.45}, "observe_command": True,
-            "machine_state": "defend", "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 16}}
+            "machine_state": "defend",
+            "warm_start": {"episodes": 2, "epochs": 2, "batch_size": 16, "realisms": ["ideal", "noisy"]}}
     result = train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
     assert result.end_steps == 0
+    assert json.loads((tmp_path / "m" / "run.json").read_text())["warm_start"]["episodes"] == 2  # one per profile
     evaluations = [json.loads(line) for line in (tmp_path / "m" / "evaluations.jsonl").read_text().splitlines()]
     assert [e["num_timesteps"] for e in evaluations] == [0] and evaluations[0]["episodes"] == 2
     manifest = json.loads((tmp_path / "m" / "eval_checkpoint" / "manifest.json").read_text())
