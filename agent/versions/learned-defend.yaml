@@ -1,8 +1,10 @@
 name: learned-defend
 version: 1
 description: >-
-  The baseline's machine with learned skills in place of the scripted defend and counter-attack (SAC actors
-  warm-started by behaviour cloning and DAgger from the baseline, docs/training.md; weights-only checkpoints).
+  The baseline's machine with a learned defend skill in place of the scripted one (behaviour cloning and DAgger of
+  the baseline's defend state, docs/training.md; a weights-only checkpoint). The counter-attack stays scripted: its
+  clone is below the goal. Defend task, 1000 episodes of seed 0: ideal 0.825 [0.800, 0.847], noisy 0.815 [0.790,
+  0.838], 0 constraint points.
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:
