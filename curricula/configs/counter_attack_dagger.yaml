@@ -1,6 +1,6 @@
 # Not shipped: the clone scores 0.115 of 200 evaluation episodes, the script 0.66 (docs/training.md, "Shipped
 # skills"). The recipe: started from the shipped defend run's best policy (thesis §5.3.3, Fig. 6.2), then
-# behaviour cloning of the scripted agent's counter-attack state in the counter-attack task with DAgger rounds. SAC
+# behaviour cloning of the scripted agent on whole counter-attack episodes with DAgger rounds. SAC
 # from scratch stays far below the script on defend (docs/training.md), so this skill is warm-started too.
 #   airhockey train counter_attack --config curricula/configs/counter_attack_dagger.yaml --seed 0 \
 #       --out runs/counter-dagger-s0
