@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -71,7 +70,7 @@ class PolicyAgent:
         return self.controller.step(action, q, dq)
 
 
-def build_skill_agent(env_info: dict, checkpoint: str, **_: Any) -> PolicyAgent:
+def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     """Agent factory (``agent.policy_agent:build_skill_agent``): the actor of a weights-only skill checkpoint
     (``policies.learned``; relative paths from the project root) playing whole episodes through its own controller
     with the checkpoint's ATACOM config, observing what it was trained on (weights, command observation). The

@@ -20,6 +20,7 @@ import functools
 import importlib
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -220,7 +221,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
             cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
         envs.append(env)
 
-    def collect(episodes: int, first_seed: int, policy: Any = None) -> Demonstrations:
+    def collect(episodes: int, first_seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None
+                ) -> Demonstrations:
         # the episodes split evenly over the realism profiles, seeds consecutive across them
         parts, offset = [], 0
         for i, env in enumerate(envs):
