@@ -181,8 +181,9 @@ class HierarchicalAgent:
             if state in params.learned:
                 # refused here (CheckpointError) unless made for this state, robot and ATACOM config; the scripted
                 # skill decides when it is done if the version asks for it (done_rule: scripted)
-                self.skills[state] = LearnedSkill(state, params.learned[state], self.ctrl, PROJECT_ROOT,
-                                                  scripted=skill_cls(params.skills[state]))
+                learned = params.learned[state]
+                scripted = skill_cls(params.skills[state]) if learned.done_rule == "scripted" else None
+                self.skills[state] = LearnedSkill(state, learned, self.ctrl, PROJECT_ROOT, scripted=scripted)
             else:
                 self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)

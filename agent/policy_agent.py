@@ -12,16 +12,13 @@ the episode's first observation as the training env's wrapper resets its control
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
+from agent.versions import resolve_path
 from arena.specs import robot_spec
 from control.atacom import AtacomConfig, AtacomController
 from policies.learned import LearnedActor, LearningObserver, read_checkpoint
-
-#: relative checkpoint paths resolve from here (the project root), as in version files
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
 #: a policy: learning observation -> ATACOM action in [-1, 1]^m
 PolicyFunction = Callable[[np.ndarray], np.ndarray]
@@ -75,8 +72,7 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     (``policies.learned``; relative paths from the project root) playing whole episodes through its own controller
     with the checkpoint's ATACOM config, observing what it was trained on (weights, command observation). The
     robot of ``env_info`` must be the checkpoint's."""
-    path = Path(checkpoint)
-    manifest, tensors = read_checkpoint(path if path.is_absolute() else PROJECT_ROOT / path)
+    manifest, tensors = read_checkpoint(resolve_path(checkpoint))
     n_joints = env_info["robot"]["n_joints"]
     if n_joints != robot_spec(manifest.robot).n_joints:
         raise ValueError(f"checkpoint {checkpoint} is made for the {manifest.robot}, the env's robot has {n_joints} "

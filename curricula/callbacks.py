@@ -32,6 +32,7 @@ from control.atacom import AtacomConfig
 from curricula.export import export_sac_actor
 from curricula.rewards import stage_weights
 from curricula.schedule import RANGE_FIELDS, CurriculumPoint, Schedule
+from curricula.warmstart import deterministic_policy
 
 #: the file of the last checkpoint that --resume continues from
 LATEST = "latest.json"
@@ -158,12 +159,8 @@ class EvaluationCallback(BaseCallback):
 
     def make_agent(self, env_info: dict, **_: Any) -> PolicyAgent:
         """An agent factory for :func:`arena.tasks.evaluation.evaluate` that plays the model's current policy."""
-        model = self.model
-
-        def policy(obs: np.ndarray) -> np.ndarray:
-            return model.predict(obs, deterministic=True)[0]
-
-        return PolicyAgent(policy, self.robot, self.atacom_config, self.weights, self.observe_command)
+        return PolicyAgent(deterministic_policy(self.model), self.robot, self.atacom_config, self.weights,
+                           self.observe_command)
 
     def machine_agent(self) -> tuple[str, dict[str, Any]]:
         """The factory and params of the machine agent playing the current policy as its learned skill (the

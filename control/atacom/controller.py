@@ -233,7 +233,6 @@ class AtacomController:
             raise ValueError("copy_state_from needs a controller of the same robot and ATACOM config")
         self._q, self._dq, self._a_f = other._q.copy(), other._dq.copy(), other._a_f.copy()
         self._started, self.last_info, self._pending = other._started, other.last_info, other._pending
-        self.rows.forget_cached_state()
 
     def step(self, action: np.ndarray, q_obs: np.ndarray, dq_obs: np.ndarray) -> np.ndarray:
         """One 20 ms control step: the (2, n) [q; dq] command at the end of the step for interpolation order 3."""

@@ -112,9 +112,7 @@ def _reset_observation(seed: int) -> np.ndarray:
 
 
 def test_the_clone_fits_the_labels(demos):
-    """The cloning loss fits the deterministic action: its error falls well below the labels' own size (fitting
-    mean and spread by likelihood through shared layers left 0.09 of 0.13 on the demonstrations of the earlier
-    catch_ratio after 150 epochs)."""
+    """The cloning loss fits the deterministic action: its error falls well below the labels' own size."""
     model = SAC("MlpPolicy", DummyVecEnv([_env]), seed=0, device="cpu", buffer_size=10_000,
                 policy_kwargs={"net_arch": [64, 64]})
     before = mean_absolute_error(model, demos)
