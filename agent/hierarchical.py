@@ -7,9 +7,10 @@ A challenge-style agent (``reset()``, ``draw_action(obs)`` -> [q; dq] for interp
     strategy: {key: value}   overrides of agent.strategy.StrategyParams
     skills:   {home: {...}, defend: {...}, counter_attack: {...}, hit: {...}, prepare: {...}}
               overrides of each skill's params (policies.home.HomeParams, ...)
-    learned:  {<state>: {checkpoint: dir, done_after: s}}  (replace a scripted skill by a learned actor: a
-              weights-only checkpoint of policies.learned, relative to the project root, trained with exactly
-              this agent's atacom_config)
+    learned:  {<state>: {checkpoint: dir, done_after: s, done_rule: time | scripted}}  (replace a scripted skill
+              by a learned actor: a weights-only checkpoint of policies.learned, relative to the project root,
+              trained with exactly this agent's atacom_config; the manifest's kind says whether it is a plain
+              skill or a residual on the state's scripted skill, policies.residual, which needs done_rule scripted)
     atacom_config: path | {key: value}   (an ATACOM YAML file, or overrides of the agent's ATACOM settings)
     only_tactic: auto | null | <state>   (auto: from env_info["env_name"], like the reference's builder)
 
@@ -42,9 +43,10 @@ from policies.defend import DefendParams, DefendSkill
 from policies.geometry import R_CONTACT
 from policies.hit import HitParams, HitSkill
 from policies.home import HomeParams, HomeSkill
-from policies.learned import LearnedSkill, LearnedSkillParams
+from policies.learned import LearnedSkillParams
 from policies.opponent import OpponentTracker
 from policies.prepare import PrepareParams, PrepareSkill
+from policies.residual import build_learned_skill
 from policies.skill import Skill, SkillContext
 
 BASELINE_YAML = Path(__file__).resolve().parent / "versions" / "baseline.yaml"
@@ -180,10 +182,11 @@ class HierarchicalAgent:
         for state, (skill_cls, _) in SKILL_CLASSES.items():
             if state in params.learned:
                 # refused here (CheckpointError) unless made for this state, robot and ATACOM config; the scripted
-                # skill decides when it is done if the version asks for it (done_rule: scripted)
+                # skill decides when it is done if the version asks for it (done_rule: scripted), and a residual
+                # checkpoint corrects its action
                 learned = params.learned[state]
                 scripted = skill_cls(params.skills[state]) if learned.done_rule == "scripted" else None
-                self.skills[state] = LearnedSkill(state, learned, self.ctrl, PROJECT_ROOT, scripted=scripted)
+                self.skills[state] = build_learned_skill(state, learned, self.ctrl, PROJECT_ROOT, scripted)
             else:
                 self.skills[state] = skill_cls(params.skills[state])
         #: state sequence of the episode (for traces and tests)

@@ -16,6 +16,11 @@ Checkpoint paths are resolved from the project root. A hierarchical version's le
 ``policies.learned``) must have its directory's ``manifest.json`` listed under ``checkpoints``: the manifest holds
 the sha256 of the weights, and :meth:`AgentVersion.verify_checkpoints` checks both before a game.
 
+The checkpoint's manifest says which kind of skill plays (``policies.residual``): a plain learned skill, or a
+residual on the state's scripted skill, whose entry must say ``done_rule: scripted``
+(``learned: {hit: {checkpoint: policies/checkpoints/hit, done_rule: scripted}}``). A residual corrects a state's
+script, so only the hierarchical agent plays one; ``verify_checkpoints`` refuses it elsewhere.
+
 A participant can also be given as ``module:function`` (an agent written for the reference framework's
 ``build_agent(env_info, **kwargs)`` interface) or as a path to a version file outside the registry.
 """
@@ -31,7 +36,15 @@ from typing import Any
 
 from arena.control import INTERPOLATION_ORDERS
 from arena.yaml_files import read_yaml
-from policies.learned import MANIFEST_FILE, CheckpointError, read_checkpoint
+from control.params import ParamError, from_mapping
+from policies.learned import (
+    MANIFEST_FILE,
+    RESIDUAL,
+    CheckpointError,
+    LearnedSkillParams,
+    SkillManifest,
+    read_checkpoint,
+)
 
 REGISTRY_DIR = Path(__file__).resolve().parent / "versions"
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -90,7 +103,8 @@ class AgentVersion:
 
     def verify_checkpoints(self) -> None:
         """Raise AgentVersionError if a checkpoint is missing or its sha256 differs from the version file's, or a
-        learned skill's checkpoint directory is refused (its weights' sha256 against the manifest's, its format)."""
+        learned skill's checkpoint directory is refused (its weights' sha256 against the manifest's, its format, a
+        residual where no scripted skill plays under it)."""
         for ckpt in self.checkpoints:
             path = ckpt.resolve()
             if not path.is_file():
@@ -101,9 +115,12 @@ class AgentVersion:
                                         f"the version file expects {ckpt.sha256[:12]}...")
         for param, directory in learned_checkpoints(self.factory, self.params).items():
             try:
-                read_checkpoint(resolve_path(directory))
+                manifest, _ = read_checkpoint(resolve_path(directory))
             except CheckpointError as exc:
                 raise AgentVersionError(f"agent {self.name}: {param}: {exc}") from None
+            problem = _kind_problem(self.factory, self.params, param, manifest)
+            if problem:
+                raise AgentVersionError(f"agent {self.name}: {param}: {directory}: {problem}")
 
     def isolation_request(self, robot_id: int) -> dict[str, Any]:
         """What a tournament.isolation.AgentProcess needs to build this agent for robot ``robot_id``."""
@@ -111,6 +128,25 @@ class AgentVersion:
 
         return {"robot": "iiwa14", "robot_id": robot_id, "kwargs": dict(self.params),
                 "expected_shape": list(expected_shape(self.interpolation_order, 7))}
+
+
+def _kind_problem(factory: str, params: dict[str, Any], param: str, manifest: SkillManifest) -> str | None:
+    """Why the checkpoint that ``params`` name at ``param`` cannot play as its version asks, from its kind; None if
+    it can (the entry's other problems are the factory's to report)."""
+    if manifest.kind != RESIDUAL:
+        return None
+    if factory == SKILL_AGENT_FACTORY:
+        return ("a residual checkpoint corrects a state's scripted skill, which a skill agent does not run: play it "
+                "as learned.<state> of agent.hierarchical:build_agent")
+    state = param.split(".")[1]
+    try:
+        entry = from_mapping(LearnedSkillParams, params["learned"][state], f"learned.{state}")
+    except ParamError:
+        return None
+    if entry.done_rule != "scripted":
+        return ("a residual checkpoint plays on the state's scripted skill, which says when it is done: set "
+                "done_rule: scripted")
+    return None
 
 
 def file_sha256(path: Path) -> str:

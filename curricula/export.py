@@ -4,6 +4,8 @@ Only the deterministic actor is kept: SB3's ``Actor`` maps the (flattened) obser
 MLP to the Gaussian mean ``mu`` and squashes it with tanh; the log-std head, the critics and the replay buffer are
 what training needs, not play. The observations must be the task env's own ``learning`` vectors (no
 ``VecNormalize`` or other rescaling wrapper): the layout scales them itself, and the checkpoint records its scaling.
+A residual skill's model (trained in ``curricula.residual.ResidualAction``) observes the scripted action after them
+and is exported with its ``residual_scale``.
 """
 
 from __future__ import annotations
@@ -72,15 +74,18 @@ def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarra
 
 def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, atacom_config: AtacomConfig,
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
-                     observed_weights: Mapping[str, float] | None = None, observe_command: bool = False) -> Path:
+                     observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
+                     residual_scale: float | None = None) -> Path:
     """Write the deterministic actor of a trained SAC ``model`` as a skill checkpoint directory ``out_dir``.
 
     ``skill`` is the agent state it plays (``defend``, ...), ``robot`` and ``atacom_config`` the task env's robot and
     the full config of its ATACOM action wrapper, ``training`` (algorithm, hyper-parameters, steps, seed, command)
     and ``evaluation`` (figures) free-form JSON records, ``observed_weights`` the importance coefficients the actor
     observes (a model trained with ``observe_weights``), in the env's feature order, ``observe_command`` whether it
-    observes the controller's command observation (a model trained with ``observe_command``). Refuses
-    (CheckpointError) a model whose spaces do not match the learning layout and the controller's action dimension.
+    observes the controller's command observation (a model trained with ``observe_command``), ``residual_scale``
+    None for a plain skill, the scale of a residual one (a model trained in ``ResidualAction`` with that scale: it
+    observes the scripted action last). Refuses (CheckpointError) a model whose spaces do not match the learning
+    layout (with those blocks) and the controller's action dimension.
     """
     if not isinstance(atacom_config, AtacomConfig):
         raise CheckpointError(f"atacom_config must be the AtacomConfig the model was trained with, got "
@@ -88,10 +93,12 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     hidden, activation, tensors = actor_tensors(model)
     controller = AtacomController(robot, atacom_config)
     command_size = controller.command_observation_size if observe_command else 0
-    expected_obs = ObservationSpec.of_layout(robot, observed_weights, command_size).size
+    scripted_size = 0 if residual_scale is None else controller.action_dim
+    expected_obs = ObservationSpec.of_layout(robot, observed_weights, command_size, scripted_size).size
     if not isinstance(model.observation_space, spaces.Box) or model.observation_space.shape != (expected_obs,):
-        raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot} has "
-                              f"shape ({expected_obs},)")
+        what = " with the scripted action" if scripted_size else ""
+        raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot}{what} "
+                              f"has shape ({expected_obs},)")
     action_dim = controller.action_dim
     space = model.action_space
     if (not isinstance(space, spaces.Box) or space.shape != (action_dim,) or not np.all(space.low == -1.0)
@@ -99,4 +106,5 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
         raise CheckpointError(f"the model acts in {space}, the ATACOM action space is Box(-1, 1, ({action_dim},))")
     return write_checkpoint(out_dir, skill=skill, robot=robot, atacom_config=atacom_config, hidden_sizes=hidden,
                             activation=activation, tensors=tensors, training=training, evaluation=evaluation,
-                            observed_weights=observed_weights, observe_command=observe_command)
+                            observed_weights=observed_weights, observe_command=observe_command,
+                            residual_scale=residual_scale)

@@ -4,9 +4,14 @@ An SB3 ``.zip`` unpickles Python objects when it is loaded, so a checkpoint from
 checkpoint here is a directory of two files that hold only data:
 
 - ``actor.safetensors``: the deterministic actor's tensors (safetensors: a JSON header and raw float32 arrays);
-- ``manifest.json``: what the actor was trained for and with (skill, robot, observation layout and scaling, action
-  dimension, the full ATACOM config, network architecture and squashing, training and evaluation records) and the
-  sha256 of the weights file.
+- ``manifest.json``: what the actor was trained for and with (skill, robot, kind, observation layout and scaling,
+  action dimension, the full ATACOM config, network architecture and squashing, training and evaluation records) and
+  the sha256 of the weights file.
+
+A checkpoint's ``kind`` is ``plain`` (the actor's action is the skill's action) or ``residual`` (the actor adds
+``residual_scale`` times its action to the state's scripted skill's action, which it observes as the last block of
+its observation: ``policies.residual``). A manifest without ``kind`` (written before residual skills) is plain, one
+without ``observation.scripted_action_size`` observes no scripted action.
 
 The format is written by :func:`write_checkpoint` (``curricula.export`` turns a trained SB3 SAC model into it) and
 read by :func:`read_checkpoint`, which checks everything it can without building a network; every problem is one
@@ -55,6 +60,13 @@ CONTACT_MARGIN = 0.005
 #: when a learned skill is done: after ``done_after`` seconds, or when its state's scripted skill would be (a skill
 #: cloned inside the machine learned only the steps in which the script's skill was still running)
 DONE_RULES = ("time", "scripted")
+#: what the actor's action is: the skill's action (plain) or a correction added to the scripted skill's (residual)
+PLAIN, RESIDUAL = "plain", "residual"
+KINDS = (PLAIN, RESIDUAL)
+#: a residual's action is clip(a_scripted + residual_scale * a_residual, -1, 1): at 1 the residual can move the
+#: action anywhere in one half of the box around the script's; up to 2 it can reach every action from any script's
+DEFAULT_RESIDUAL_SCALE = 1.0
+MAX_RESIDUAL_SCALE = 2.0
 #: a manifest is a few kilobytes; anything much larger is not one
 MAX_MANIFEST_BYTES = 1 << 20
 _SKILL_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -63,6 +75,9 @@ _MANIFEST_KEYS = ("format", "format_version", "skill", "robot", "observation", "
                   "network", "weights", "training", "evaluation")
 _OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values",
                      "command_size")
+#: keys a manifest written before residual skills lacks (their defaults: plain, no scripted action observed)
+_OPTIONAL_MANIFEST_KEYS = ("kind", "residual_scale")
+_OPTIONAL_OBSERVATION_KEYS = ("scripted_action_size",)
 _NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
 _WEIGHTS_KEYS = ("file", "sha256")
 
@@ -87,9 +102,10 @@ def _file_kind(path: Path) -> str:
 @dataclass(frozen=True)
 class ObservationSpec:
     """The observation the actor was trained on: the ``learning`` layout, its size and scaling, the importance
-    coefficients it observes (``observe_weights``: their names in order and the values fed at play time) and, with
-    ``command_size`` > 0, the ATACOM controller's command observation appended after it (trained with
-    ``observe_command``; ``AtacomController.command_observation``)."""
+    coefficients it observes (``observe_weights``: their names in order and the values fed at play time), with
+    ``command_size`` > 0 the ATACOM controller's command observation appended after it (trained with
+    ``observe_command``; ``AtacomController.command_observation``) and, with ``scripted_action_size`` > 0 (a
+    residual skill), the scripted skill's action of the step appended last (clipped to [-1, 1])."""
 
     size: int
     low: tuple[float, ...]
@@ -98,6 +114,7 @@ class ObservationSpec:
     weight_values: tuple[float, ...] = ()
     layout: str = OBSERVATION_LAYOUT
     command_size: int = 0
+    scripted_action_size: int = 0
 
     @property
     def observe_weights(self) -> bool:
@@ -105,19 +122,21 @@ class ObservationSpec:
 
     @classmethod
     def of_layout(cls, robot: str, observed_weights: Mapping[str, float] | None = None,
-                  command_size: int = 0) -> ObservationSpec:
-        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed and
-        ``command_size`` command entries appended)."""
+                  command_size: int = 0, scripted_action_size: int = 0) -> ObservationSpec:
+        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed,
+        ``command_size`` command entries and then ``scripted_action_size`` scripted-action entries appended)."""
         weights = dict(observed_weights or {})
         layout = LearningLayout(robot_spec(robot), len(weights))
-        return cls(size=layout.size + command_size, low=tuple(float(v) for v in layout.low),
+        return cls(size=layout.size + command_size + scripted_action_size, low=tuple(float(v) for v in layout.low),
                    high=tuple(float(v) for v in layout.high), weight_names=tuple(weights),
-                   weight_values=tuple(float(v) for v in weights.values()), command_size=command_size)
+                   weight_values=tuple(float(v) for v in weights.values()), command_size=command_size,
+                   scripted_action_size=scripted_action_size)
 
     def to_json(self) -> dict[str, Any]:
         return {"layout": self.layout, "size": self.size, "low": list(self.low), "high": list(self.high),
                 "observe_weights": self.observe_weights, "weight_names": list(self.weight_names),
-                "weight_values": list(self.weight_values), "command_size": self.command_size}
+                "weight_values": list(self.weight_values), "command_size": self.command_size,
+                "scripted_action_size": self.scripted_action_size}
 
 
 @dataclass(frozen=True)
@@ -134,6 +153,9 @@ class SkillManifest:
     weights_sha256: str
     training: Mapping[str, Any]
     evaluation: Mapping[str, Any]
+    kind: str = PLAIN
+    #: the factor of the residual's action (residual checkpoints only)
+    residual_scale: float | None = None
 
     def tensor_shapes(self) -> dict[str, tuple[int, ...]]:
         """Name and shape of every tensor the weights file must hold: ``latent.<i>.weight`` / ``.bias`` of each
@@ -147,8 +169,9 @@ class SkillManifest:
         return shapes
 
     def to_json(self) -> dict[str, Any]:
+        residual = {"residual_scale": self.residual_scale} if self.kind == RESIDUAL else {}
         return {"format": FORMAT, "format_version": FORMAT_VERSION, "skill": self.skill, "robot": self.robot,
-                "observation": self.observation.to_json(), "action_dim": self.action_dim,
+                "kind": self.kind, **residual, "observation": self.observation.to_json(), "action_dim": self.action_dim,
                 "atacom_config": asdict(self.atacom_config),
                 "network": {"hidden_sizes": list(self.hidden_sizes), "activation": self.activation,
                             "squashing": SQUASHING},
@@ -161,7 +184,7 @@ class SkillManifest:
         def bad(message: str) -> CheckpointError:
             return CheckpointError(f"{source}: {message}")
 
-        _exact_keys(raw, _MANIFEST_KEYS, "the manifest", bad)
+        _exact_keys(raw, _MANIFEST_KEYS, "the manifest", bad, _OPTIONAL_MANIFEST_KEYS)
         if raw["format"] != FORMAT:
             raise bad(f"format must be {FORMAT!r}, got {raw['format']!r}")
         if raw["format_version"] != FORMAT_VERSION or isinstance(raw["format_version"], bool):
@@ -172,9 +195,21 @@ class SkillManifest:
         if robot not in ROBOTS:
             raise bad(f"robot must be one of {sorted(ROBOTS)}, got {robot!r}")
         action_dim = _positive_int(raw["action_dim"], "action_dim", bad)
+        kind = raw.get("kind", PLAIN)
+        if kind not in KINDS:
+            raise bad(f"kind must be one of {list(KINDS)}, got {kind!r}")
+        residual_scale = raw.get("residual_scale")
+        if kind == RESIDUAL:
+            if (isinstance(residual_scale, bool) or not isinstance(residual_scale, int | float)
+                    or not 0.0 < residual_scale <= MAX_RESIDUAL_SCALE):
+                raise bad(f"residual_scale of a residual checkpoint must be a number in (0, {MAX_RESIDUAL_SCALE}], "
+                          f"got {residual_scale!r}")
+            residual_scale = float(residual_scale)
+        elif "residual_scale" in raw:
+            raise bad(f"residual_scale belongs to residual checkpoints; this one is {kind!r}")
 
         obs = raw["observation"]
-        _exact_keys(obs, _OBSERVATION_KEYS, "observation", bad)
+        _exact_keys(obs, _OBSERVATION_KEYS, "observation", bad, _OPTIONAL_OBSERVATION_KEYS)
         if obs["layout"] != OBSERVATION_LAYOUT:
             raise bad(f"observation.layout must be {OBSERVATION_LAYOUT!r}, got {obs['layout']!r}")
         names = obs["weight_names"]
@@ -191,8 +226,15 @@ class SkillManifest:
         if isinstance(command_size, bool) or command_size not in (0, full):
             raise bad(f"observation.command_size must be 0 or {full} (2 x joints + action dimension), got "
                       f"{command_size!r}")
-        # the scaled entries; then the weights, the contact flag and the command observation
-        n_scaled = size - len(names) - 1 - command_size
+        # a residual observes the scripted skill's action, a plain actor does not
+        scripted_size = obs.get("scripted_action_size", 0)
+        expected_scripted = action_dim if kind == RESIDUAL else 0
+        if isinstance(scripted_size, bool) or scripted_size != expected_scripted:
+            raise bad(f"observation.scripted_action_size of a {kind} checkpoint must be {expected_scripted} (the "
+                      f"{'action dimension' if kind == RESIDUAL else 'scripted action is not observed'}), got "
+                      f"{scripted_size!r}")
+        # the scaled entries; then the weights, the contact flag, the command observation and the scripted action
+        n_scaled = size - len(names) - 1 - command_size - scripted_size
         low = _numbers(obs["low"], n_scaled, "observation.low", bad)
         high = _numbers(obs["high"], n_scaled, "observation.high", bad)
         if not all(lo < hi for lo, hi in zip(low, high, strict=True)):
@@ -227,17 +269,22 @@ class SkillManifest:
                 raise bad(f"{key} must be a mapping, got {type(raw[key]).__name__}")
         return cls(skill=skill, robot=robot,
                    observation=ObservationSpec(size=size, low=low, high=high, weight_names=tuple(names),
-                                               weight_values=values, command_size=command_size),
+                                               weight_values=values, command_size=command_size,
+                                               scripted_action_size=scripted_size),
                    action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
                    activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
-                   evaluation=raw["evaluation"])
+                   evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale)
 
-    def check_use(self, skill: str, controller: AtacomController, source: str) -> None:
-        """Refuse to play this checkpoint as ``skill`` through ``controller``: another skill or robot, an action
-        dimension or ATACOM config other than the controller's, an observation other than the learning layout's."""
+    def check_use(self, skill: str, controller: AtacomController, source: str, kind: str = PLAIN) -> None:
+        """Refuse to play this checkpoint as a ``kind`` skill ``skill`` through ``controller``: another kind, skill
+        or robot, an action dimension or ATACOM config other than the controller's, an observation other than the
+        learning layout's."""
         def bad(message: str) -> CheckpointError:
             return CheckpointError(f"checkpoint {source}: {message}")
 
+        if self.kind != kind:
+            player = "policies.residual.ResidualSkill" if self.kind == RESIDUAL else "policies.learned.LearnedSkill"
+            raise bad(f"a {self.kind} checkpoint cannot be played as a {kind} skill (its player is {player})")
         if self.skill != skill:
             raise bad(f"trained for the skill {self.skill!r}, asked to play {skill!r}")
         if self.robot != controller.robot:
@@ -252,7 +299,7 @@ class SkillManifest:
                       "checkpoint's atacom_config")
         expected = ObservationSpec.of_layout(self.robot, dict(zip(self.observation.weight_names,
                                                                   self.observation.weight_values, strict=True)),
-                                             self.observation.command_size)
+                                             self.observation.command_size, self.observation.scripted_action_size)
         if self.observation.size != expected.size:
             raise bad(f"observation size {self.observation.size}, the learning layout's is {expected.size}")
         if (self.observation.low, self.observation.high) != (expected.low, expected.high):
@@ -260,14 +307,15 @@ class SkillManifest:
                       "(arena.tasks.observations)")
 
 
-def _exact_keys(value: Any, keys: tuple[str, ...], where: str, bad: Any) -> None:
+def _exact_keys(value: Any, keys: tuple[str, ...], where: str, bad: Any, optional: tuple[str, ...] = ()) -> None:
+    """``value`` is a mapping with every one of ``keys``, any of ``optional`` and nothing else."""
     if not isinstance(value, dict):
         raise bad(f"{where} must be a mapping, got {type(value).__name__}")
-    missing, unknown = [k for k in keys if k not in value], sorted(set(value) - set(keys))
+    missing, unknown = [k for k in keys if k not in value], sorted(set(value) - set(keys) - set(optional))
     if missing:
         raise bad(f"{where} lacks {missing}")
     if unknown:
-        raise bad(f"{where} has unknown keys {unknown}; allowed: {list(keys)}")
+        raise bad(f"{where} has unknown keys {unknown}; allowed: {list(keys + optional)}")
 
 
 def _positive_int(value: Any, where: str, bad: Any) -> int:
@@ -296,13 +344,16 @@ def _json_value(value: Any) -> Any:
 def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_config: AtacomConfig,
                      hidden_sizes: tuple[int, ...], activation: str, tensors: Mapping[str, np.ndarray],
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
-                     observed_weights: Mapping[str, float] | None = None, observe_command: bool = False) -> Path:
+                     observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
+                     residual_scale: float | None = None) -> Path:
     """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
 
     ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
     are the importance coefficients the actor observes (training with ``observe_weights``), in the env's feature
     order, fed at play time; ``observe_command``: the actor observes the controller's command observation (2 n +
-    action dimension entries). The manifest is validated before anything is written, then read back.
+    action dimension entries); ``residual_scale``: None for a plain checkpoint, a number for a residual one (the
+    actor observes the scripted action last and its action is added with this factor). The manifest is validated
+    before anything is written, then read back.
     """
     from safetensors.numpy import save
 
@@ -317,11 +368,14 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
         raise CheckpointError(f"training and evaluation records must be JSON-serialisable: {exc}") from None
     weights = save(dict(sorted(arrays.items())))
     command_size = 2 * robot_spec(robot).n_joints + action_dim if observe_command else 0
+    kind = PLAIN if residual_scale is None else RESIDUAL
     manifest = SkillManifest(skill=skill, robot=robot,
-                             observation=ObservationSpec.of_layout(robot, observed_weights, command_size),
+                             observation=ObservationSpec.of_layout(robot, observed_weights, command_size,
+                                                                   action_dim if kind == RESIDUAL else 0),
                              action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=tuple(hidden_sizes),
                              activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
-                             training=record["training"], evaluation=record["evaluation"])
+                             training=record["training"], evaluation=record["evaluation"], kind=kind,
+                             residual_scale=residual_scale)
     raw = manifest.to_json()
     SkillManifest.from_json(raw, "the manifest to write")
     _check_tensors(manifest, arrays, "the tensors to write")
@@ -346,12 +400,9 @@ def _check_tensors(manifest: SkillManifest, tensors: Mapping[str, np.ndarray], s
             raise CheckpointError(f"{source}: tensor {name} holds non-finite values")
 
 
-def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarray]]:
-    """The manifest and the actor's arrays of the checkpoint directory ``path``, after every check that needs no
-    network: the directory layout, the manifest's fields, the weights file's sha256, the tensors' names, shapes and
-    dtype. Nothing in the files is executed (no pickle is ever read); refusals are CheckpointError."""
-    from safetensors.numpy import load
-
+def read_manifest(path: str | Path) -> SkillManifest:
+    """The validated manifest of the checkpoint directory ``path`` (the directory layout and the manifest's fields
+    checked, the weights not read: :func:`read_checkpoint` checks them too); refusals are CheckpointError."""
     path = Path(path)
     if not path.exists():
         raise CheckpointError(f"skill checkpoint {path} not found")
@@ -368,7 +419,17 @@ def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarr
         raw = json.loads(manifest_path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CheckpointError(f"{manifest_path}: malformed manifest (not JSON: {exc})") from None
-    manifest = SkillManifest.from_json(raw, str(manifest_path))
+    return SkillManifest.from_json(raw, str(manifest_path))
+
+
+def read_checkpoint(path: str | Path) -> tuple[SkillManifest, dict[str, np.ndarray]]:
+    """The manifest and the actor's arrays of the checkpoint directory ``path``, after every check that needs no
+    network: the directory layout, the manifest's fields, the weights file's sha256, the tensors' names, shapes and
+    dtype. Nothing in the files is executed (no pickle is ever read); refusals are CheckpointError."""
+    from safetensors.numpy import load
+
+    manifest = read_manifest(path)
+    weights_path = Path(path) / WEIGHTS_FILE
     data = weights_path.read_bytes()  # hashed and parsed from the same bytes
     digest = hashlib.sha256(data).hexdigest()
     if digest != manifest.weights_sha256:
@@ -436,6 +497,11 @@ class LearnedSkillParams:
     def __post_init__(self) -> None:
         check_fields(self)
 
+    def resolve(self, root: Path) -> Path:
+        """The checkpoint directory: absolute as given, relative from ``root``."""
+        path = Path(self.checkpoint)
+        return path if path.is_absolute() else Path(root) / path
+
 
 class LearningObserver:
     """The task envs' ``learning`` observation built from what a challenge-style agent sees, with the envs' own
@@ -492,7 +558,12 @@ class LearnedSkill(Skill):
     With ``done_rule: scripted`` the state's scripted skill ``scripted`` runs alongside on the same context: its
     action is discarded (the controller forgets the projection it left), and its ``done`` and ``stroke_active`` are
     this skill's, so the machine leaves the state when it would have left the script's.
+
+    It plays ``plain`` checkpoints (:attr:`kind`); ``policies.residual.ResidualSkill`` plays residual ones.
     """
+
+    #: the checkpoint kind this class plays
+    kind: ClassVar[str] = PLAIN
 
     def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path,
                  scripted: Skill | None = None) -> None:
@@ -500,10 +571,8 @@ class LearnedSkill(Skill):
         if params.done_rule == "scripted" and scripted is None:
             raise ValueError(f"learned.{name}: done_rule 'scripted' needs the state's scripted skill")
         self.scripted = scripted if params.done_rule == "scripted" else None
-        path = Path(params.checkpoint)
-        path = path if path.is_absolute() else Path(root) / path
-        manifest, tensors = read_checkpoint(path)
-        manifest.check_use(name, controller, str(params.checkpoint))
+        manifest, tensors = read_checkpoint(params.resolve(root))
+        manifest.check_use(name, controller, str(params.checkpoint), self.kind)
         self.name = name
         self.manifest = manifest
         self.done_after = params.done_after
