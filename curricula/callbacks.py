@@ -4,7 +4,9 @@
   every env copy of the VecEnv (``env_method("set_curriculum", ...)``, DummyVecEnv and SubprocVecEnv alike); the
   :class:`curricula.wrappers.CurriculumWrapper` of each copy applies it at its next reset.
 - :class:`EvaluationCallback` plays the current policy as a challenge agent (:class:`agent.policy_agent.PolicyAgent`)
-  with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps.
+  with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps; with a
+  :class:`ReturnEvaluation` it also plays those episodes in a training env observing fixed coefficients, for the
+  return and the reward features on them (a teacher's run: the target coefficients).
 - :class:`RunCheckpointCallback` saves the model (and on request the replay buffer) every N steps with a
   ``latest.json`` that ``--resume`` reads.
 - :class:`ProgressCallback` shows a rich progress bar: steps, steps/s, phase and the last evaluation.
@@ -23,11 +25,12 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agent.policy_agent import PolicyAgent
-from arena.tasks.evaluation import evaluate
+from arena.tasks.evaluation import draw_initial_states, evaluate
 from control.atacom import AtacomConfig
 from curricula.export import export_sac_actor
 from curricula.rewards import stage_weights
@@ -58,10 +61,12 @@ class CurriculumCallback(BaseCallback):
         constraint_weight: stage 3's raw weight of the constraint feature.
         update_steps: env steps between two updates inside a phase (a move along the sigmoid is sent in steps of
             this size; every update costs one ``env_method`` round trip per env copy).
+        send_weights: send the reward stage's weights too; False with a teacher, which sets the weights itself
+            (curricula.teacher_callback), so that only the ranges go out.
     """
 
     def __init__(self, schedule: Schedule, features: tuple[str, ...], default_weights: dict[str, float],
-                 constraint_weight: float, update_steps: int) -> None:
+                 constraint_weight: float, update_steps: int, send_weights: bool = True) -> None:
         super().__init__()
         if update_steps < 1:
             raise ValueError(f"update_steps must be >= 1, got {update_steps}")
@@ -70,6 +75,7 @@ class CurriculumCallback(BaseCallback):
         self.default_weights = default_weights
         self.constraint_weight = constraint_weight
         self.update_steps = update_steps
+        self.send_weights = send_weights
         self.point: CurriculumPoint | None = None
         self.applied_at: int = -1
         self._next_update = 0
@@ -90,8 +96,8 @@ class CurriculumCallback(BaseCallback):
     def apply(self, step: int) -> CurriculumPoint:
         """Send the schedule's point at ``step`` to every env copy (effective at each copy's next reset)."""
         point = self.schedule.at(step)
-        self.training_env.env_method("set_curriculum", point.ranges.as_dict(),
-                                     self.weights_of_stage(point.reward_stage))
+        weights = self.weights_of_stage(point.reward_stage) if self.send_weights else None
+        self.training_env.env_method("set_curriculum", point.ranges.as_dict(), weights)
         self.point, self.applied_at = point, step
         next_grid = (step // self.update_steps + 1) * self.update_steps
         later_boundaries = [b for b in self.schedule.boundaries if b > step]
@@ -113,20 +119,57 @@ class CurriculumCallback(BaseCallback):
                 log(f"curriculum/{name}_high", value[1])
 
 
+class ReturnEvaluation:
+    """The return and the reward features of the deterministic policy on fixed coefficients: the evaluation's
+    episodes (the same initial states, :func:`arena.tasks.evaluation.draw_initial_states`) played in a training env
+    (``make_env()``, unscaled reward) whose coefficients are set to ``weights`` and observed (the thesis' Fig. 6.3:
+    return, success and the target feature on the evaluation coefficients)."""
+
+    def __init__(self, make_env: Callable[[], gym.Env], weights: Mapping[str, float]) -> None:
+        self.make_env = make_env
+        self.weights = dict(weights)
+
+    def __call__(self, policy: Callable[[np.ndarray], np.ndarray], task: str, robot: str, episodes: int,
+                 seed: int) -> dict[str, Any]:
+        """Mean episode return and mean per-episode sum of each reward feature over ``episodes`` episodes."""
+        env = self.make_env()
+        try:
+            env.get_wrapper_attr("set_curriculum")(weights=self.weights)
+            returns: list[float] = []
+            sums: dict[str, float] = {}
+            for i, state in enumerate(draw_initial_states(task, robot, episodes, seed)):
+                obs, _ = env.reset(seed=seed + i, options={"initial_state": state})
+                total, done = 0.0, False
+                while not done:
+                    obs, reward, terminated, truncated, info = env.step(policy(obs))
+                    total += float(reward)
+                    for name, value in info["reward_features"].items():
+                        sums[name] = sums.get(name, 0.0) + float(value)
+                    done = terminated or truncated
+                returns.append(total)
+        finally:
+            env.close()
+        return {"episodes": episodes, "mean_return": float(np.mean(returns)),
+                "features": {name: total / episodes for name, total in sums.items()}}
+
+
 class EvaluationCallback(BaseCallback):
     """Every ``every_steps`` env steps: the current deterministic policy on ``episodes`` fixed episodes.
 
     Logs ``eval/success_rate`` (and its 95 % interval), ``eval/penalty_points``, ``eval/mean_episode_steps``,
     appends the full result to ``out_dir/evaluations.jsonl`` and keeps the policy of the best success so far in
-    ``out_dir/best/model.zip`` (its figures in ``best/best.json``).
+    ``out_dir/best/model.zip`` (its figures in ``best/best.json``). With ``returns`` (a :class:`ReturnEvaluation`)
+    also ``eval/return`` and ``eval/feature_<name>`` (the result's ``returns`` entry).
     """
 
     def __init__(self, out_dir: Path, task: str, robot: str, atacom_config: AtacomConfig, episodes: int, seed: int,
                  every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None,
                  evaluate_at_start: bool = False, observe_command: bool = False,
-                 machine: tuple[str, str, Mapping[str, Any]] | None = None) -> None:
+                 machine: tuple[str, str, Mapping[str, Any]] | None = None,
+                 returns: ReturnEvaluation | None = None) -> None:
         super().__init__()
         self.out_dir = Path(out_dir)
+        self.returns = returns
         self.task, self.robot, self.atacom_config = task, robot, atacom_config
         self.episodes, self.seed, self.every_steps, self.realism = episodes, seed, every_steps, realism
         self.weights = weights
@@ -184,9 +227,16 @@ class EvaluationCallback(BaseCallback):
             factory, params = self.machine_agent()
             result = evaluate(factory, self.task, episodes=self.episodes, robot=self.robot, realism=self.realism,
                               workers=1, seed=self.seed, progress=False, agent_kwargs=params)
+        if self.returns is not None:
+            result["returns"] = self.returns(deterministic_policy(self.model), self.task, self.robot, self.episodes,
+                                             self.seed)
         result["num_timesteps"] = self.num_timesteps
         self.last_result = result
         log = self.logger.record
+        if self.returns is not None:
+            log("eval/return", result["returns"]["mean_return"])
+            for name, value in result["returns"]["features"].items():
+                log(f"eval/feature_{name}", value)
         log("time/total_timesteps", self.num_timesteps)  # the step column of the CSV row this dump writes
         log("eval/success_rate", result["success_rate"])
         log("eval/success_ci95_low", result["success_ci95"][0])

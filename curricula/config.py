@@ -23,17 +23,29 @@ Keys (docs/training.md has the full table)::
     init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
                                    # (and, with warm_start, to start the cloning from)
     warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning (and DAgger) before SAC
+    teacher: null                  # the automatic curriculum over reward coefficients (curricula.teacher_callback):
+      # {name: lp_ucb, kwargs: {}, features: [ee_progress, puck_progress, ee_speed, goal], target: {goal: 1.0},
+      #  assign: episode, smoothing: null}   (smoothing: {episodes: K} or {mix: alpha})
+
+With a teacher the reward weights of the features it names come from the teacher, and the schedule keeps the rest:
+its initial-state ranges, and through its reward stage the weight of every feature the teacher does not name (the
+constraint term: ``constraint_weight`` from stage 3 on, 0 before). Stage 2 is refused then: it adds the
+conceded-goal penalty, a weight the teacher sets. The student observes the coefficients (``env.observe_weights``),
+and it is evaluated (and exported) observing the target ones beside the final stage's constraint weight.
 
 Every error is a :class:`ConfigError` that names the key.
 """
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import gymnasium as gym
 
 from agent.strategy import STATES
 from arena.realism import PROFILES
@@ -105,6 +117,38 @@ class WarmStartConfig:
     realisms: tuple[str, ...] = ()
 
 
+#: how a teacher's coefficients reach the env copies: one proposal per copy per episode, or one for all copies at
+#: every SB3 rollout start (the seed's way)
+TEACHER_ASSIGNMENTS = ("episode", "rollout")
+#: the feature the schedule's reward stages keep with a teacher (the stage decides its weight)
+STAGE_FEATURE = "constraint"
+
+
+@dataclass(frozen=True)
+class SmoothingConfig:
+    """The thesis' remedy for the shift of the task distribution at each new proposal: ``episodes`` K (the copy's
+    coefficients move to the proposal over K episodes) or ``mix`` alpha (the proposal is mixed with the target);
+    exactly one is set (curricula.teachers.CoefficientSmoother)."""
+
+    episodes: int | None = None
+    mix: float | None = None
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """An automatic curriculum: the teacher ``name`` (curricula.teachers.TEACHER_NAMES) with ``kwargs`` chooses the
+    coefficients of ``features`` (hyperspherical angles, curricula.coefficients); ``target`` holds the raw weights
+    the skill is evaluated with; ``assign`` one of :data:`TEACHER_ASSIGNMENTS`; ``smoothing`` None or a
+    :class:`SmoothingConfig`."""
+
+    name: str
+    features: tuple[str, ...]
+    target: dict[str, float]
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    assign: str = "episode"
+    smoothing: SmoothingConfig | None = None
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A validated training config; :func:`load_config` builds it from YAML."""
@@ -131,6 +175,7 @@ class TrainConfig:
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     init_from: Path | None = None
     warm_start: WarmStartConfig | None = None
+    teacher: TeacherConfig | None = None
     #: the YAML as read (with the schedule inlined), stored beside the run
     raw: dict[str, Any] = field(default_factory=dict)
     #: the config's name (its file's stem): runs of one config form one group in the plots
@@ -139,7 +184,7 @@ class TrainConfig:
 
 _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "machine_state", "atacom",
              "reward_scale", "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
-             "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start")
+             "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start", "teacher")
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -212,6 +257,9 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     total_steps = _non_negative_int("total_steps", raw["total_steps"])
     if total_steps == 0 and warm_start is None and init_from is None:
         raise ConfigError("total_steps 0 trains nothing: give a warm_start or init_from, or steps")
+    teacher = None
+    if raw.get("teacher") is not None:
+        teacher = _teacher_section(raw["teacher"], skill, env, schedule, warm_start)
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, observe_command=observe_command, machine_state=machine_state, atacom=atacom,
@@ -224,9 +272,99 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
         torch_threads=_positive_int("torch_threads", raw.get("torch_threads", _default("torch_threads"))),
         curriculum_update_steps=_positive_int(
             "curriculum_update_steps", raw.get("curriculum_update_steps", _default("curriculum_update_steps"))),
-        evaluation=evaluation, checkpoint=checkpoint, init_from=init_from, warm_start=warm_start,
+        evaluation=evaluation, checkpoint=checkpoint, init_from=init_from, warm_start=warm_start, teacher=teacher,
         raw={**dict(raw), "schedule": schedule_raw}, name=name or skill)
     return config
+
+
+_TEACHER_KEYS = ("name", "kwargs", "features", "target", "assign", "smoothing")
+
+
+def task_class(task: str) -> type:
+    """The task env class of a short task name (its reward features and default weights)."""
+    entry_point = gym.spec(TASK_NAMES[task]).entry_point
+    if callable(entry_point):
+        return entry_point
+    module, _, name = entry_point.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _teacher_section(value: Any, skill: str, env: Mapping[str, Any], schedule: Schedule,
+                     warm_start: WarmStartConfig | None) -> TeacherConfig:
+    # the teachers import scikit-learn: only a config with a teacher pays for it
+    from curricula.teachers import TEACHER_NAMES, make_teacher
+
+    value = _mapping("teacher", value)
+    unknown = sorted(set(value) - set(_TEACHER_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown key teacher.{unknown[0]}; valid: {', '.join(_TEACHER_KEYS)}")
+    for key in ("name", "features", "target"):
+        if key not in value:
+            raise ConfigError(f"teacher.{key} is required")
+    name = value["name"]
+    if name not in TEACHER_NAMES:
+        raise ConfigError(f"teacher.name must be one of {TEACHER_NAMES}, got {name!r}")
+    if env.get("observe_weights") is not True:
+        raise ConfigError("teacher needs env.observe_weights true (the student observes the coefficients it is "
+                          "trained with)")
+    if warm_start is not None:
+        raise ConfigError("teacher with warm_start: the demonstrations would observe the schedule's weights, not "
+                          "the teacher's; drop one of them")
+    own = tuple(task_class(skill).features)
+    teachable = tuple(f for f in own if f != STAGE_FEATURE)
+    features = value["features"]
+    if not isinstance(features, list) or not all(isinstance(f, str) for f in features) \
+            or len(set(features)) != len(features) or set(features) != set(teachable):
+        raise ConfigError(f"teacher.features must list the {skill} task's features but {STAGE_FEATURE!r} (the "
+                          f"schedule's reward stage sets it) once each: {list(teachable)}, got {features!r}")
+    target = dict(_mapping("teacher.target", value["target"]))
+    stray = sorted(set(target) - set(features))
+    if stray:
+        raise ConfigError(f"teacher.target names {stray[0]!r}, not one of teacher.features")
+    for key, weight in target.items():
+        if isinstance(weight, bool) or not isinstance(weight, int | float) or not weight >= 0 \
+                or weight == float("inf"):
+            raise ConfigError(f"teacher.target.{key} must be a finite number >= 0, got {weight!r}")
+    if not any(target.values()):
+        raise ConfigError("teacher.target must give at least one feature a positive weight")
+    assign = _choice("teacher.assign", value.get("assign", "episode"), TEACHER_ASSIGNMENTS)
+    staged = sorted({p.reward_stage for p in schedule.phases if p.reward_stage == 2})
+    if staged:
+        raise ConfigError("teacher with schedule reward_stage 2: stage 2 adds the conceded-goal penalty, a weight "
+                          "the teacher sets; use stage 1 (no constraint term) or 3 (with it)")
+    kwargs = dict(_mapping("teacher.kwargs", value.get("kwargs") or {}))
+    smoothing = _smoothing(value.get("smoothing"))
+    config = TeacherConfig(name=name, features=tuple(features), target={k: float(v) for k, v in target.items()},
+                           kwargs=kwargs, assign=assign, smoothing=smoothing)
+    try:  # the teacher's own checks of its kwargs, now rather than at the start of training
+        make_teacher(name, len(features) - 1, 0, **teacher_kwargs(config))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"teacher.kwargs: {exc}") from None
+    return config
+
+
+def teacher_kwargs(teacher: TeacherConfig) -> dict[str, Any]:
+    """The keyword arguments of ``make_teacher`` for ``teacher``: its kwargs, and for ``none`` the target's angles
+    (the fixed teacher proposes the target coefficients)."""
+    if teacher.name != "none" or "theta" in teacher.kwargs:
+        return dict(teacher.kwargs)
+    from curricula.coefficients import CoefficientSpace
+
+    return {**teacher.kwargs, "theta": CoefficientSpace(teacher.features).angles(teacher.target).tolist()}
+
+
+def _smoothing(value: Any) -> SmoothingConfig | None:
+    if value is None:
+        return None
+    value = _mapping("teacher.smoothing", value)
+    if len(value) != 1 or not set(value) <= {"episodes", "mix"}:
+        raise ConfigError(f"teacher.smoothing must be null, {{episodes: K}} or {{mix: alpha}}, got {dict(value)!r}")
+    if "episodes" in value:
+        return SmoothingConfig(episodes=_positive_int("teacher.smoothing.episodes", value["episodes"]))
+    mix = value["mix"]
+    if isinstance(mix, bool) or not isinstance(mix, int | float) or not 0.0 < mix < 1.0:
+        raise ConfigError(f"teacher.smoothing.mix must be a number in (0, 1), got {mix!r}")
+    return SmoothingConfig(mix=float(mix))
 
 
 def _default(name: str) -> Any:

@@ -6,10 +6,13 @@ A run folder holds::
     logs/progress.csv, logs/events.out.tfevents.*   SB3 logger (CSV and TensorBoard)
     evaluations.jsonl             one evaluation result per line
     checkpoints/model_<N>_steps.zip, checkpoints/replay_buffer.pkl, checkpoints/latest.json
+    checkpoints/teacher_state.json    with a teacher: its state at the last checkpoint (curricula.teacher_callback)
+    teacher.jsonl                 with a teacher: one record per training episode (theta, coefficients, return)
     best/model.zip, best/best.json     the policy of the best evaluation so far
 
 ``resume=True`` loads ``checkpoints/latest.json``: the model (its step count), the replay buffer if it was saved,
-and cuts the CSV and ``evaluations.jsonl`` back to the checkpoint's step (the steps after it are trained again);
+the teacher's state if the config has one, and cuts the CSV, ``evaluations.jsonl`` and ``teacher.jsonl`` back to the
+checkpoint's step (the steps after it are trained again);
 the schedule, evaluation and checkpoint grids follow from the step count.
 """
 
@@ -17,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import functools
-import importlib
 import json
 import time
 from collections.abc import Callable
@@ -25,7 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import SAC
@@ -36,7 +37,6 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from agent.versions import resolve_participant
 from arena.agents import load_factory
-from arena.tasks import TASK_NAMES
 from arena.tasks.rewards import normalise_weights
 from curricula.callbacks import (
     EVALUATIONS,
@@ -44,11 +44,14 @@ from curricula.callbacks import (
     CurriculumCallback,
     EvaluationCallback,
     ProgressCallback,
+    ReturnEvaluation,
     RunCheckpointCallback,
     write_json_atomic,
 )
-from curricula.config import ConfigError, TrainConfig
+from curricula.coefficients import CoefficientSpace
+from curricula.config import ConfigError, TrainConfig, task_class, teacher_kwargs
 from curricula.rewards import stage_weights
+from curricula.teacher_callback import TEACHER_LOG, TeacherCallback, cut_teacher_log
 from curricula.warmstart import (
     Demonstrations,
     add_to_replay,
@@ -88,15 +91,6 @@ class TrainResult:
         return (self.end_steps - self.start_steps) / self.wall_s if self.wall_s > 0 else 0.0
 
 
-def task_class(task: str) -> type:
-    """The task env class of a short task name (its reward features and default weights)."""
-    entry_point = gym.spec(TASK_NAMES[task]).entry_point
-    if callable(entry_point):
-        return entry_point
-    module, _, name = entry_point.partition(":")
-    return getattr(importlib.import_module(module), name)
-
-
 def build_vec_env(config: TrainConfig) -> VecEnv:
     """The VecEnv of ``config.n_envs`` training env copies (DummyVecEnv or SubprocVecEnv)."""
     env_kwargs = {**config.env, "robot": config.robot}
@@ -107,15 +101,62 @@ def build_vec_env(config: TrainConfig) -> VecEnv:
 
 
 def observed_coefficients(config: TrainConfig) -> dict[str, float] | None:
-    """The coefficients a policy trained with ``observe_weights`` is evaluated and played with: those of the
-    schedule's final reward stage, in the task's feature order (None without ``observe_weights``)."""
+    """The coefficients a policy trained with ``observe_weights`` is evaluated and played with, in the task's
+    feature order (None without ``observe_weights``): those of the schedule's final reward stage, or with a teacher
+    its target beside the final stage's weights of the features the teacher does not set (the constraint term)."""
     if not config.env.get("observe_weights", False):
         return None
     cls = task_class(config.skill)
     final_stage = config.schedule.at(config.schedule.total_steps).reward_stage
     raw = stage_weights(cls.features, cls.default_weights, final_stage, config.constraint_weight)
+    if config.teacher is not None:
+        raw = {**config.teacher.target, **_untaught(raw, config.teacher.features)}
     coefficients = normalise_weights(raw, cls.features)
     return {k: coefficients[k] for k in cls.features}
+
+
+def _untaught(weights: dict[str, float], taught: tuple[str, ...]) -> dict[str, float]:
+    """The weights of the features a teacher does not set."""
+    return {k: v for k, v in weights.items() if k not in taught}
+
+
+def build_teacher_callback(config: TrainConfig, seed: int, out_dir: Path) -> TeacherCallback:
+    """The teacher of ``config.teacher`` seeded with the run's seed, in its callback: the schedule's reward stage
+    gives the weights of the features the teacher does not set (the constraint term from stage 3 on)."""
+    from curricula.teachers import make_teacher
+
+    spec = config.teacher
+    if spec is None:
+        raise ValueError("the config has no teacher section")
+    cls = task_class(config.skill)
+    space = CoefficientSpace(spec.features)
+    teacher = make_teacher(spec.name, space.dims, seed, **teacher_kwargs(spec))
+    smoother = None
+    if spec.smoothing is not None:
+        from curricula.teachers import CoefficientSmoother
+
+        options = {k: v for k, v in (("episodes", spec.smoothing.episodes), ("mix", spec.smoothing.mix))
+                   if v is not None}
+        smoother = CoefficientSmoother(space, spec.target, **options)
+
+    def schedule_weights(step: int) -> dict[str, float]:
+        stage = config.schedule.at(step).reward_stage
+        return _untaught(stage_weights(cls.features, cls.default_weights, stage, config.constraint_weight),
+                         spec.features)
+
+    return TeacherCallback(teacher, space, cls.features, out_dir / TEACHER_LOG, spec.assign, schedule_weights,
+                           smoother)
+
+
+def return_evaluation(config: TrainConfig) -> ReturnEvaluation | None:
+    """With a teacher: the evaluation's return and reward features on the coefficients it is evaluated with."""
+    coefficients = observed_coefficients(config)
+    if config.teacher is None or coefficients is None:
+        return None
+    make = functools.partial(make_training_env, config.skill,
+                             {**config.env, "robot": config.robot, "realism": config.evaluation.realism},
+                             dict(config.atacom_overrides), 1.0, observe_command=config.observe_command)
+    return ReturnEvaluation(make, coefficients)
 
 
 def observed_weights(config: TrainConfig) -> np.ndarray | None:
@@ -293,6 +334,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     out.mkdir(parents=True, exist_ok=True)
     if latest is None:  # what a run that died before its first checkpoint left is not this run's
         _cut_evaluations(out / EVALUATIONS, -1)
+        cut_teacher_log(out / TEACHER_LOG, -1)
         for stale in (out / "best" / "model.zip", out / "best" / "best.json"):
             stale.unlink(missing_ok=True)
     torch.set_num_threads(config.torch_threads)
@@ -324,17 +366,28 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         model.set_logger(make_logger(out / "logs", None if latest is None else latest["num_timesteps"]))
         if latest is not None:
             _cut_evaluations(out / EVALUATIONS, latest["num_timesteps"])
+            cut_teacher_log(out / TEACHER_LOG, latest["num_timesteps"])
         start_steps = model.num_timesteps
         cls = task_class(config.skill)
         curriculum = CurriculumCallback(config.schedule, cls.features, dict(cls.default_weights),
-                                        config.constraint_weight, config.curriculum_update_steps)
+                                        config.constraint_weight, config.curriculum_update_steps,
+                                        send_weights=config.teacher is None)
+        teacher = None
+        if config.teacher is not None:
+            teacher = build_teacher_callback(config, seed, out)
+            if latest is not None:
+                teacher.load_state_dict(_teacher_state(out, latest))
         ev = config.evaluation
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
                                         ev.every_steps, ev.realism, observed_weights(config),
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
-                                        machine=machine_of(config))
-        checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer)
-        callbacks: list[BaseCallback] = [curriculum, evaluation, checkpoint]
+                                        machine=machine_of(config), returns=return_evaluation(config))
+        checkpoint_dir = out / "checkpoints"
+        checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
+                                           None if teacher is None else lambda: teacher.save_state(checkpoint_dir))
+        # the teacher after the curriculum (its ranges go out with the teacher's first reset) and before the
+        # checkpoint (which saves the teacher's state after the step's episode ends)
+        callbacks: list[BaseCallback] = [curriculum, *([teacher] if teacher else []), evaluation, checkpoint]
         if progress:
             callbacks.append(ProgressCallback(total, curriculum, evaluation))
         t0 = time.perf_counter()
@@ -347,6 +400,14 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     run_info["starts"][-1].update({"end_steps": model.num_timesteps, "wall_s": wall})
     write_json_atomic(run_path, run_info)
     return TrainResult(out, start_steps, model.num_timesteps, wall, evaluation.last_result)
+
+
+def _teacher_state(out: Path, latest: dict[str, Any]) -> dict[str, Any]:
+    """The teacher state saved with the checkpoint ``latest`` names."""
+    name = latest.get("teacher_state")
+    if name is None:
+        raise RunError(f"--resume: the checkpoint of {out} holds no teacher state, but the config has a teacher")
+    return json.loads((out / "checkpoints" / name).read_text())
 
 
 #: which model of a run folder :func:`export_run` exports
