@@ -22,7 +22,7 @@ calls) is the baseline and a version file holds only its differences. Every key 
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -195,6 +195,10 @@ class HierarchicalAgent:
         self.last_action: np.ndarray | None = None
         #: the opponent's observed EE history (the hit skill times its shot against it)
         self.opponent = OpponentTracker()
+        #: called with the controller after the skill acted and before the controller steps (its command state and
+        #: the projection the skill left pending): a residual's training env steps from exactly there
+        #: (curricula.residual.ResidualAction)
+        self.before_step: Callable[[AtacomController], None] | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -261,6 +265,8 @@ class HierarchicalAgent:
         action = self.active.act(ctx)
         self.last_action = action
         self.steps += 1
+        if self.before_step is not None:
+            self.before_step(self.ctrl)
         command = self.ctrl.step(action, q_obs, dq_obs)
         if self.latency is not None:
             self.latency.record_command(command[0])

@@ -1,0 +1,145 @@
+"""Training a residual skill (``policies.residual``) with SB3: the :class:`ResidualAction` env wrapper and
+:func:`zero_init_actor`.
+
+:class:`ResidualAction` runs a scripted agent's machine (the baseline version's, by the config) in shadow on a
+training env, as the warm start's :func:`curricula.warmstart.collect_demonstrations` does: each step the agent's
+controller takes over the env's controller state, the agent acts on the task env's challenge observation
+(``last_raw_observation``) and its ATACOM action is the step's scripted action. The wrapper appends that action to
+the observation (the layout a residual checkpoint records) and sends ``clip(a_scripted + scale * a, -1, 1)`` to the
+env. With ``machine_state`` the residual acts only while the agent's strategy is in that state; the script plays the
+other steps (``info["residual_active"]`` says which). The agent's bookkeeping (puck filter, strategy, skills)
+follows the episode as observed.
+
+The env's controller steps from the agent's controller as it was when the skill had acted (the agent's
+``before_step`` hook): its command state and the projection the scripted skill left pending, which the controller
+reuses for the step's action as a residual skill's agent does (``policies.residual``). So a zero residual sends the
+agent's own commands (the episode is the one the agent plays on the task env itself), and a nonzero one is stepped
+as it will be played.
+
+:func:`zero_init_actor` zeroes the mean layer of a SAC actor: its deterministic action is tanh(0) = 0, so the model
+starts playing exactly the script. SAC's actor is a squashed Gaussian: around the zero mean it still explores with
+the spread of its log-std head.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import SAC
+
+from agent.strategy import STATES
+from control.atacom import AtacomController
+from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
+
+
+class ResidualAction(gym.Wrapper):
+    """A training env whose actions are residuals on a scripted agent's actions (see the module docstring).
+
+    Args:
+        env: a training env (``curricula.wrappers.make_training_env``: an ATACOM action space with its
+            ``controller``, a flat Box observation).
+        agent_factory: builds the scripted agent, ``agent_factory(env_info, **agent_kwargs)``; it must control the
+            arm through an ``AtacomController`` in ``ctrl`` with the env's ATACOM config, keep its last action in
+            ``last_action`` and call ``before_step`` before its controller steps (the hierarchical agent does), and
+            have a ``strategy.state`` with ``machine_state``.
+        agent_kwargs: the agent's params (a version's ``params``).
+        machine_state: the state in which the residual acts (None: every step).
+        scale: the factor of the residual, in (0, 2] (the checkpoint's ``residual_scale``).
+    """
+
+    def __init__(self, env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
+                 machine_state: str | None = None, scale: float = DEFAULT_RESIDUAL_SCALE) -> None:
+        super().__init__(env)
+        if isinstance(scale, bool) or not isinstance(scale, int | float) or not 0.0 < scale <= MAX_RESIDUAL_SCALE:
+            raise ValueError(f"scale must be a number in (0, {MAX_RESIDUAL_SCALE}], got {scale!r}")
+        if machine_state is not None and machine_state not in STATES:
+            raise ValueError(f"machine_state must be one of {STATES} or None, got {machine_state!r}")
+        self.task = env.unwrapped
+        self.controller: AtacomController = env.get_wrapper_attr("controller")
+        agent = agent_factory(self.task.env_info(), **dict(agent_kwargs))
+        agent_controller = getattr(agent, "ctrl", None)
+        if not isinstance(agent_controller, AtacomController):
+            raise ValueError(f"{type(agent).__name__} has no ATACOM controller ('ctrl'): it cannot run in shadow")
+        if not hasattr(agent, "last_action"):
+            raise ValueError(f"{type(agent).__name__} keeps no 'last_action': its ATACOM actions cannot be read")
+        if not hasattr(agent, "before_step"):
+            raise ValueError(f"{type(agent).__name__} has no 'before_step' hook: the env cannot step from its "
+                             "controller's state")
+        if agent_controller.cfg != self.controller.cfg:
+            raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
+                             "commands there")
+        if machine_state is not None and not hasattr(getattr(agent, "strategy", None), "state"):
+            raise ValueError(f"{type(agent).__name__} has no strategy state: the residual cannot act in "
+                             f"{machine_state!r} only")
+        self.agent, self.agent_controller = agent, agent_controller
+        #: the agent's controller after the skill acted, before it stepped (what the env's controller steps from)
+        self._before_step = AtacomController(self.controller.robot, self.controller.cfg)
+        agent.before_step = self._before_step.copy_state_from
+        self.machine_state, self.scale = machine_state, float(scale)
+        m = self.controller.action_dim
+        action_space = env.action_space
+        if (not isinstance(action_space, gym.spaces.Box) or action_space.shape != (m,)
+                or not np.all(action_space.low == -1.0) or not np.all(action_space.high == 1.0)):
+            raise TypeError(f"ResidualAction wraps an env in the ATACOM action space Box(-1, 1, ({m},)), got "
+                            f"{action_space}")
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise TypeError(f"ResidualAction extends a flat Box observation, got {space}")
+        self.observation_space = gym.spaces.Box(np.concatenate([space.low, -np.ones(m)]).astype(np.float32),
+                                                np.concatenate([space.high, np.ones(m)]).astype(np.float32),
+                                                dtype=np.float32)
+        #: the scripted agent's action in the current state, clipped to [-1, 1] (the observation ends with it)
+        self.scripted_action: np.ndarray | None = None
+        #: whether the residual acts in the current state (the agent's machine is in ``machine_state``)
+        self.residual_active = False
+        self._first_step = True
+
+    def _shadow_step(self) -> None:
+        """The scripted agent acts on the current observation from the env's controller state."""
+        if not self._first_step:
+            # (the agent resets its controller on an episode's first observation, as the env's wrapper does)
+            self.agent_controller.copy_state_from(self.controller)
+        self._first_step = False
+        self.agent.draw_action(self.task.last_raw_observation.copy())
+        self.scripted_action = np.clip(np.asarray(self.agent.last_action, dtype=float), -1.0, 1.0)
+        self.residual_active = self.machine_state is None or self.agent.strategy.state == self.machine_state
+
+    def _observation(self, observation: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(observation, dtype=np.float32), self.scripted_action.astype(np.float32)])
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        observation, info = self.env.reset(seed=seed, options=options)
+        self.agent.reset()
+        self._first_step = True
+        self._shadow_step()
+        return self._observation(observation), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self.scripted_action is None:
+            raise RuntimeError("ResidualAction.step before reset")
+        residual = np.asarray(action, dtype=float).reshape(self.scripted_action.shape)
+        active = self.residual_active
+        sent = np.clip(self.scripted_action + self.scale * residual, -1.0, 1.0) if active else self.scripted_action
+        self.controller.copy_state_from(self._before_step)
+        observation, reward, terminated, truncated, info = self.env.step(sent)
+        # the last observation gets its scripted action too: a truncated episode's value bootstraps from it
+        self._shadow_step()
+        return self._observation(observation), reward, terminated, truncated, {**info, "residual_active": active}
+
+
+def zero_init_actor(model: SAC) -> None:
+    """Zero the weights and bias of the SAC actor's mean layer (in place): the deterministic action becomes
+    tanh(0) = 0 for every observation, a residual of nothing; the hidden layers and the log-std head keep their
+    initialisation, so SAC explores around the script and the mean layer's gradient is not zero."""
+    if not isinstance(model, SAC):
+        raise TypeError(f"zero_init_actor takes a stable_baselines3 SAC model, got {type(model).__name__}")
+    actor = model.actor
+    if actor.use_sde:
+        raise ValueError("zero_init_actor needs an actor without gSDE (use_sde=False), as the export does")
+    with torch.no_grad():
+        actor.mu.weight.zero_()
+        actor.mu.bias.zero_()
