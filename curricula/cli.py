@@ -1,7 +1,9 @@
-"""The ``airhockey train`` and ``airhockey plot`` commands (wired into ``tournament.cli``).
+"""The ``airhockey train``, ``plot``, ``export`` and ``experiment`` commands (wired into ``tournament.cli``).
 
-``train_main(argv)``, ``plot_main(argv)`` and ``export_main(argv)`` return the exit status: 0 done, 2 for a bad
-config, run folder or option (one line on stderr naming the problem). A parent CLI can include the parsers
+``train_main(argv)``, ``plot_main(argv)``, ``export_main(argv)`` and ``experiment_main(argv)`` return the exit
+status: 0 done, 2 for a bad config, run folder or option (one line on stderr naming the problem), and for an
+experiment 1 when some of its runs failed. ``python -m curricula.cli COMMAND ...`` runs them without the
+``airhockey`` entry point (the experiment's runs start so). A parent CLI can include the parsers
 instead (``sub.add_parser("train", parents=[build_train_parser()], add_help=False, description=...)``) and call
 ``run_train(args)`` (``run_plot``, ``run_export``) on the parsed options.
 """
@@ -126,3 +128,52 @@ def run_export(args: argparse.Namespace) -> int:
         return 2
     print(path)
     return 0
+
+
+def build_experiment_parser() -> argparse.ArgumentParser:
+    from curricula.experiment import DEFAULT_JOBS
+
+    parser = argparse.ArgumentParser(
+        prog="airhockey experiment",
+        description="Train every (teacher, seed) of an experiment file at equal steps, resumably, then write its "
+                    "figures and its table of final success (docs/training.md, 'Automatic curriculum').")
+    parser.add_argument("experiment", metavar="FILE", type=Path, help="experiment YAML (e.g. "
+                        "curricula/experiments/hit-teachers.yaml)")
+    parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
+                        help="local runs at a time, each one torch thread (default: %(default)s)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="env steps of every run (default: the file's steps); finished runs below it resume")
+    parser.add_argument("--ray", dest="ray_address", metavar="ADDRESS", default=None,
+                        help="run each (teacher, seed) as a Ray task on the cluster at ADDRESS ('auto', "
+                             "'ray://host:port'; needs the ray extra and a shared experiment folder) "
+                             "(default: local subprocesses)")
+    return parser
+
+
+def experiment_main(argv: list[str]) -> int:
+    return run_experiment_cli(build_experiment_parser().parse_args(argv))
+
+
+def run_experiment_cli(args: argparse.Namespace) -> int:
+    """``airhockey experiment`` on parsed options."""
+    from curricula.experiment import ExperimentError, load_experiment, run_experiment
+
+    try:
+        experiment = load_experiment(args.experiment, steps=args.steps)
+        result = run_experiment(experiment, jobs=args.jobs, ray_address=args.ray_address)
+    except ExperimentError as exc:
+        print(f"airhockey experiment: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{experiment.out}: {len(result.ran)} runs trained, {len(result.skipped)} already finished, "
+          f"{len(result.failed)} failed; " + ", ".join(str(p) for p in result.report))
+    return 1 if result.failed else 0
+
+
+#: the commands of ``python -m curricula.cli``
+COMMANDS = {"train": train_main, "plot": plot_main, "export": export_main, "experiment": experiment_main}
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2 or sys.argv[1] not in COMMANDS:
+        print(f"usage: python -m curricula.cli {{{','.join(COMMANDS)}}} ...", file=sys.stderr)
+        sys.exit(2)
+    sys.exit(COMMANDS[sys.argv[1]](sys.argv[2:]))

@@ -6,6 +6,10 @@ against env steps; the bottom row the initial-state ranges the curriculum sent (
 run's schedule at its update steps). The phases of
 the first run's schedule are shaded (holds grey, moves lighter). Runs of one config (``run.json`` ``name``) form
 one group: each run is a thin line, the group's mean a thick one and the band spans its runs' minimum to maximum.
+
+Teacher runs (``airhockey experiment``): :func:`plot_teacher_comparison` draws the seed's Fig. 6.3 (return, success
+and the target feature on the evaluation coefficients), :func:`plot_teacher_choices` the coefficients and arm pulls
+each teacher chose over time.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -198,4 +203,115 @@ def plot_runs(paths: list[Path], out: Path, title: str | None = None) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)
+    return out
+
+
+# ------------------------------------------------------------------------------------------------ teachers
+#: the evaluation's return on the evaluation coefficients (a teacher's run, curricula.callbacks.ReturnEvaluation)
+EVAL_RETURN = "eval/return"
+
+
+def eval_feature_column(feature: str) -> str:
+    """The CSV column of the evaluation's mean per-episode sum of ``feature``."""
+    return f"eval/feature_{feature}"
+
+
+def plot_teacher_comparison(groups: Mapping[str, Sequence[Path]], out: Path, target_feature: str,
+                            title: str | None = None) -> Path:
+    """The thesis' Fig. 6.3 for groups of runs (label -> run folders, one colour per label): the evaluation's return
+    on the evaluation coefficients, its success rate and its target feature against env steps, each seed a thin
+    line, the mean thick and the band from the seeds' minimum to maximum. Returns ``out`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not groups:
+        raise PlotError("no runs given")
+    panels = ((EVAL_RETURN, "evaluation return"), (EVAL_SUCCESS, "evaluation success rate"),
+              (eval_feature_column(target_feature), f"evaluation {target_feature} per episode"))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
+    drawn = 0
+    for k, (label, paths) in enumerate(groups.items()):
+        runs = [read_run(Path(p)) for p in paths]
+        for ax, (column, _) in zip(axes, panels, strict=True):
+            curves = [c for c in (r.get(column) for r in runs) if c is not None]
+            if curves:
+                _draw_group(ax, curves, colors[k % len(colors)], f"{label} ({len(curves)} seeds)")
+                drawn += 1
+    if not drawn:
+        raise PlotError("the runs have no evaluations yet")
+    for ax, (_, ylabel) in zip(axes, panels, strict=True):
+        ax.set_ylabel(ylabel)
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1000:g}k"))
+    axes[1].set_ylim(-0.02, 1.02)
+    axes[1].legend(fontsize=7, loc="upper left")
+    fig.suptitle(title or "teachers on the evaluation coefficients")
+    return _save(fig, out)
+
+
+def plot_teacher_choices(groups: Mapping[str, Sequence[Path]], out: Path, bins: int = 20) -> Path:
+    """What each teacher did over time, from the runs' ``teacher.jsonl`` (seeds pooled): per label the mean
+    coefficient of each feature over the training episodes in each of ``bins`` step bins, and for a teacher on an
+    arm grid the share of episodes per arm in each bin (the pulls over time). Returns ``out`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from curricula.teacher_callback import TEACHER_LOG, read_teacher_log
+
+    if bins < 1:
+        raise PlotError(f"bins must be >= 1, got {bins}")
+    records = {label: [row for p in paths for row in read_teacher_log(Path(p) / TEACHER_LOG)]
+               for label, paths in groups.items()}
+    records = {label: rows for label, rows in records.items() if rows}
+    if not records:
+        raise PlotError("the runs have no teacher records (teacher.jsonl)")
+    fig, axes = plt.subplots(len(records), 2, figsize=(14, 2.8 * len(records)), squeeze=False,
+                             constrained_layout=True)
+    for (label, rows), (ax_c, ax_arm) in zip(records.items(), axes, strict=True):
+        steps = np.array([r["step"] for r in rows], dtype=float)
+        edges = np.linspace(0.0, steps.max() + 1.0, bins + 1)
+        which = np.clip(np.digitize(steps, edges) - 1, 0, bins - 1)
+        centres = 0.5 * (edges[:-1] + edges[1:])
+        filled = np.array([np.any(which == b) for b in range(bins)])
+        for feature in rows[0]["coefficients"]:
+            values = np.array([r["coefficients"][feature] for r in rows])
+            means = np.array([values[which == b].mean() if filled[b] else np.nan for b in range(bins)])
+            ax_c.plot(centres, means, marker=".", lw=1.2, label=feature)
+        ax_c.set_ylim(-0.02, 1.02)
+        ax_c.set_ylabel(f"{label}\nmean coefficient")
+        ax_c.legend(fontsize=7, loc="upper right", ncol=2)
+        ax_c.grid(alpha=0.3)
+        arms = [r["arm"] for r in rows]
+        if any(a is None for a in arms):
+            ax_arm.axis("off")
+            ax_arm.text(0.5, 0.5, f"{label}: no arm grid", ha="center", va="center",
+                        transform=ax_arm.transAxes, color="0.4")
+            continue
+        n_arms = max(arms) + 1
+        counts = np.zeros((n_arms, bins))
+        np.add.at(counts, (np.array(arms), which), 1.0)
+        share = counts / np.maximum(counts.sum(axis=0, keepdims=True), 1.0)
+        image = ax_arm.imshow(share, aspect="auto", origin="lower", cmap="viridis", vmin=0.0,
+                              extent=(edges[0], edges[-1], -0.5, n_arms - 0.5), interpolation="nearest")
+        ax_arm.set_ylabel("arm (angle-grid index)")
+        fig.colorbar(image, ax=ax_arm, label="share of episodes")
+    for ax in axes[-1]:
+        ax.set_xlabel("env steps")
+    fig.suptitle("teachers' choices over time (training episodes, seeds pooled)")
+    return _save(fig, out)
+
+
+def _save(fig: object, out: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)  # type: ignore[attr-defined]
+    plt.close(fig)  # type: ignore[arg-type]
     return out

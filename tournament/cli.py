@@ -422,6 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("plot", help="figures of training runs (airhockey plot -h)", add_help=False)
     sub.add_parser("export", help="a training run's policy as a weights-only skill checkpoint (airhockey export -h)",
                    add_help=False)
+    sub.add_parser("experiment", help="teachers x seeds of an automatic-curriculum experiment (airhockey "
+                   "experiment -h)", add_help=False)
     sub.add_parser("agents", help="list the shipped agent versions",
                    description="List the shipped agent versions.").set_defaults(fn=cmd_agents)
 
@@ -580,7 +582,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: the training floor's commands (curricula.cli); torch and SB3 are imported only when one of them runs
-TRAINING_COMMANDS = {"train": "train_main", "plot": "plot_main", "export": "export_main"}
+TRAINING_COMMANDS = {"train": "train_main", "plot": "plot_main", "export": "export_main",
+                     "experiment": "experiment_main"}
 
 
 def main(argv: list[str] | None = None) -> int:
