@@ -100,3 +100,75 @@ def test_the_flat_schedule_switches_reward_stages_where_the_reverse_one_does():
 def test_counter_attack_starts_from_a_defend_run():
     config = load_config(CONFIGS / "counter_attack.yaml")
     assert config.init_from == ROOT / "runs" / "defend-s0" / "best" / "model.zip"
+
+
+HIT_FEATURES = ["ee_progress", "puck_progress", "ee_speed", "goal"]
+TEACHER = {"name": "lp_ucb", "features": HIT_FEATURES, "target": {"goal": 1.0}}
+HIT_SCHEDULE = {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 100, "reward_stage": 3}]}
+HIT_TEACHER = {"skill": "hit", "total_steps": 100, "schedule": HIT_SCHEDULE, "env": {"observe_weights": True},
+               "teacher": TEACHER}
+
+
+def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_target():
+    from curricula.training import observed_coefficients
+
+    config = config_from_mapping(HIT_TEACHER)
+    teacher = config.teacher
+    assert (teacher.name, teacher.features, teacher.target) == ("lp_ucb", tuple(HIT_FEATURES), {"goal": 1.0})
+    assert (teacher.kwargs, teacher.assign, teacher.smoothing) == ({}, "episode", None)
+    # the goal alone beside stage 3's constraint weight 1: both 1/sqrt(2)
+    assert observed_coefficients(config) == {"ee_progress": 0.0, "puck_progress": 0.0, "ee_speed": 0.0,
+                                             "goal": 1 / 2 ** 0.5, "constraint": 1 / 2 ** 0.5}
+    smooth = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.25}}})
+    assert smooth.teacher.smoothing.mix == 0.25 and smooth.teacher.smoothing.episodes is None
+    assert config_from_mapping(MINIMAL).teacher is None
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"name": "oracle"}, "teacher.name must be one of"),
+    ({"nme": "lp_ucb"}, "unknown key teacher.nme"),
+    ({"features": HIT_FEATURES[:3]}, "teacher.features must list the hit task's features but 'constraint'"),
+    ({"features": [*HIT_FEATURES, "constraint"]}, "teacher.features must list"),
+    ({"target": {"ee_speed": 0.0}}, "teacher.target must give at least one feature a positive weight"),
+    ({"target": {"constraint": 1.0}}, "teacher.target names 'constraint', not one of teacher.features"),
+    ({"target": {"goal": -1}}, r"teacher.target.goal must be a finite number >= 0"),
+    ({"assign": "step"}, "teacher.assign must be one of"),
+    ({"kwargs": {"gamma": 0.9}}, "teacher.kwargs: teacher 'lp_ucb' takes no argument"),
+    ({"kwargs": {"exploration": -1.0}}, "teacher.kwargs: "),
+    ({"smoothing": {"episodes": 0}}, "teacher.smoothing.episodes must be a positive integer"),
+    ({"smoothing": {"mix": 1.0}}, r"teacher.smoothing.mix must be a number in \(0, 1\)"),
+    ({"smoothing": {"episodes": 3, "mix": 0.5}}, "teacher.smoothing must be null"),
+])
+def test_bad_teacher_sections_are_refused_with_the_key_named(change, message):
+    with pytest.raises(ConfigError, match=message):
+        config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, **change}})
+
+
+@pytest.mark.parametrize("key", ["name", "features", "target"])
+def test_a_teacher_needs_its_name_features_and_target(key):
+    with pytest.raises(ConfigError, match=f"teacher.{key} is required"):
+        config_from_mapping({**HIT_TEACHER, "teacher": {k: v for k, v in TEACHER.items() if k != key}})
+
+
+def test_a_teacher_refuses_configs_where_its_weights_would_be_ambiguous():
+    with pytest.raises(ConfigError, match="teacher needs env.observe_weights true"):
+        config_from_mapping({**HIT_TEACHER, "env": {}})
+    stage_2 = {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 100, "reward_stage": 2}]}
+    with pytest.raises(ConfigError, match="teacher with schedule reward_stage 2"):
+        config_from_mapping({**HIT_TEACHER, "schedule": stage_2})
+    with pytest.raises(ConfigError, match="teacher with warm_start"):
+        config_from_mapping({**HIT_TEACHER, "warm_start": {"episodes": 2}})
+
+
+def test_the_shipped_teacher_config_and_experiment_load():
+    from curricula.experiment import load_experiment
+
+    config = load_config(CONFIGS / "hit_teacher.yaml")
+    assert config.skill == "hit" and config.env["observe_weights"] is True and config.teacher.name == "lp_ucb"
+    # SAC's sizes are the defend config's
+    assert config.algorithm_kwargs == load_config(CONFIGS / "defend.yaml").algorithm_kwargs
+    experiment = load_experiment(ROOT / "curricula" / "experiments" / "hit-teachers.yaml")
+    assert [t.label for t in experiment.teachers] == ["none", "random", "reward_ucb", "lp_ucb", "alp_gmm",
+                                                      "discounted_ucb"]
+    assert experiment.seeds == (0, 1, 2) and experiment.steps == config.total_steps
+    assert experiment.out == ROOT / "runs" / "hit-teachers"
