@@ -214,6 +214,7 @@ class HierarchicalAgent:
         self._side: int | None = None
         self.trace = []
         self.last_action = None
+        self._previous_obs: np.ndarray | None = None
         self.opponent.reset()
         if self.latency is not None:
             self.latency.reset()  # the filter keeps the delay found so far: the arena does not change
@@ -227,7 +228,7 @@ class HierarchicalAgent:
         opp = obs[self._opp_index] if self.opp_ids else None
         return SkillContext(obs=obs, puck=self.filter, ctrl=self.ctrl, q=q, dq=dq, ee=ee, ee_velocity=ee_vel,
                             time=self.steps * CONTROL_DT, side_timer=self.side_timer, opponent_ee=opp,
-                            extra={"opponent": self.opponent})
+                            extra={"opponent": self.opponent, "previous_obs": self._previous_obs})
 
     def draw_action(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=float)
@@ -267,6 +268,7 @@ class HierarchicalAgent:
         self.steps += 1
         if self.before_step is not None:
             self.before_step(self.ctrl)
+        self._previous_obs = obs.copy()
         command = self.ctrl.step(action, q_obs, dq_obs)
         if self.latency is not None:
             self.latency.record_command(command[0])

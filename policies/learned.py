@@ -564,6 +564,10 @@ class LearnedSkill(Skill):
 
     #: the checkpoint kind this class plays
     kind: ClassVar[str] = PLAIN
+    #: on taking over mid-episode, the EE velocity is the finite difference from the agent's previous observation
+    #: (``ctx.extra["previous_obs"]``), as the training env's is at every step; False: J(q) dq of the first
+    #: observation, as the shipped defend checkpoint was measured
+    continues_velocity: ClassVar[bool] = False
 
     def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path,
                  scripted: Skill | None = None) -> None:
@@ -582,6 +586,9 @@ class LearnedSkill(Skill):
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.observer.reset()
+        previous = ctx.extra.get("previous_obs") if self.continues_velocity else None
+        if previous is not None:
+            self.observer.observe(previous)
         if self.scripted is not None:
             self.scripted.start(ctx)
 

@@ -35,10 +35,12 @@ class ResidualSkill(LearnedSkill):
     controller: the controller reuses that solve for the step's action only while the action keeps the rows the
     projection released inside their bounds (``AtacomController._reuse_projection``), so a zero residual sends
     exactly the script's command, where discarding it would solve afresh with another guess of the released rows.
-    ``done`` and ``stroke_active`` are the scripted skill's.
+    ``done`` and ``stroke_active`` are the scripted skill's. When the machine enters the state mid-episode, the EE
+    velocity it observes is the finite difference from the agent's previous observation, as in the training env.
     """
 
     kind: ClassVar[str] = RESIDUAL
+    continues_velocity: ClassVar[bool] = True
 
     def __init__(self, name: str, params: LearnedSkillParams, controller: AtacomController, root: Path,
                  scripted: Skill | None = None) -> None:

@@ -1,6 +1,6 @@
 """The residual training env (curricula.residual): SB3's env check, a zero-initialised SAC model
 reproducing the baseline's own episodes bitwise, the residual acting only in its machine state, the export of a
-residual model, and the refusals."""
+residual model and its play in a version as in its training env, and the refusals."""
 
 from __future__ import annotations
 
@@ -174,3 +174,26 @@ def test_a_residual_model_exports_as_a_residual_checkpoint(tmp_path):
         plain_model = _tiny_sac(make_training_env("hit", {"robot": "iiwa14"}, dict(ATACOM_OVERRIDES)))
         export_sac_actor(plain_model, tmp_path / "x", "hit", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
                          residual_scale=0.5)
+
+
+def test_an_exported_residual_plays_in_the_agent_as_in_its_training_env(tmp_path):
+    """A random (nonzero) residual trained in the hit state, exported and played by the baseline's machine on the
+    task env: the arm and puck follow the training env's episode to 1e-6 (numpy against torch float32 actors)
+    through a re-entry into the hit state, until the strike's contact amplifies the rounding (step 163 here)."""
+    env = _residual_env("hit", scale=0.2)
+    model = _tiny_sac(env, seed=5)
+    path = export_sac_actor(model, tmp_path / "hit", "hit", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
+                            residual_scale=0.2)
+    _, trained, _, active = _wrapped_episode(env, lambda o: model.predict(o, deterministic=True)[0], 0)
+    task_env = gym.make("AirHockey/Hit-v0", robot="iiwa14")
+    task_env.reset(seed=0)
+    task = task_env.unwrapped
+    agent = build_agent(task.env_info(), learned={"hit": {"checkpoint": str(path), "done_rule": "scripted"}})
+    played = []
+    for _ in range(150):
+        task_env.step(agent.draw_action(task.last_raw_observation).reshape(-1))
+        played.append(task.last_raw_observation.copy())
+    entries = [k for k in range(1, 150) if active[k] and not active[k - 1]]
+    assert entries, "the machine must enter the hit state again within the compared steps"
+    assert agent.trace == ["hit" if a else "home" for a in active[:150]]
+    np.testing.assert_allclose(np.array(played), np.array(trained[:150]), rtol=0, atol=1e-6)
