@@ -32,7 +32,10 @@ import torch
 from stable_baselines3 import SAC
 
 from agent.strategy import STATES
+from agent.versions import resolve_participant
+from arena.agents import load_factory
 from control.atacom import AtacomController
+from curricula.wrappers import make_training_env
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
 
@@ -129,6 +132,19 @@ class ResidualAction(gym.Wrapper):
         # the last observation gets its scripted action too: a truncated episode's value bootstraps from it
         self._shadow_step()
         return self._observation(observation), reward, terminated, truncated, {**info, "residual_active": active}
+
+
+def make_residual_training_env(task: str, env_kwargs: Mapping[str, Any] | None,
+                               atacom_config: Mapping[str, Any] | str | None, reward_scale: float,
+                               observe_command: bool, agent: str, machine_state: str | None,
+                               scale: float) -> ResidualAction:
+    """``ResidualAction(make_training_env(...))`` with the machine of the agent version ``agent`` (a registered name
+    or a version file; its checkpoints verified) in shadow: one training copy of a residual run, built from
+    picklable arguments (a ``SubprocVecEnv`` builds it in its worker)."""
+    version = resolve_participant(agent)
+    version.verify_checkpoints()
+    env = make_training_env(task, env_kwargs, atacom_config, reward_scale, observe_command=observe_command)
+    return ResidualAction(env, load_factory(version.factory), version.params, machine_state, scale)
 
 
 def zero_init_actor(model: SAC) -> None:

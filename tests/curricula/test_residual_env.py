@@ -4,16 +4,21 @@ residual model and its play in a version as in its training env, and the refusal
 
 from __future__ import annotations
 
+import functools
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.env_checker import check_env
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from agent.hierarchical import ATACOM_OVERRIDES, baseline_params, build_agent
+from agent.versions import AgentVersionError
 from curricula.export import export_sac_actor
-from curricula.residual import ResidualAction, zero_init_actor
+from curricula.residual import ResidualAction, make_residual_training_env, zero_init_actor
 from curricula.wrappers import make_training_env
 from policies.learned import CheckpointError, LearnedActor, read_checkpoint
 from tests.policies.helpers import EVALUATION, TRAINING, agent_atacom_config
@@ -197,3 +202,19 @@ def test_an_exported_residual_plays_in_the_agent_as_in_its_training_env(tmp_path
     assert entries, "the machine must enter the hit state again within the compared steps"
     assert agent.trace == ["hit" if a else "home" for a in active[:150]]
     np.testing.assert_allclose(np.array(played), np.array(trained[:150]), rtol=0, atol=1e-6)
+
+
+def test_a_residual_run_builds_its_envs_from_picklable_arguments():
+    """make_residual_training_env from a version name (what a SubprocVecEnv worker unpickles and calls): the
+    baseline's machine in shadow, its scripted action after the training env's observation."""
+    make = functools.partial(make_residual_training_env, "hit", {"robot": "iiwa14"}, dict(ATACOM_OVERRIDES), 1.0,
+                             False, "baseline", "hit", 0.5)
+    vec_env = DummyVecEnv([pickle.loads(pickle.dumps(make))] * 2)
+    observations = vec_env.reset()
+    env = vec_env.envs[0]
+    assert isinstance(env, ResidualAction) and (env.machine_state, env.scale) == ("hit", 0.5)
+    assert observations.shape == (2, 32)
+    np.testing.assert_array_equal(observations[0, -7:], env.scripted_action.astype(np.float32))
+    with pytest.raises(AgentVersionError, match="unknown agent version 'nobody'"):
+        make_residual_training_env("hit", {"robot": "iiwa14"}, dict(ATACOM_OVERRIDES), 1.0, False, "nobody", None,
+                                   1.0)
