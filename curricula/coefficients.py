@@ -11,6 +11,9 @@ The reward of a task with features ``f_1..f_d`` is ``r = sum_i c_i f_i`` with ``
 so every point of the box is a valid coefficient vector (unit norm, non-negative) and every such vector has angles
 in the box. ``theta = 0`` is the first feature alone, ``theta = (pi/2, ..., pi/2)`` the last feature alone: a space
 lists its target feature (the hit task's ``goal``) last, so that the target coefficients are the far corner.
+
+:func:`mix_coefficients` and :func:`rotate_toward` are the two softer changes of coefficients that
+:class:`curricula.teachers.CoefficientSmoother` applies per env copy.
 """
 
 from __future__ import annotations
@@ -127,7 +130,9 @@ class CoefficientSpace:
         return coefficients_to_angles(np.array([float(weights.get(name, 0.0)) for name in self.features]))
 
 
-def _unit_coefficients(values: np.ndarray, what: str, length: int) -> np.ndarray:
+
+def unit_coefficients(values: np.ndarray, length: int, what: str = "coefficients") -> np.ndarray:
+    """``values`` (length ``length``, non-negative, not all zero) scaled to unit norm; ValueError otherwise."""
     c = _as_vector(values, what, 2)
     if c.shape[0] != length:
         raise ValueError(f"{what} must have {length} entries, got {c.shape[0]}")
@@ -139,56 +144,31 @@ def _unit_coefficients(values: np.ndarray, what: str, length: int) -> np.ndarray
     return c / norm
 
 
-@dataclass(frozen=True)
-class CoefficientSmoother:
-    """Softens the teacher's changes of coefficients, the thesis' remedy for the distribution shift that every
-    change of C causes (its §6.2 and §7: "more gradual adjustments to the importance coefficients").
+def mix_coefficients(proposal: np.ndarray, target: np.ndarray, share: float) -> np.ndarray:
+    """``(1 - share) proposal + share target`` renormalised: a proposal that keeps ``share`` of the target task
+    (both non-negative unit vectors of one length; ``share`` in [0, 1])."""
+    if not 0.0 <= float(share) <= 1.0:
+        raise ValueError(f"share must lie in [0, 1], got {share!r}")
+    p = unit_coefficients(proposal, np.asarray(proposal).shape[-1], "proposal")
+    t = unit_coefficients(target, p.shape[0], "target")
+    return unit_coefficients((1.0 - share) * p + share * t, p.shape[0], "mixed coefficients")
 
-    :meth:`smooth` takes the teacher's proposal and the coefficients the env copy played last, and returns the
-    coefficients to play next. Two options, which combine (mix first, then move):
 
-    - ``mix`` alpha in [0, 1): the proposal's coefficients are mixed with ``target`` as
-      ``(1 - alpha) c_proposal + alpha c_target``, renormalised, so every episode keeps a share of the target task;
-    - ``episodes`` K >= 1: the copy's coefficients move toward the (mixed) proposal along the great circle (the
-      renormalised straight line between the two unit vectors) by at most (pi/2) / K radians per call; any two
-      non-negative unit vectors are at most pi/2 apart, so every proposal is reached within K episodes.
+def rotate_toward(current: np.ndarray, proposal: np.ndarray, max_angle: float) -> np.ndarray:
+    """The unit vector ``max_angle`` radians from ``current`` toward ``proposal`` along the great circle through
+    them (the renormalised straight line between them), or ``proposal`` itself when it is at most that far.
 
-    ``episodes=1, mix=0`` plays the proposal as it is. The smoother is stateless: the caller keeps each copy's
-    current coefficients (the task env holds them anyway).
+    Both are non-negative unit vectors of one length, so every point between them is one too and they are at most
+    pi/2 apart: a step of (pi/2) / K reaches any proposal within K steps.
     """
-
-    episodes: int = 1
-    mix: float = 0.0
-    target: tuple[float, ...] | None = None
-
-    def __post_init__(self) -> None:
-        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or self.episodes < 1:
-            raise ValueError(f"episodes must be an integer >= 1, got {self.episodes!r}")
-        if not (isinstance(self.mix, int | float) and 0.0 <= float(self.mix) < 1.0):
-            raise ValueError(f"mix must lie in [0, 1), got {self.mix!r}")
-        if self.mix > 0.0 and self.target is None:
-            raise ValueError("mix > 0 needs the target coefficients")
-        if self.target is not None:
-            _unit_coefficients(np.asarray(self.target), "target", len(self.target))
-
-    def smooth(self, theta: np.ndarray, current: np.ndarray | None) -> np.ndarray:
-        """The coefficients to play next, given the proposed angles ``theta`` and the copy's ``current``
-        coefficients (None before the copy's first episode: the proposal, mixed, is played at once)."""
-        proposal = angles_to_coefficients(theta)
-        d = proposal.shape[0]
-        if self.target is not None and self.mix > 0.0:
-            target = _unit_coefficients(np.asarray(self.target), "target", d)
-            proposal = (1.0 - self.mix) * proposal + self.mix * target
-            proposal /= np.linalg.norm(proposal)
-        if current is None or self.episodes == 1:
-            return proposal
-        start = _unit_coefficients(np.asarray(current), "current coefficients", d)
-        angle = math.acos(min(1.0, float(start @ proposal)))
-        step = ANGLE_MAX / self.episodes
-        if angle <= step:
-            return proposal
-        # slerp by `step`: the unit vector in the plane of start and proposal, `step` radians from start
-        orthogonal = proposal - (start @ proposal) * start
-        orthogonal /= np.linalg.norm(orthogonal)
-        moved = math.cos(step) * start + math.sin(step) * orthogonal
-        return np.clip(moved, 0.0, None) / np.linalg.norm(np.clip(moved, 0.0, None))
+    if not (math.isfinite(max_angle) and max_angle > 0.0):
+        raise ValueError(f"max_angle must be finite and > 0, got {max_angle!r}")
+    end = unit_coefficients(proposal, np.asarray(proposal).shape[-1], "proposal")
+    start = unit_coefficients(current, end.shape[0], "current coefficients")
+    cosine = float(start @ end)
+    if math.acos(min(1.0, cosine)) <= max_angle:
+        return end
+    orthogonal = end - cosine * start
+    moved = math.cos(max_angle) * start + math.sin(max_angle) * orthogonal / np.linalg.norm(orthogonal)
+    # between two non-negative vectors the arc stays non-negative; the clip only drops round-off below zero
+    return unit_coefficients(np.clip(moved, 0.0, None), end.shape[0], "moved coefficients")

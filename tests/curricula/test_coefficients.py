@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from curricula.coefficients import (
-    CoefficientSmoother,
     CoefficientSpace,
     angle_grid,
     angles_to_coefficients,
     coefficients_to_angles,
+    mix_coefficients,
+    rotate_toward,
 )
 
 HALF_PI = math.pi / 2
@@ -95,48 +96,34 @@ def test_bad_spaces_are_refused(features: object) -> None:
         CoefficientSpace(features)  # type: ignore[arg-type]
 
 
-def test_the_default_smoother_plays_the_proposal() -> None:
-    theta = np.array([0.4, 1.1, 0.2])
-    np.testing.assert_array_equal(CoefficientSmoother().smooth(theta, np.array([0.0, 0.0, 0.0, 1.0])),
-                                  angles_to_coefficients(theta))
-
 
 def test_mixing_keeps_a_share_of_the_target() -> None:
-    target = (0.0, 0.0, 0.0, 1.0)
-    smoother = CoefficientSmoother(mix=0.25, target=target)
-    mixed = smoother.smooth(np.zeros(3), None)  # proposal: the first feature alone
+    mixed = mix_coefficients(np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0, 2.0]), 0.25)
     np.testing.assert_allclose(mixed, np.array([0.75, 0.0, 0.0, 0.25]) / math.hypot(0.75, 0.25))
+    with pytest.raises(ValueError, match="share"):
+        mix_coefficients(np.array([1.0, 0.0]), np.array([0.0, 1.0]), 1.5)
+    with pytest.raises(ValueError, match="2 entries"):
+        mix_coefficients(np.array([1.0, 0.0]), np.array([0.0, 1.0, 0.0]), 0.5)
 
 
-@pytest.mark.parametrize("episodes", [2, 5])
-def test_moving_reaches_the_farthest_proposal_in_exactly_k_episodes(episodes: int) -> None:
-    smoother = CoefficientSmoother(episodes=episodes)
-    current = np.array([0.0, 0.0, 0.0, 1.0])
-    proposal_theta = np.zeros(3)  # the first feature alone: pi/2 away from the last
-    steps = 0
-    while not np.allclose(current, angles_to_coefficients(proposal_theta), atol=1e-12):
-        moved = smoother.smooth(proposal_theta, current)
+@pytest.mark.parametrize("steps", [2, 5])
+def test_rotating_reaches_the_farthest_proposal_in_exactly_k_steps(steps: int) -> None:
+    current, proposal = np.array([0.0, 0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0, 0.0])
+    taken = 0
+    while not np.allclose(current, proposal, atol=1e-12):
+        moved = rotate_toward(current, proposal, HALF_PI / steps)
         assert np.linalg.norm(moved) == pytest.approx(1.0)
         assert np.all(moved >= 0.0)
-        assert math.acos(min(1.0, float(moved @ current))) == pytest.approx(HALF_PI / episodes)
-        current, steps = moved, steps + 1
-        assert steps <= episodes
-    assert steps == episodes
+        assert math.acos(min(1.0, float(moved @ current))) == pytest.approx(HALF_PI / steps)
+        current, taken = moved, taken + 1
+        assert taken <= steps
+    assert taken == steps
 
 
 def test_a_near_proposal_is_reached_at_once() -> None:
-    smoother = CoefficientSmoother(episodes=4)
-    theta = np.array([HALF_PI, HALF_PI, HALF_PI - 0.1])
-    np.testing.assert_allclose(smoother.smooth(theta, np.array([0.0, 0.0, 0.0, 1.0])), angles_to_coefficients(theta))
-
-
-@pytest.mark.parametrize("kwargs", [{"episodes": 0}, {"episodes": 1.5}, {"mix": 1.0}, {"mix": -0.1}, {"mix": 0.5},
-                                    {"mix": 0.5, "target": (0.0, -1.0)}])
-def test_bad_smoothers_are_refused(kwargs: dict) -> None:
-    with pytest.raises(ValueError):
-        CoefficientSmoother(**kwargs)
-
-
-def test_the_smoother_checks_the_current_coefficients() -> None:
-    with pytest.raises(ValueError, match="4 entries"):
-        CoefficientSmoother(episodes=3).smooth(np.zeros(3), np.array([1.0, 0.0]))
+    proposal = angles_to_coefficients(np.array([HALF_PI, HALF_PI, HALF_PI - 0.1]))
+    np.testing.assert_allclose(rotate_toward(np.array([0.0, 0.0, 0.0, 1.0]), proposal, 0.2), proposal, atol=1e-15)
+    with pytest.raises(ValueError, match="max_angle"):
+        rotate_toward(np.array([0.0, 1.0]), np.array([1.0, 0.0]), 0.0)
+    with pytest.raises(ValueError, match="non-negative"):
+        rotate_toward(np.array([0.0, -1.0]), np.array([1.0, 0.0]), 0.1)
