@@ -63,8 +63,8 @@ DONE_RULES = ("time", "scripted")
 #: what the actor's action is: the skill's action (plain) or a correction added to the scripted skill's (residual)
 PLAIN, RESIDUAL = "plain", "residual"
 KINDS = (PLAIN, RESIDUAL)
-#: a residual's action is clip(a_scripted + residual_scale * a_residual, -1, 1): at 1 the residual can move the
-#: action anywhere in one half of the box around the script's; up to 2 it can reach every action from any script's
+#: a residual's action is clip(a_scripted + residual_scale * a_residual, -1, 1): at 1 it moves each coordinate of
+#: the script's action by up to 1; at 2 it can reach every action from any script's
 DEFAULT_RESIDUAL_SCALE = 1.0
 MAX_RESIDUAL_SCALE = 2.0
 #: a manifest is a few kilobytes; anything much larger is not one
@@ -229,7 +229,7 @@ class SkillManifest:
         # a residual observes the scripted skill's action, a plain actor does not
         scripted_size = obs.get("scripted_action_size", 0)
         expected_scripted = action_dim if kind == RESIDUAL else 0
-        if isinstance(scripted_size, bool) or scripted_size != expected_scripted:
+        if isinstance(scripted_size, bool) or not isinstance(scripted_size, int) or scripted_size != expected_scripted:
             raise bad(f"observation.scripted_action_size of a {kind} checkpoint must be {expected_scripted} (the "
                       f"{'action dimension' if kind == RESIDUAL else 'scripted action is not observed'}), got "
                       f"{scripted_size!r}")
