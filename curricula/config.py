@@ -25,7 +25,7 @@ Keys (docs/training.md has the full table)::
     warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning (and DAgger) before SAC
     teacher: null                  # the automatic curriculum over reward coefficients (curricula.teacher_callback):
       # {name: lp_ucb, kwargs: {}, features: [ee_progress, puck_progress, ee_speed, goal], target: {goal: 1.0},
-      #  assign: episode, smoothing: null}   (smoothing: {episodes: K} or {mix: alpha})
+      #  assign: episode, smoothing: null}   (smoothing: {episodes: K} and/or {mix: alpha})
 
 With a teacher the reward weights of the features it names come from the teacher, and the schedule keeps the rest:
 its initial-state ranges, and through its reward stage the weight of every feature the teacher does not name (the
@@ -127,8 +127,8 @@ STAGE_FEATURE = "constraint"
 @dataclass(frozen=True)
 class SmoothingConfig:
     """The thesis' remedy for the shift of the task distribution at each new proposal: ``episodes`` K (the copy's
-    coefficients move to the proposal over K episodes) or ``mix`` alpha (the proposal is mixed with the target);
-    exactly one is set (curricula.teachers.CoefficientSmoother)."""
+    coefficients move to the proposal over K episodes) and/or ``mix`` alpha (the proposal is mixed with the target);
+    at least one is set (curricula.teachers.CoefficientSmoother, which checks them)."""
 
     episodes: int | None = None
     mix: float | None = None
@@ -333,7 +333,7 @@ def _teacher_section(value: Any, skill: str, env: Mapping[str, Any], schedule: S
         raise ConfigError("teacher with schedule reward_stage 2: stage 2 adds the conceded-goal penalty, a weight "
                           "the teacher sets; use stage 1 (no constraint term) or 3 (with it)")
     kwargs = dict(_mapping("teacher.kwargs", value.get("kwargs") or {}))
-    smoothing = _smoothing(value.get("smoothing"))
+    smoothing = _smoothing(value.get("smoothing"), tuple(features), target)
     config = TeacherConfig(name=name, features=tuple(features), target={k: float(v) for k, v in target.items()},
                            kwargs=kwargs, assign=assign, smoothing=smoothing)
     try:  # the teacher's own checks of its kwargs, now rather than at the start of training
@@ -353,18 +353,22 @@ def teacher_kwargs(teacher: TeacherConfig) -> dict[str, Any]:
     return {**teacher.kwargs, "theta": CoefficientSpace(teacher.features).angles(teacher.target).tolist()}
 
 
-def _smoothing(value: Any) -> SmoothingConfig | None:
+def _smoothing(value: Any, features: tuple[str, ...], target: Mapping[str, float]) -> SmoothingConfig | None:
     if value is None:
         return None
+    from curricula.coefficients import CoefficientSpace
+    from curricula.teachers import CoefficientSmoother
+
     value = _mapping("teacher.smoothing", value)
-    if len(value) != 1 or not set(value) <= {"episodes", "mix"}:
-        raise ConfigError(f"teacher.smoothing must be null, {{episodes: K}} or {{mix: alpha}}, got {dict(value)!r}")
-    if "episodes" in value:
-        return SmoothingConfig(episodes=_positive_int("teacher.smoothing.episodes", value["episodes"]))
-    mix = value["mix"]
-    if isinstance(mix, bool) or not isinstance(mix, int | float) or not 0.0 < mix < 1.0:
-        raise ConfigError(f"teacher.smoothing.mix must be a number in (0, 1), got {mix!r}")
-    return SmoothingConfig(mix=float(mix))
+    if not value or not set(value) <= {"episodes", "mix"}:
+        raise ConfigError(f"teacher.smoothing must be null or a mapping of episodes: K and/or mix: alpha, got "
+                          f"{dict(value)!r}")
+    try:  # the smoother's own checks of K and alpha
+        CoefficientSmoother(CoefficientSpace(features), target, **value)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"teacher.smoothing: {exc}") from None
+    return SmoothingConfig(episodes=value.get("episodes"), mix=None if value.get("mix") is None
+                           else float(value["mix"]))
 
 
 def _default(name: str) -> Any:

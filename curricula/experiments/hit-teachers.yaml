@@ -14,3 +14,6 @@ teachers:
   - {name: alp_gmm}
   # beyond the seed: a bandit that forgets old pulls, for the teacher's non-stationary bandit
   - {name: discounted_ucb, kwargs: {signal: lp}}
+  # the thesis' remedy for the distribution shift: LP-UCB whose coefficients turn toward each proposal over 10
+  # episodes (at most 9 degrees an episode)
+  - {name: lp_ucb, smoothing: {episodes: 10}, label: lp_ucb_smooth}

@@ -121,6 +121,8 @@ def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_ta
                                              "goal": 1 / 2 ** 0.5, "constraint": 1 / 2 ** 0.5}
     smooth = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.25}}})
     assert smooth.teacher.smoothing.mix == 0.25 and smooth.teacher.smoothing.episodes is None
+    both = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.5, "episodes": 4}}})
+    assert (both.teacher.smoothing.mix, both.teacher.smoothing.episodes) == (0.5, 4)
     assert config_from_mapping(MINIMAL).teacher is None
 
 
@@ -135,9 +137,10 @@ def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_ta
     ({"assign": "step"}, "teacher.assign must be one of"),
     ({"kwargs": {"gamma": 0.9}}, "teacher.kwargs: teacher 'lp_ucb' takes no argument"),
     ({"kwargs": {"exploration": -1.0}}, "teacher.kwargs: "),
-    ({"smoothing": {"episodes": 0}}, "teacher.smoothing.episodes must be a positive integer"),
-    ({"smoothing": {"mix": 1.0}}, r"teacher.smoothing.mix must be a number in \(0, 1\)"),
-    ({"smoothing": {"episodes": 3, "mix": 0.5}}, "teacher.smoothing must be null"),
+    ({"smoothing": {"episodes": 0}}, "teacher.smoothing: episodes must be"),
+    ({"smoothing": {"mix": 1.0}}, r"teacher.smoothing: mix must lie in \[0, 1\)"),
+    ({"smoothing": {"steps": 3}}, "teacher.smoothing must be null or a mapping of episodes"),
+    ({"smoothing": {}}, "teacher.smoothing must be null or a mapping of episodes"),
 ])
 def test_bad_teacher_sections_are_refused_with_the_key_named(change, message):
     with pytest.raises(ConfigError, match=message):
@@ -169,6 +172,6 @@ def test_the_shipped_teacher_config_and_experiment_load():
     assert config.algorithm_kwargs == load_config(CONFIGS / "defend.yaml").algorithm_kwargs
     experiment = load_experiment(ROOT / "curricula" / "experiments" / "hit-teachers.yaml")
     assert [t.label for t in experiment.teachers] == ["none", "random", "reward_ucb", "lp_ucb", "alp_gmm",
-                                                      "discounted_ucb"]
+                                                      "discounted_ucb", "lp_ucb_smooth"]
     assert experiment.seeds == (0, 1, 2) and experiment.steps == config.total_steps
     assert experiment.out == ROOT / "runs" / "hit-teachers"

@@ -82,14 +82,30 @@ class EpisodeWatcher(BaseCallback):
         return True
 
 
-def _run(tmp_path, assign: str, steps: int, train_freq: int = 1) -> tuple[ScriptedTeacher, TeacherCallback,
-                                                                            EpisodeWatcher, RecordingVecEnv]:
+class CornerTeacher(ScriptedTeacher):
+    """Proposes one feature alone, picked at random: consecutive proposals are often 90 degrees apart."""
+
+    CORNERS = (np.zeros(3), np.array([np.pi / 2, 0.0, 0.0]), np.array([np.pi / 2, np.pi / 2, 0.0]),
+               np.full(3, np.pi / 2))
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rng = np.random.default_rng(0)
+
+    def propose(self) -> np.ndarray:
+        theta = self.CORNERS[self.rng.integers(len(self.CORNERS))].copy()
+        self.proposed.append(theta)
+        return theta.copy()
+
+
+def _run(tmp_path, assign: str, steps: int, train_freq: int = 1, smoother=None, teacher=None
+         ) -> tuple[ScriptedTeacher, TeacherCallback, EpisodeWatcher, RecordingVecEnv]:
     make = [lambda: make_training_env("hit", {"robot": "iiwa14", "observe_weights": True, "horizon": HORIZON})] * 2
     env = RecordingVecEnv(make)
-    teacher = ScriptedTeacher()
+    teacher = teacher or ScriptedTeacher()
     stage = {"constraint": 1.0}
     callback = TeacherCallback(teacher, SPACE, HitEnv.features, tmp_path / TEACHER_LOG, assign,
-                               stage_weights=lambda step: stage)
+                               stage_weights=lambda step: stage, smoother=smoother)
     watcher = EpisodeWatcher()
     # SAC acts at random before learning_starts: the steps cost the envs only
     model = SAC("MlpPolicy", env, learning_starts=10_000, train_freq=train_freq, buffer_size=1000,
@@ -146,6 +162,26 @@ def test_rollout_mode_shares_one_proposal_per_rollout(tmp_path):
         np.testing.assert_allclose(observed, _coefficients(theta), atol=1e-6)
 
 
+def test_a_smoother_turns_each_copys_coefficients_gradually_and_the_teacher_hears_its_proposals(tmp_path):
+    from curricula.teachers import CoefficientSmoother
+
+    smoother = CoefficientSmoother(SPACE, {"goal": 1.0}, episodes=8)
+    teacher, _, watcher, _ = _run(tmp_path, "episode", 300, smoother=smoother, teacher=CornerTeacher())
+    proposed = {tuple(float(t) for t in theta) for theta in teacher.proposed}
+    assert all(theta in proposed for theta, _, _ in teacher.updates)
+    rows = read_teacher_log(tmp_path / TEACHER_LOG)
+    for (_, _, observed, _), row in zip(watcher.ends, rows, strict=True):
+        np.testing.assert_allclose(observed, list(row["coefficients"].values()), atol=1e-6)
+    angles = []
+    for copy in (0, 1):
+        played = [np.array([r["coefficients"][f] for f in SPACE.features]) for r in rows if r["copy"] == copy]
+        for a, b in zip(played, played[1:], strict=False):
+            angles.append(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1.0, 1.0)))
+    # proposals 90 degrees apart, played at most (pi/2) / 8 apart from one episode to the next, the cap reached
+    assert len(angles) >= 8 and max(angles) <= np.pi / 16 + 1e-6
+    assert sum(abs(a - np.pi / 16) < 1e-6 for a in angles) >= 3
+
+
 TEACHER_RUN = {
     "skill": "hit",
     "total_steps": 320,
@@ -157,8 +193,9 @@ TEACHER_RUN = {
     "n_envs": 2,
     "evaluation": {"episodes": 1, "seed": 5, "every_steps": 320},
     "checkpoint": {"every_steps": 160, "replay_buffer": True},
+    # the smoother's per-copy state goes through the checkpoint too
     "teacher": {"name": "random", "features": ["ee_progress", "puck_progress", "ee_speed", "goal"],
-                "target": {"goal": 1.0}},
+                "target": {"goal": 1.0}, "smoothing": {"episodes": 4}},
 }
 
 
@@ -174,6 +211,7 @@ def test_a_resumed_run_continues_the_teachers_proposals(tmp_path):
     rows_whole, rows_cut = read_teacher_log(whole / TEACHER_LOG), read_teacher_log(cut / TEACHER_LOG)
     first = [r for r in rows_whole if r["step"] <= 160]
     assert first and rows_cut[:len(first)] == first and saved["episodes"] == len(first)
+    assert sorted(saved["smoother"]["current"]) == ["0", "1"]
     after = rows_cut[len(first):]
     # the copies rerun the assignments the checkpoint cut off, then go on with the restored pending ones
     assert sorted(r["proposal"] for r in after[:2]) == sorted(a["proposal"] for a in saved["active"])
