@@ -60,7 +60,8 @@ RANDOM_PULLS = 10
 EPSILON = 0.1
 #: the teams' learning progress: 0 until the history holds more than this many episodes
 LP_MIN_HISTORY = 5
-#: forgetting of the non-stationary UCBs: a discount of 0.997 remembers about 333 updates, the window as many
+#: forgetting of the non-stationary UCBs: a discount of 0.999 remembers about 1000 updates, the window as many:
+#: ~37 pulls of each of 27 arms, about what UCB1 needs to tell arms 0.2 apart (2 ln n / 0.2^2 ~ 35 pulls)
 DISCOUNT = 0.999
 WINDOW = 1000
 #: Exp3's exploration share (Auer et al. 2002 take gamma ~ sqrt(K ln K / ((e - 1) T)): 0.07 for 27 arms, 1e4 pulls)
@@ -96,17 +97,24 @@ def normalise_signed_log(episode_return: float, return_range: tuple[float, float
 
 
 def _check_return_range(return_range: Sequence[float]) -> tuple[float, float]:
-    if len(return_range) != 2:
+    if not isinstance(return_range, Sequence) or len(return_range) != 2:
         raise ValueError(f"return_range must be (low, high), got {return_range!r}")
-    low, high = float(return_range[0]), float(return_range[1])
-    if not (math.isfinite(low) and math.isfinite(high) and low < 0.0 < high):
+    low, high = _check_number(return_range[0], "return_range"), _check_number(return_range[1], "return_range")
+    if not low < 0.0 < high:
         raise ValueError(f"return_range must be finite with low < 0 < high, got {return_range!r}")
     return low, high
 
 
+def _check_number(value: float, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) \
+            or not math.isfinite(float(value)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
 def _check_fraction(value: float, name: str, *, open_low: bool = False) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v < 0.0 or v > 1.0 or (open_low and v == 0.0):
+    v = _check_number(value, name)
+    if v < 0.0 or v > 1.0 or (open_low and v == 0.0):
         bound = "(0, 1]" if open_low else "[0, 1]"
         raise ValueError(f"{name} must lie in {bound}, got {value!r}")
     return v
@@ -182,7 +190,7 @@ class LearningProgress:
     (Euclidean, in angles; among equally near ones the latest, so a repeated arm compares with its previous pull).
     As in the teams' code it is 0 while the history holds ``min_history`` episodes or fewer, and it is signed (their
     choice) unless ``absolute`` (ALP, Portelas et al.'s choice). The whole history is kept (the teams' code keeps
-    it too); the nearest search is a linear scan, about a millisecond per 100 000 episodes.
+    it too); the nearest search is a linear scan, a few milliseconds per update at 100 000 episodes.
     """
 
     def __init__(self, dims: int, absolute: bool, min_history: int = LP_MIN_HISTORY) -> None:
@@ -212,6 +220,8 @@ class LearningProgress:
 
     def observe(self, theta: np.ndarray, normalised_return: float) -> float:
         """Add one episode; return its learning progress."""
+        theta = check_angles(theta, self.dims)
+        normalised_return = _check_number(normalised_return, "normalised_return")
         n = self._count
         progress = 0.0
         if n > self.min_history:
@@ -266,9 +276,7 @@ class Teacher(ABC):
     def update(self, theta: np.ndarray, episode_return: float, success: bool) -> None:
         """Report one finished episode played with ``theta`` (a theta this teacher proposed)."""
         angles = check_angles(theta, self.dims)
-        value = float(episode_return)
-        if not math.isfinite(value):
-            raise ValueError(f"episode_return must be finite, got {episode_return!r}")
+        value = _check_number(episode_return, "episode_return")
         if not isinstance(success, bool | np.bool_):
             raise ValueError(f"success must be a bool, got {success!r}")
         self._update(angles, value, bool(success))
@@ -382,7 +390,8 @@ class GridBandit(Teacher):
 
     def arm_of(self, theta: np.ndarray) -> int:
         """The index of the arm at ``theta`` (ValueError when ``theta`` is no arm)."""
-        matches = np.flatnonzero(np.all(np.abs(self.arms - theta) <= 1e-9, axis=1))
+        angles = check_angles(theta, self.dims)
+        matches = np.flatnonzero(np.all(np.abs(self.arms - angles) <= 1e-9, axis=1))
         if matches.size != 1:
             raise ValueError(f"theta {np.asarray(theta).tolist()} is not an arm of the {self.name} teacher")
         return int(matches[0])
@@ -454,9 +463,9 @@ class UCB(GridBandit):
                  values_per_angle: int = VALUES_PER_ANGLE,
                  return_range: tuple[float, float] = RETURN_RANGE) -> None:
         super().__init__(dims, seed, signal, absolute, values_per_angle, return_range)
-        self.exploration = float(exploration)
-        if not math.isfinite(self.exploration) or self.exploration < 0.0:
-            raise ValueError(f"exploration must be finite and >= 0, got {exploration!r}")
+        self.exploration = _check_number(exploration, "exploration")
+        if self.exploration < 0.0:
+            raise ValueError(f"exploration must be >= 0, got {exploration!r}")
         self.random_pulls = _check_count(random_pulls, "random_pulls", 0)
         self.epsilon = _check_fraction(epsilon, "epsilon")
 
@@ -498,7 +507,13 @@ class RewardUCB(UCB):
 
 
 class LPUCB(UCB):
-    """The seed's LP-UCB: :class:`UCB` rewarded with the learning progress (signed as the seed's, or absolute)."""
+    """The seed's LP-UCB: :class:`UCB` rewarded with the learning progress (signed as the seed's, or absolute).
+
+    As in the teams' code the arm reward is the progress itself, in [-1, 1] (UCB1's bound assumes [0, 1]; the
+    ranking of the arms does not). Progress of normalised returns is small (0.01-0.1 per episode for a student that
+    learns) beside the bonus ``sqrt(2 ln t / n)`` (~0.6 after 40 pulls of each of 27 arms), so with the teams'
+    ``exploration`` the arms are pulled nearly in turn; a smaller ``exploration`` lets the progress decide sooner.
+    """
 
     name = "lp_ucb"
 
