@@ -181,7 +181,7 @@ class TeacherCallback(BaseCallback):
             self.active[i] = first if first is not None else self.propose(i)
             self._queue(self.active[i], [i])
         # SB3 reset the VecEnv before any callback ran: reset again so the first episodes run the teacher's choice
-        self.model._last_obs = self.training_env.reset()  # noqa: SLF001  (the observation collect_rollouts reads)
+        self.model._last_obs = self.training_env.reset()  # the observation collect_rollouts continues from
         for i in range(n):
             queued = restored["pending"][i] if restored is not None else None
             if queued is None and self.assign == "episode":
