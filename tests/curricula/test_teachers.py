@@ -240,9 +240,14 @@ def _student_return(theta: np.ndarray, k: int) -> float:
     return float(2000.0 * c[-1] * (1.0 + math.sin(0.7 * k)) / 2.0 - 300.0 * c[0])
 
 
-@pytest.mark.parametrize("name", TEACHER_NAMES)
-def test_a_restored_teacher_proposes_what_the_uninterrupted_one_does(name: str) -> None:
-    kwargs = SMALL_GMM if name == "alp_gmm" else {}
+@pytest.mark.parametrize("name, kwargs", [
+    *[(name, SMALL_GMM if name == "alp_gmm" else {}) for name in TEACHER_NAMES],
+    ("sliding_window_ucb", {"window": 20, "signal": "lp"}),  # a full window, trimmed before and after the save
+    ("discounted_ucb", {"signal": "lp", "absolute": True, "gamma": 0.9}),
+    ("exp3", {"signal": "lp"}),
+    ("alp_gmm", {**SMALL_GMM, "absolute": False}),
+])
+def test_a_restored_teacher_proposes_what_the_uninterrupted_one_does(name: str, kwargs: dict) -> None:
     whole = make_teacher(name, 3, 11, **kwargs)
     for k in range(45):
         theta = whole.propose()
