@@ -82,9 +82,11 @@ def angle_grid(dims: int, values_per_angle: int = VALUES_PER_ANGLE) -> np.ndarra
     fastest).
 
     The values include both ends of [0, pi/2]: with the teams' 3 values per angle they are 0, pi/4 and pi/2, so the
-    27 arms of the hit task hold the target corner (all pi/2: the goal feature alone), the first feature alone
-    (theta_1 = 0) and the equal-share diagonals. The teams' code discretises each angle into 3 values (27 arms);
-    the thesis text says 12 arms, which no per-angle grid of 3 angles gives.
+    27 arms of the hit task hold the target corner (all pi/2: the goal feature alone), every other feature alone
+    (e.g. theta_1 = 0: the first) and mixes of them. The teams' code discretises each angle into 3 values (27 arms);
+    the thesis text says 12 arms, which no grid with the same number of values per angle gives for 3 angles.
+    Arms are distinct angles, not always distinct coefficients: where theta_k = 0 the later angles do not matter,
+    so of the 27 arms 9 give the first feature alone and 3 the second, 17 distinct coefficient vectors in all.
     """
     if not isinstance(dims, int | np.integer) or isinstance(dims, bool) or dims < 1:
         raise ValueError(f"dims must be an integer >= 1, got {dims!r}")
