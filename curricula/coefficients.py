@@ -86,7 +86,8 @@ def angle_grid(dims: int, values_per_angle: int = VALUES_PER_ANGLE) -> np.ndarra
     (e.g. theta_1 = 0: the first) and mixes of them. The teams' code discretises each angle into 3 values (27 arms);
     the thesis text says 12 arms, which no grid with the same number of values per angle gives for 3 angles.
     Arms are distinct angles, not always distinct coefficients: where theta_k = 0 the later angles do not matter,
-    so of the 27 arms 9 give the first feature alone and 3 the second, 17 distinct coefficient vectors in all.
+    so of the 27 arms the 9 with theta_1 = 0 give the first feature alone and the 3 with theta_1 = pi/4 (or pi/2)
+    and theta_2 = 0 give one vector: 15 distinct coefficient vectors in all.
     """
     if not isinstance(dims, int | np.integer) or isinstance(dims, bool) or dims < 1:
         raise ValueError(f"dims must be an integer >= 1, got {dims!r}")

@@ -67,9 +67,9 @@ def test_the_teams_arm_grid() -> None:
     np.testing.assert_array_equal(arms[-1], [HALF_PI] * 3)  # the target corner: the last feature alone
     np.testing.assert_array_equal(arms[1], [0.0, 0.0, math.pi / 4])  # the last angle varies fastest
     np.testing.assert_allclose(angle_grid(1, 5)[:, 0], [0.0, math.pi / 8, math.pi / 4, 3 * math.pi / 8, HALF_PI])
-    # theta_1 = 0 is the first feature alone whatever the other angles: 9 arms; theta = (pi/2, 0, x): 3 arms
+    # theta_1 = 0 is the first feature alone whatever the other angles (9 arms), theta_2 = 0 makes theta_3 moot
     coefficients = np.round([angles_to_coefficients(theta) for theta in arms], 12)
-    assert len({tuple(c) for c in coefficients}) == 17
+    assert len({tuple(c) for c in coefficients}) == 15
 
 
 @pytest.mark.parametrize("dims, values", [(0, 3), (2, 1), (2.0, 3), (True, 3)])
