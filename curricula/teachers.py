@@ -675,11 +675,11 @@ class ALPGMM(Teacher):
     """ALP-GMM (Portelas et al. 2019) on continuous angles, as the teams' LP-GMM.
 
     Every episode adds (theta, ALP) to a history, ALP being the learning progress of the signed-log-normalised
-    return (absolute by default, as Portelas et al.; ``absolute=False`` is the teams' signed LP). The first
-    proposals are uniform until ``bootstrap`` episodes were reported; from then on, at every multiple of
-    ``fit_every`` episodes, Gaussian mixtures with
-    k = 2..``max_components`` components (full covariance) are fitted to the last ``fit_window`` (theta, ALP) points
-    and the one of least AIC is kept. A proposal is uniform with probability ``random_fraction``; otherwise a
+    return (absolute by default, as Portelas et al.; ``absolute=False`` is the teams' signed LP). Proposals are
+    uniform until ``bootstrap`` episodes were reported; from then on, at every multiple of ``fit_every`` episodes,
+    Gaussian mixtures with k = 2..``max_components`` components (full covariance, k-means++ start, seeded from the
+    teacher's generator) are fitted to the last ``fit_window`` (theta, ALP) points and the one of least AIC is
+    kept. A proposal is uniform with probability ``random_fraction``; otherwise a
     component is drawn in proportion to its mean ALP (shifted to be >= 0; uniformly if all are 0), a point is
     drawn from it and its angles are clipped to the box.
     """
