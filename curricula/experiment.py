@@ -30,6 +30,7 @@ import concurrent.futures as cf
 import contextlib
 import json
 import os
+import socket
 import subprocess
 import sys
 from collections.abc import Callable, Mapping
@@ -45,6 +46,8 @@ from curricula.config import ConfigError, TrainConfig, config_from_mapping, load
 
 #: local runs at a time (the lab's machine has two cores)
 DEFAULT_JOBS = 2
+#: how long a Ray address may take to accept a connection before the experiment gives up
+RAY_CONNECT_TIMEOUT_S = 5.0
 #: the keys of an experiment file and of one teacher entry
 _KEYS = ("config", "steps", "seeds", "out", "teachers")
 _TEACHER_KEYS = ("name", "kwargs", "label", "assign", "smoothing")
@@ -243,6 +246,18 @@ def _run_local(commands: dict[RunSpec, list[str]], jobs: int, echo: Callable[[st
     return statuses
 
 
+def _check_listening(address: str) -> None:
+    """Fail at once when nothing listens at a ``host:port`` or ``ray://host:port`` address (Ray itself waits for
+    minutes); 'auto', 'local' and other forms are left to Ray."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ExperimentError(f"cannot connect to Ray at {address!r}: {exc.strerror or exc}") from None
+
+
 def _run_on_ray(commands: dict[RunSpec, list[str]], address: str) -> dict[RunSpec, int]:
     """Each run as a Ray task of one CPU on the cluster at ``address`` ('auto', 'local' or 'ray://host:port')."""
     try:
@@ -251,6 +266,7 @@ def _run_on_ray(commands: dict[RunSpec, list[str]], address: str) -> dict[RunSpe
         raise ExperimentError("--ray needs the 'ray' package: pip install 'airhockey[ray]'") from None
     started_here = not ray.is_initialized()
     if started_here:
+        _check_listening(address)
         try:
             ray.init(address=address, include_dashboard=False, log_to_driver=False)
         except Exception as exc:  # a wrong address or an unreachable cluster: one clear line

@@ -107,6 +107,9 @@ def test_a_base_config_without_a_teacher_and_ray_missing(tmp_path, monkeypatch, 
     with pytest.raises(ExperimentError, match="has no teacher section"):
         load_experiment(path)
     path = _experiment_file(tmp_path)
+    # nothing listens on port 1: a clear line at once instead of Ray's minutes of retries
+    assert experiment_main([str(path), "--ray", "127.0.0.1:1"]) == 2
+    assert "cannot connect to Ray at '127.0.0.1:1'" in capsys.readouterr().err
     monkeypatch.setitem(__import__("sys").modules, "ray", None)  # import ray raises ImportError
     assert experiment_main([str(path), "--ray", "auto"]) == 2
     assert "--ray needs the 'ray' package" in capsys.readouterr().err
