@@ -18,7 +18,7 @@ import numpy as np
 from agent.versions import resolve_path
 from arena.specs import robot_spec
 from control.atacom import AtacomConfig, AtacomController
-from policies.learned import LearnedActor, LearningObserver, read_checkpoint
+from policies.learned import PLAIN, CheckpointError, LearnedActor, LearningObserver, read_checkpoint
 
 #: a policy: learning observation -> ATACOM action in [-1, 1]^m
 PolicyFunction = Callable[[np.ndarray], np.ndarray]
@@ -71,8 +71,13 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     """Agent factory (``agent.policy_agent:build_skill_agent``): the actor of a weights-only skill checkpoint
     (``policies.learned``; relative paths from the project root) playing whole episodes through its own controller
     with the checkpoint's ATACOM config, observing what it was trained on (weights, command observation). The
-    robot of ``env_info`` must be the checkpoint's."""
+    robot of ``env_info`` must be the checkpoint's, and its kind plain: a residual corrects a state's scripted skill,
+    which only the hierarchical agent runs (CheckpointError)."""
     manifest, tensors = read_checkpoint(resolve_path(checkpoint))
+    if manifest.kind != PLAIN:
+        raise CheckpointError(f"checkpoint {checkpoint} is a {manifest.kind} skill, which corrects a state's scripted "
+                              "skill: a skill agent plays plain checkpoints only; play it as learned.<state> of "
+                              "agent.hierarchical:build_agent with done_rule: scripted")
     n_joints = env_info["robot"]["n_joints"]
     if n_joints != robot_spec(manifest.robot).n_joints:
         raise ValueError(f"checkpoint {checkpoint} is made for the {manifest.robot}, the env's robot has {n_joints} "

@@ -4,7 +4,8 @@
   every env copy of the VecEnv (``env_method("set_curriculum", ...)``, DummyVecEnv and SubprocVecEnv alike); the
   :class:`curricula.wrappers.CurriculumWrapper` of each copy applies it at its next reset.
 - :class:`EvaluationCallback` plays the current policy as a challenge agent (:class:`agent.policy_agent.PolicyAgent`)
-  with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps; with a
+  with :func:`arena.tasks.evaluation.evaluate` on a fixed, seeded set of episodes every N steps (a
+  ``machine_state`` skill, plain or residual, as that state of an agent's machine); with a
   :class:`ReturnEvaluation` it also plays those episodes in a training env observing fixed coefficients, for the
   return and the reward features on them (a teacher's run: the target coefficients).
 - :class:`RunCheckpointCallback` saves the model (and on request the replay buffer) every N steps with a
@@ -166,8 +167,11 @@ class EvaluationCallback(BaseCallback):
                  every_steps: int, realism: str = "ideal", weights: np.ndarray | None = None,
                  evaluate_at_start: bool = False, observe_command: bool = False,
                  machine: tuple[str, str, Mapping[str, Any]] | None = None,
-                 returns: ReturnEvaluation | None = None) -> None:
+                 returns: ReturnEvaluation | None = None, residual_scale: float | None = None) -> None:
         super().__init__()
+        if residual_scale is not None and machine is None:
+            raise ValueError("a residual policy is evaluated inside a machine, which plays its scripted skill: give "
+                             "machine")
         self.out_dir = Path(out_dir)
         self.returns = returns
         self.task, self.robot, self.atacom_config = task, robot, atacom_config
@@ -177,6 +181,8 @@ class EvaluationCallback(BaseCallback):
         #: (state, agent factory, agent params): evaluate the policy as that state of the agent's machine, the way a
         #: version plays a learned skill (exported to out_dir/eval_checkpoint); None: the policy plays whole episodes
         self.machine = machine
+        #: the residual scale of a residual policy (exported as a residual checkpoint); None: a plain policy
+        self.residual_scale = residual_scale
         #: evaluate the starting policy too (a warm-started or initialised one) before the first step
         self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
@@ -213,8 +219,10 @@ class EvaluationCallback(BaseCallback):
         state, factory, params = self.machine
         checkpoint = self.out_dir / EVAL_CHECKPOINT
         export_sac_actor(self.model, checkpoint, state, self.robot, self.atacom_config,
-                         {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command)
-        # done when the script's skill would be: the clone learned only the steps the script's skill was running
+                         {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command,
+                         residual_scale=self.residual_scale)
+        # done when the script's skill would be: the clone learned only the steps the script's skill was running (a
+        # residual plays on that skill and needs the rule)
         learned = {**dict(params.get("learned") or {}),
                    state: {"checkpoint": str(checkpoint.resolve()), "done_rule": "scripted"}}
         return factory, {**dict(params), "learned": learned}

@@ -26,12 +26,21 @@ Keys (docs/training.md has the full table)::
     teacher: null                  # the automatic curriculum over reward coefficients (curricula.teacher_callback):
       # {name: lp_ucb, kwargs: {}, features: [ee_progress, puck_progress, ee_speed, goal], target: {goal: 1.0},
       #  assign: episode, smoothing: null}   (smoothing: {episodes: K} and/or {mix: alpha})
+    residual: null                 # {agent: baseline, scale: 1.0}: train a residual on the machine_state skill of
+                                   # agent's machine (curricula.residual), its mean layer zeroed at the start
 
 With a teacher the reward weights of the features it names come from the teacher, and the schedule keeps the rest:
 its initial-state ranges, and through its reward stage the weight of every feature the teacher does not name (the
 constraint term: ``constraint_weight`` from stage 3 on, 0 before). Stage 2 is refused then: it adds the
 conceded-goal penalty, a weight the teacher sets. The student observes the coefficients (``env.observe_weights``),
 and it is evaluated (and exported) observing the target ones beside the final stage's constraint weight.
+
+A residual run (``residual``) trains ``clip(a_scripted + scale * a, -1, 1)`` on the ``machine_state`` skill of the
+agent's machine (a hierarchical version): the machine plays in shadow, its state's scripted action is appended to the
+observation, and a fresh model's mean layer is zeroed, so the run starts at the script's strength (evaluated at step
+0). It needs ``machine_state`` (a residual plays as one state's skill, on that state's script) and refuses
+``warm_start`` (a clone would replace the zero start) and ``teacher`` (the shadow machine plays with the schedule's
+weights).
 
 Every error is a :class:`ConfigError` that names the key.
 """
@@ -48,12 +57,14 @@ from typing import Any
 import gymnasium as gym
 
 from agent.strategy import STATES
+from agent.versions import HIERARCHICAL_FACTORY, AgentVersionError, resolve_participant
 from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
 from arena.yaml_files import read_yaml
 from control.atacom import AtacomConfig, load_atacom_config
 from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
 from curricula.schedule import Schedule, ScheduleError
+from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
 ALGORITHMS = ("SAC",)
 ROBOTS = ("iiwa14", "planar3")
@@ -150,6 +161,16 @@ class TeacherConfig:
 
 
 @dataclass(frozen=True)
+class ResidualConfig:
+    """A residual skill (curricula.residual): the policy's action ``a`` is added to the scripted action of the
+    machine of the hierarchical version ``agent`` in the run's ``machine_state`` as ``clip(a_scripted + scale * a,
+    -1, 1)``; ``scale`` in (0, MAX_RESIDUAL_SCALE] is recorded in the exported checkpoint."""
+
+    agent: str = "baseline"
+    scale: float = DEFAULT_RESIDUAL_SCALE
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A validated training config; :func:`load_config` builds it from YAML."""
 
@@ -176,6 +197,7 @@ class TrainConfig:
     init_from: Path | None = None
     warm_start: WarmStartConfig | None = None
     teacher: TeacherConfig | None = None
+    residual: ResidualConfig | None = None
     #: the YAML as read (with the schedule inlined), stored beside the run
     raw: dict[str, Any] = field(default_factory=dict)
     #: the config's name (its file's stem): runs of one config form one group in the plots
@@ -184,7 +206,8 @@ class TrainConfig:
 
 _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "machine_state", "atacom",
              "reward_scale", "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
-             "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start", "teacher")
+             "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start", "teacher",
+             "residual")
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -260,6 +283,9 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     teacher = None
     if raw.get("teacher") is not None:
         teacher = _teacher_section(raw["teacher"], skill, env, schedule, warm_start)
+    residual = None
+    if raw.get("residual") is not None:
+        residual = _residual_section(raw["residual"], machine_state, warm_start, teacher, algorithm_kwargs)
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, observe_command=observe_command, machine_state=machine_state, atacom=atacom,
@@ -273,7 +299,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
         curriculum_update_steps=_positive_int(
             "curriculum_update_steps", raw.get("curriculum_update_steps", _default("curriculum_update_steps"))),
         evaluation=evaluation, checkpoint=checkpoint, init_from=init_from, warm_start=warm_start, teacher=teacher,
-        raw={**dict(raw), "schedule": schedule_raw}, name=name or skill)
+        residual=residual, raw={**dict(raw), "schedule": schedule_raw}, name=name or skill)
     return config
 
 
@@ -369,6 +395,33 @@ def _smoothing(value: Any, features: tuple[str, ...], target: Mapping[str, float
         raise ConfigError(f"teacher.smoothing: {exc}") from None
     return SmoothingConfig(episodes=value.get("episodes"), mix=None if value.get("mix") is None
                            else float(value["mix"]))
+
+
+def _residual_section(value: Any, machine_state: str | None, warm_start: WarmStartConfig | None,
+                      teacher: TeacherConfig | None, algorithm_kwargs: Mapping[str, Any]) -> ResidualConfig:
+    residual = _section("residual", value, ResidualConfig)
+    if residual.scale > MAX_RESIDUAL_SCALE:
+        raise ConfigError(f"residual.scale must be a number in (0, {MAX_RESIDUAL_SCALE}], got {residual.scale!r}")
+    if machine_state is None:
+        raise ConfigError("residual needs machine_state: a residual plays as one state's skill, on that state's "
+                          "scripted skill")
+    if warm_start is not None:
+        raise ConfigError("residual with warm_start: a residual starts at the script (its mean layer zeroed), a clone "
+                          "would replace that start; drop one of them")
+    if teacher is not None:
+        raise ConfigError("residual with teacher: the shadow machine plays with the schedule's weights, not the "
+                          "teacher's; drop one of them")
+    if algorithm_kwargs.get("use_sde"):
+        raise ConfigError("residual with algorithm_kwargs.use_sde: the zero start and the export need an actor "
+                          "without gSDE")
+    try:  # the machine plays in every env copy: an unknown version fails here, not in a worker
+        version = resolve_participant(residual.agent)
+    except AgentVersionError as exc:
+        raise ConfigError(f"residual.agent: {exc}") from None
+    if version.factory != HIERARCHICAL_FACTORY:
+        raise ConfigError(f"residual.agent {residual.agent!r} is built by {version.factory}; a residual corrects a "
+                          f"state of a machine, which only {HIERARCHICAL_FACTORY} plays")
+    return residual
 
 
 def _default(name: str) -> Any:

@@ -50,6 +50,7 @@ from curricula.callbacks import (
 )
 from curricula.coefficients import CoefficientSpace
 from curricula.config import ConfigError, TrainConfig, task_class, teacher_kwargs
+from curricula.residual import make_residual_training_env, zero_init_actor
 from curricula.rewards import stage_weights
 from curricula.teacher_callback import TEACHER_LOG, TeacherCallback, cut_teacher_log
 from curricula.warmstart import (
@@ -92,10 +93,16 @@ class TrainResult:
 
 
 def build_vec_env(config: TrainConfig) -> VecEnv:
-    """The VecEnv of ``config.n_envs`` training env copies (DummyVecEnv or SubprocVecEnv)."""
+    """The VecEnv of ``config.n_envs`` training env copies (DummyVecEnv or SubprocVecEnv); with ``residual`` each
+    copy runs the residual agent's machine in shadow (``curricula.residual.make_residual_training_env``)."""
     env_kwargs = {**config.env, "robot": config.robot}
-    make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
-                             config.reward_scale, observe_command=config.observe_command)
+    if config.residual is None:
+        make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
+                                 config.reward_scale, observe_command=config.observe_command)
+    else:
+        make = functools.partial(make_residual_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
+                                 config.reward_scale, config.observe_command, config.residual.agent,
+                                 config.machine_state, config.residual.scale)
     fns = [make] * config.n_envs
     return SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
 
@@ -231,13 +238,26 @@ def _load_init_weights(model: SAC, path: Path) -> None:
     model.policy.load_state_dict(theirs)
 
 
+def machine_agent_name(config: TrainConfig) -> str:
+    """The agent version whose machine a ``machine_state`` skill plays in: the residual's or the warm start's
+    agent, else the baseline."""
+    if config.residual is not None:
+        return config.residual.agent
+    return config.warm_start.agent if config.warm_start is not None else "baseline"
+
+
 def machine_of(config: TrainConfig) -> tuple[str, str, dict[str, Any]] | None:
-    """(state, factory, params) of the machine a ``machine_state`` skill is evaluated in: the warm-start agent's
-    (the baseline without a warm start); None without ``machine_state``."""
+    """(state, factory, params) of the machine a ``machine_state`` skill is evaluated in (that of
+    :func:`machine_agent_name`); None without ``machine_state``."""
     if config.machine_state is None:
         return None
-    version = resolve_participant(config.warm_start.agent if config.warm_start is not None else "baseline")
+    version = resolve_participant(machine_agent_name(config))
     return config.machine_state, version.factory, dict(version.params)
+
+
+def residual_scale(config: TrainConfig) -> float | None:
+    """The scale a residual run's policy is exported with; None for a plain skill."""
+    return None if config.residual is None else config.residual.scale
 
 
 def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
@@ -313,7 +333,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     (default ``config.total_steps``) in total."""
     out = Path(out_dir)
     total = config.total_steps if steps is None else steps
-    starts_trained = config.warm_start is not None or config.init_from is not None
+    # a zero-initialised residual starts at the script: evaluated at step 0 like a warm start
+    starts_trained = config.warm_start is not None or config.init_from is not None or config.residual is not None
     if isinstance(total, bool) or not isinstance(total, int) or total < (0 if starts_trained else 1):
         raise ValueError(f"steps must be a positive integer (0 only after a warm start or init_from), got {total!r}")
     if device not in DEVICES:
@@ -356,6 +377,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             model = SAC("MlpPolicy", vec_env, seed=seed, device=device, verbose=0, **config.algorithm_kwargs)
             if config.init_from is not None:
                 _load_init_weights(model, config.init_from)
+            elif config.residual is not None:
+                zero_init_actor(model)
             if config.warm_start is not None:
                 run_info["warm_start"] = warm_start(model, config, seed)
                 write_json_atomic(run_path, run_info)
@@ -381,7 +404,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
                                         ev.every_steps, ev.realism, observed_weights(config),
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
-                                        machine=machine_of(config), returns=return_evaluation(config))
+                                        machine=machine_of(config), returns=return_evaluation(config),
+                                        residual_scale=residual_scale(config))
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
                                            None if teacher is None else lambda: teacher.save_state(checkpoint_dir))
@@ -449,4 +473,4 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     # a skill of the machine is named after its state (counter-attack trained in its task plays counter_attack)
     skill = config.machine_state or config.skill
     return export_sac_actor(model, out_dir, skill, config.robot, config.atacom, training, evaluation,
-                            observed_coefficients(config), config.observe_command)
+                            observed_coefficients(config), config.observe_command, residual_scale(config))

@@ -1,0 +1,41 @@
+# Hit as a residual on the scripted hit (issue 15; docs/training.md, "Residual skills"): SAC learns a correction a of
+# the baseline machine's hit state, which plays clip(a_scripted + scale * a, -1, 1) through ATACOM. The actor's mean
+# layer starts at zero, so the step-0 evaluation is the script's own success on those episodes.
+#   airhockey train hit --config curricula/configs/hit_residual.yaml --seed 0 --out runs/hit-residual-s0
+#   airhockey export runs/hit-residual-s0 --out policies/checkpoints/hit_residual
+skill: hit
+robot: iiwa14
+algorithm: SAC
+# defend.yaml's SAC settings (benchmarks/train.py): [128, 128] runs about 2.4x the env steps per second of
+# [256, 256] at the same update ratio; the dagger configs' [256, 256] was capacity to reproduce the script's
+# actions, which a residual gets for free (the script is added outside the network)
+algorithm_kwargs:
+  learning_rate: 0.0003
+  buffer_size: 500000
+  learning_starts: 5000
+  batch_size: 256
+  gamma: 0.99
+  train_freq: 2
+  gradient_steps: 1
+  policy_kwargs: {net_arch: [128, 128]}
+env: {realism: ideal, observe_weights: false}
+observe_command: true
+# the residual acts in the machine's hit state only (the machine plays the others), as the version plays it
+machine_state: hit
+residual: {agent: baseline, scale: 1.0}
+# the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): the residual plays through the agent's controller
+atacom: {ee_x_upper: 1.45}
+reward_scale: 0.001
+constraint_weight: 1.0
+n_envs: 1
+vec_env: dummy
+total_steps: 100000
+torch_threads: 1
+# the challenge distribution and the full reward (stage 3: the constraint term too) from the start: the script
+# already hits, and the residual must not trade constraint points for goals
+schedule:
+  classes: {hard: {}}
+  phases: [{hold: hard, steps: 100000, reward_stage: 3}]
+curriculum_update_steps: 1000
+evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: ideal}
+checkpoint: {every_steps: 10000, replay_buffer: true}
