@@ -245,6 +245,10 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     observe_command = raw.get("observe_command", _default("observe_command"))
     if not isinstance(observe_command, bool):
         raise ConfigError(f"observe_command must be true or false, got {observe_command!r}")
+    if raw.get("residual") is not None and raw.get("teacher") is not None:
+        # (before the machine_state checks, which would refuse the pair for the teacher's observed weights)
+        raise ConfigError("residual with teacher: the shadow machine plays with the schedule's weights, not the "
+                          "teacher's; drop one of them")
     machine_state = raw.get("machine_state")
     if machine_state is not None and machine_state not in STATES:
         raise ConfigError(f"machine_state must be null or one of {STATES}, got {machine_state!r}")
@@ -285,7 +289,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
         teacher = _teacher_section(raw["teacher"], skill, env, schedule, warm_start)
     residual = None
     if raw.get("residual") is not None:
-        residual = _residual_section(raw["residual"], machine_state, warm_start, teacher, algorithm_kwargs)
+        residual = _residual_section(raw["residual"], machine_state, warm_start, algorithm_kwargs)
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
         env=env, observe_command=observe_command, machine_state=machine_state, atacom=atacom,
@@ -398,7 +402,7 @@ def _smoothing(value: Any, features: tuple[str, ...], target: Mapping[str, float
 
 
 def _residual_section(value: Any, machine_state: str | None, warm_start: WarmStartConfig | None,
-                      teacher: TeacherConfig | None, algorithm_kwargs: Mapping[str, Any]) -> ResidualConfig:
+                      algorithm_kwargs: Mapping[str, Any]) -> ResidualConfig:
     residual = _section("residual", value, ResidualConfig)
     if residual.scale > MAX_RESIDUAL_SCALE:
         raise ConfigError(f"residual.scale must be a number in (0, {MAX_RESIDUAL_SCALE}], got {residual.scale!r}")
@@ -408,9 +412,6 @@ def _residual_section(value: Any, machine_state: str | None, warm_start: WarmSta
     if warm_start is not None:
         raise ConfigError("residual with warm_start: a residual starts at the script (its mean layer zeroed), a clone "
                           "would replace that start; drop one of them")
-    if teacher is not None:
-        raise ConfigError("residual with teacher: the shadow machine plays with the schedule's weights, not the "
-                          "teacher's; drop one of them")
     if algorithm_kwargs.get("use_sde"):
         raise ConfigError("residual with algorithm_kwargs.use_sde: the zero start and the export need an actor "
                           "without gSDE")

@@ -13,6 +13,8 @@ from agent.policy_agent import PolicyAgent, build_skill_agent
 from control.atacom import load_atacom_config
 from control.atacom.envs import make_atacom_env
 from curricula.export import export_sac_actor
+from policies.learned import CheckpointError
+from tests.policies.test_residual import write_residual
 
 STEPS = 40
 
@@ -96,3 +98,13 @@ def test_skill_agent_plays_a_checkpoint_as_the_training_env_plays_its_model(tmp_
     planar = gym.make("AirHockey/Defend-v0", robot="planar3", observation="challenge").unwrapped
     with pytest.raises(ValueError, match="made for the iiwa14, the env's robot has 3 joints"):
         build_skill_agent(planar.env_info(), str(path))
+
+
+def test_skill_agent_refuses_a_residual_checkpoint(tmp_path):
+    """A residual corrects a state's scripted skill, which a whole-episode skill agent does not run: refused when
+    the agent is built, not at its first step."""
+    path = write_residual(tmp_path / "hit")
+    env_info = gym.make("AirHockey/Hit-v0", robot="iiwa14", observation="challenge").unwrapped.env_info()
+    with pytest.raises(CheckpointError, match=r"checkpoint .*hit is a residual skill, which corrects a state's "
+                                              r"scripted skill: a skill agent plays plain checkpoints only"):
+        build_skill_agent(env_info, str(path))

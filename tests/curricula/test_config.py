@@ -175,3 +175,46 @@ def test_the_shipped_teacher_config_and_experiment_load():
                                                       "discounted_ucb", "lp_ucb_smooth"]
     assert experiment.seeds == (0, 1, 2) and experiment.steps == config.total_steps
     assert experiment.out == ROOT / "runs" / "hit-teachers"
+
+
+RESIDUAL = {**MINIMAL, "skill": "hit", "machine_state": "hit", "residual": {}}
+
+
+def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_load():
+    from policies.learned import DEFAULT_RESIDUAL_SCALE
+
+    residual = config_from_mapping(RESIDUAL).residual
+    assert (residual.agent, residual.scale) == ("baseline", DEFAULT_RESIDUAL_SCALE)
+    assert config_from_mapping({**RESIDUAL, "residual": {"scale": 2}}).residual.scale == 2.0
+    assert config_from_mapping(MINIMAL).residual is None
+    defend_sac = load_config(CONFIGS / "defend.yaml").algorithm_kwargs
+    for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend")):
+        config = load_config(CONFIGS / f"{name}.yaml")
+        assert (config.skill, config.machine_state, config.residual.agent) == (skill, skill, "baseline")
+        assert config.algorithm_kwargs == defend_sac and config.observe_command is True
+        assert (config.total_steps, config.evaluation.episodes, config.evaluation.every_steps) == (100_000, 200, 10_000)
+        assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == {"ee_x_upper": 1.45}
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"residual": {"scale": 0}}, r"residual\.scale must be a number > 0, got 0"),
+    ({"residual": {"scale": 2.5}}, r"residual\.scale must be a number in \(0, 2\.0\], got 2\.5"),
+    ({"residual": {"scale": "big"}}, r"residual\.scale must be a number > 0, got 'big'"),
+    ({"residual": {"scael": 1.0}}, r"unknown key residual\.scael; valid: agent, scale"),
+    ({"residual": "baseline"}, "residual must be a mapping, got 'baseline'"),
+    ({"residual": {"agent": "nobody"}}, r"residual\.agent: unknown agent version 'nobody'"),
+    ({"residual": {"agent": "guard"}}, r"residual\.agent 'guard' is built by agent\.simple:build_goal_guard; a "
+                                       r"residual corrects a state of a machine"),
+    ({"machine_state": None}, "residual needs machine_state"),
+    ({"warm_start": {"episodes": 2}}, "residual with warm_start: .* drop one of them"),
+    ({"algorithm_kwargs": {"use_sde": True}}, r"residual with algorithm_kwargs\.use_sde"),
+])
+def test_bad_residual_sections_are_refused_with_the_key_named(change, message):
+    with pytest.raises(ConfigError, match=message):
+        config_from_mapping({**RESIDUAL, **change})
+
+
+def test_a_residual_with_a_teacher_is_refused():
+    with pytest.raises(ConfigError, match="residual with teacher: the shadow machine plays with the schedule's "
+                                          "weights"):
+        config_from_mapping({**HIT_TEACHER, "machine_state": "hit", "residual": {}})
