@@ -280,10 +280,10 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if raw.get("warm_start") is not None:
         # with init_from too, the cloning starts from those weights (counter-attack from a defend policy)
         warm_start = _section("warm_start", raw["warm_start"], WarmStartConfig)
-    # 0 SAC steps: the warm start (or init_from) alone, evaluated at step 0
+    # 0 SAC steps: the warm start (or init_from, or a residual's zero start: the script) alone, evaluated at step 0
     total_steps = _non_negative_int("total_steps", raw["total_steps"])
-    if total_steps == 0 and warm_start is None and init_from is None:
-        raise ConfigError("total_steps 0 trains nothing: give a warm_start or init_from, or steps")
+    if total_steps == 0 and warm_start is None and init_from is None and raw.get("residual") is None:
+        raise ConfigError("total_steps 0 trains nothing: give a warm_start, init_from or residual, or steps")
     teacher = None
     if raw.get("teacher") is not None:
         teacher = _teacher_section(raw["teacher"], skill, env, schedule, warm_start)

@@ -336,7 +336,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     # a zero-initialised residual starts at the script: evaluated at step 0 like a warm start
     starts_trained = config.warm_start is not None or config.init_from is not None or config.residual is not None
     if isinstance(total, bool) or not isinstance(total, int) or total < (0 if starts_trained else 1):
-        raise ValueError(f"steps must be a positive integer (0 only after a warm start or init_from), got {total!r}")
+        raise ValueError(f"steps must be a positive integer (0 only after a warm start, init_from or a residual's zero "
+                         f"start), got {total!r}")
     if device not in DEVICES:
         raise ValueError(f"device must be one of {DEVICES}, got {device!r}")
     if device == "cuda" and not torch.cuda.is_available():

@@ -187,6 +187,8 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
     assert (residual.agent, residual.scale) == ("baseline", DEFAULT_RESIDUAL_SCALE)
     assert config_from_mapping({**RESIDUAL, "residual": {"scale": 2}}).residual.scale == 2.0
     assert config_from_mapping(MINIMAL).residual is None
+    # 0 steps: the zero start alone, the script played through the residual's path
+    assert config_from_mapping({**RESIDUAL, "total_steps": 0}).total_steps == 0
     defend_sac = load_config(CONFIGS / "defend.yaml").algorithm_kwargs
     for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend")):
         config = load_config(CONFIGS / f"{name}.yaml")
