@@ -164,10 +164,13 @@ class TeacherConfig:
 class ResidualConfig:
     """A residual skill (curricula.residual): the policy's action ``a`` is added to the scripted action of the
     machine of the hierarchical version ``agent`` in the run's ``machine_state`` as ``clip(a_scripted + scale * a,
-    -1, 1)``; ``scale`` in (0, MAX_RESIDUAL_SCALE] is recorded in the exported checkpoint."""
+    -1, 1)``; ``scale`` in (0, MAX_RESIDUAL_SCALE] is recorded in the exported checkpoint. ``initial_std`` in (0, 1]
+    is the actor's spread at the zero start, the same in every state (the log-std head zeroed, its bias
+    log(initial_std)): SAC's exploration around the script, in units of the policy's pre-scale action."""
 
     agent: str = "baseline"
     scale: float = DEFAULT_RESIDUAL_SCALE
+    initial_std: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -404,6 +407,8 @@ def _smoothing(value: Any, features: tuple[str, ...], target: Mapping[str, float
 def _residual_section(value: Any, machine_state: str | None, warm_start: WarmStartConfig | None,
                       algorithm_kwargs: Mapping[str, Any]) -> ResidualConfig:
     residual = _section("residual", value, ResidualConfig)
+    if residual.initial_std > 1.0:
+        raise ConfigError(f"residual.initial_std must be a number in (0, 1], got {residual.initial_std!r}")
     if residual.scale > MAX_RESIDUAL_SCALE:
         raise ConfigError(f"residual.scale must be a number in (0, {MAX_RESIDUAL_SCALE}], got {residual.scale!r}")
     if machine_state is None:

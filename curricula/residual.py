@@ -23,6 +23,7 @@ the spread of its log-std head.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -147,10 +148,14 @@ def make_residual_training_env(task: str, env_kwargs: Mapping[str, Any] | None,
     return ResidualAction(env, load_factory(version.factory), version.params, machine_state, scale)
 
 
-def zero_init_actor(model: SAC) -> None:
+def zero_init_actor(model: SAC, initial_std: float = 1.0) -> None:
     """Zero the weights and bias of the SAC actor's mean layer (in place): the deterministic action becomes
-    tanh(0) = 0 for every observation, a residual of nothing; the hidden layers and the log-std head keep their
-    initialisation, so SAC explores around the script and the mean layer's gradient is not zero."""
+    tanh(0) = 0 for every observation, a residual of nothing; the hidden layers keep their initialisation, so the
+    mean layer's gradient is not zero. The log-std head is set to ``initial_std`` in every state (weights zeroed,
+    bias log(initial_std)), so SAC explores that far around the script: SB3's initial spread of about 1 is as wide
+    as the action box and plays noise, not the script (docs/training.md, "Residual skills")."""
+    if not 0.0 < initial_std <= 1.0:
+        raise ValueError(f"initial_std must be in (0, 1], got {initial_std!r}")
     if not isinstance(model, SAC):
         raise TypeError(f"zero_init_actor takes a stable_baselines3 SAC model, got {type(model).__name__}")
     actor = model.actor
@@ -159,3 +164,5 @@ def zero_init_actor(model: SAC) -> None:
     with torch.no_grad():
         actor.mu.weight.zero_()
         actor.mu.bias.zero_()
+        actor.log_std.weight.zero_()
+        actor.log_std.bias.fill_(math.log(initial_std))

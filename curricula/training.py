@@ -379,7 +379,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             if config.init_from is not None:
                 _load_init_weights(model, config.init_from)
             elif config.residual is not None:
-                zero_init_actor(model)
+                zero_init_actor(model, config.residual.initial_std)
             if config.warm_start is not None:
                 run_info["warm_start"] = warm_start(model, config, seed)
                 write_json_atomic(run_path, run_info)

@@ -10,19 +10,27 @@ algorithm: SAC
 # [256, 256] at the same update ratio; the dagger configs' [256, 256] was capacity to reproduce the script's
 # actions, which a residual gets for free (the script is added outside the network)
 algorithm_kwargs:
-  learning_rate: 0.0003
+  # a slower actor (the first run, at 3e-4 with SB3's automatic entropy and 5,000 uniformly random warm-up
+  # steps, fell from the script's 0.85 defend success to 0.53 by 20k steps: docs/training.md)
+  learning_rate: 0.0001
   buffer_size: 500000
-  learning_starts: 5000
+  # the policy acts from the first step: SB3 plays uniformly random actions before learning_starts, which here
+  # are residuals as wide as the action box
+  learning_starts: 0
   batch_size: 256
   gamma: 0.99
   train_freq: 2
   gradient_steps: 1
+  # a fixed, small entropy coefficient (as in the dagger configs): the automatic one starts at 1 and widens the
+  # spread around the script
+  ent_coef: 0.001
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true
 # the residual acts in the machine's hit state only (the machine plays the others), as the version plays it
 machine_state: hit
-residual: {agent: baseline, scale: 1.0}
+# explores 0.1 around the script (SB3's initial spread, about 1, plays noise)
+residual: {agent: baseline, scale: 1.0, initial_std: 0.1}
 # the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): the residual plays through the agent's controller
 atacom: {ee_x_upper: 1.45}
 reward_scale: 0.001

@@ -5,6 +5,7 @@ residual model and its play in a version as in its training env, and the refusal
 from __future__ import annotations
 
 import functools
+import math
 import pickle
 
 import gymnasium as gym
@@ -131,15 +132,23 @@ def test_the_scale_multiplies_the_residual_and_the_action_is_clipped():
     assert np.abs(scaled[6:13] - unscaled[6:13]).max() > 1e-6
 
 
-def test_zero_init_actor_zeroes_only_the_mean_layer():
+def test_zero_init_actor_zeroes_the_mean_layer_and_sets_the_spread():
     model = _tiny_sac(_residual_env())
     before = {name: p.detach().clone() for name, p in model.actor.named_parameters()}
-    zero_init_actor(model)
+    zero_init_actor(model, initial_std=0.1)
     for name, p in model.actor.named_parameters():
-        if name.startswith("mu."):
+        if name.startswith("mu.") or name == "log_std.weight":
             assert not torch.any(p), name
+        elif name == "log_std.bias":
+            assert torch.equal(p, torch.full_like(p, math.log(0.1))), name
         else:
             assert torch.equal(p, before[name]) and torch.any(p), name
+    observation = torch.as_tensor(np.ones((1, model.observation_space.shape[0]), dtype=np.float32))
+    mean, log_std, _ = model.actor.get_action_dist_params(observation)
+    assert not torch.any(mean)
+    np.testing.assert_allclose(log_std.exp().detach().numpy(), 0.1, rtol=1e-6)
+    with pytest.raises(ValueError, match=r"initial_std must be in \(0, 1\]"):
+        zero_init_actor(model, initial_std=0.0)
     with pytest.raises(TypeError, match="takes a stable_baselines3 SAC model, got str"):
         zero_init_actor("model")
     sde = SAC("MlpPolicy", _residual_env(), use_sde=True, policy_kwargs={"net_arch": [8]}, buffer_size=10,
