@@ -184,16 +184,19 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
     from policies.learned import DEFAULT_RESIDUAL_SCALE
 
     residual = config_from_mapping(RESIDUAL).residual
-    assert (residual.agent, residual.scale) == ("baseline", DEFAULT_RESIDUAL_SCALE)
+    assert (residual.agent, residual.scale, residual.initial_std) == ("baseline", DEFAULT_RESIDUAL_SCALE, 1.0)
     assert config_from_mapping({**RESIDUAL, "residual": {"scale": 2}}).residual.scale == 2.0
     assert config_from_mapping(MINIMAL).residual is None
     # 0 steps: the zero start alone, the script played through the residual's path
     assert config_from_mapping({**RESIDUAL, "total_steps": 0}).total_steps == 0
-    defend_sac = load_config(CONFIGS / "defend.yaml").algorithm_kwargs
+    # defend.yaml's sizes, a slower actor from the first step at a fixed entropy, a narrow start around the script
+    residual_sac = {**load_config(CONFIGS / "defend.yaml").algorithm_kwargs, "learning_rate": 0.0001,
+                    "learning_starts": 0, "ent_coef": 0.001}
     for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend")):
         config = load_config(CONFIGS / f"{name}.yaml")
         assert (config.skill, config.machine_state, config.residual.agent) == (skill, skill, "baseline")
-        assert config.algorithm_kwargs == defend_sac and config.observe_command is True
+        assert config.residual.initial_std == 0.1
+        assert config.algorithm_kwargs == residual_sac and config.observe_command is True
         assert (config.total_steps, config.evaluation.episodes, config.evaluation.every_steps) == (100_000, 200, 10_000)
         assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == {"ee_x_upper": 1.45}
 
@@ -202,7 +205,8 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
     ({"residual": {"scale": 0}}, r"residual\.scale must be a number > 0, got 0"),
     ({"residual": {"scale": 2.5}}, r"residual\.scale must be a number in \(0, 2\.0\], got 2\.5"),
     ({"residual": {"scale": "big"}}, r"residual\.scale must be a number > 0, got 'big'"),
-    ({"residual": {"scael": 1.0}}, r"unknown key residual\.scael; valid: agent, scale"),
+    ({"residual": {"scael": 1.0}}, r"unknown key residual\.scael; valid: agent, initial_std, scale"),
+    ({"residual": {"initial_std": 1.5}}, r"residual\.initial_std must be a number in \(0, 1\], got 1\.5"),
     ({"residual": "baseline"}, "residual must be a mapping, got 'baseline'"),
     ({"residual": {"agent": "nobody"}}, r"residual\.agent: unknown agent version 'nobody'"),
     ({"residual": {"agent": "guard"}}, r"residual\.agent 'guard' is built by agent\.simple:build_goal_guard; a "
