@@ -66,7 +66,8 @@ from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
 from curricula.schedule import Schedule, ScheduleError
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
-ALGORITHMS = ("SAC",)
+#: SB3's SAC, and SAC with a delayed, anchored actor (curricula.anchored_sac; for residuals)
+ALGORITHMS = ("SAC", "AnchoredSAC")
 ROBOTS = ("iiwa14", "planar3")
 VEC_ENVS = ("dummy", "subproc")
 #: SAC arguments the trainer sets itself
@@ -239,7 +240,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     algorithm = raw.get("algorithm", _default("algorithm"))
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
-    algorithm_kwargs = _algorithm_kwargs(raw.get("algorithm_kwargs") or {})
+    algorithm_kwargs = _algorithm_kwargs(raw.get("algorithm_kwargs") or {}, algorithm)
     env = _mapping("env", raw.get("env") or {})
     reserved = sorted(set(env) & set(RESERVED_ENV_KWARGS))
     if reserved:
@@ -435,16 +436,30 @@ def _default(name: str) -> Any:
     return TrainConfig.__dataclass_fields__[name].default
 
 
-def _algorithm_kwargs(value: Any) -> dict[str, Any]:
+def algorithm_class(name: str) -> type:
+    """The SB3 algorithm class of a config's ``algorithm`` name."""
+    from stable_baselines3 import SAC
+
+    from curricula.anchored_sac import AnchoredSAC
+
+    classes = {"SAC": SAC, "AnchoredSAC": AnchoredSAC}
+    if name not in classes:
+        raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {name!r}")
+    return classes[name]
+
+
+def _algorithm_kwargs(value: Any, algorithm: str = "SAC") -> dict[str, Any]:
     from stable_baselines3 import SAC
 
     kwargs = dict(_mapping("algorithm_kwargs", value))
-    valid = set(inspect.signature(SAC.__init__).parameters) - {"self", *RESERVED_ALGORITHM_KWARGS}
+    own = set(inspect.signature(algorithm_class(algorithm).__init__).parameters) - {"args", "kwargs"}
+    valid = (set(inspect.signature(SAC.__init__).parameters) | own) - {"self", *RESERVED_ALGORITHM_KWARGS}
     for key in kwargs:
         if key in RESERVED_ALGORITHM_KWARGS:
             raise ConfigError(f"algorithm_kwargs.{key} is set by the trainer (seed and device: command-line options)")
         if key not in valid:
-            raise ConfigError(f"unknown algorithm_kwargs key {key!r} for SAC; valid: {', '.join(sorted(valid))}")
+            raise ConfigError(f"unknown algorithm_kwargs key {key!r} for {algorithm}; valid: "
+                              f"{', '.join(sorted(valid))}")
     if isinstance(kwargs.get("train_freq"), list):  # YAML has no tuples: [4, step] -> (4, "step")
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
     policy_kwargs = kwargs.get("policy_kwargs")

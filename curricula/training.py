@@ -49,7 +49,7 @@ from curricula.callbacks import (
     write_json_atomic,
 )
 from curricula.coefficients import CoefficientSpace
-from curricula.config import ConfigError, TrainConfig, task_class, teacher_kwargs
+from curricula.config import ConfigError, TrainConfig, algorithm_class, task_class, teacher_kwargs
 from curricula.residual import make_residual_training_env, zero_init_actor
 from curricula.rewards import stage_weights
 from curricula.teacher_callback import TEACHER_LOG, TeacherCallback, cut_teacher_log
@@ -375,7 +375,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     vec_env = build_vec_env(config)
     try:
         if latest is None:
-            model = SAC("MlpPolicy", vec_env, seed=seed, device=device, verbose=0, **config.algorithm_kwargs)
+            model = algorithm_class(config.algorithm)("MlpPolicy", vec_env, seed=seed, device=device, verbose=0,
+                                                      **config.algorithm_kwargs)
             if config.init_from is not None:
                 _load_init_weights(model, config.init_from)
             elif config.residual is not None:
@@ -384,7 +385,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                 run_info["warm_start"] = warm_start(model, config, seed)
                 write_json_atomic(run_path, run_info)
         else:
-            model = SAC.load(out / "checkpoints" / latest["model"], env=vec_env, device=device)
+            model = algorithm_class(config.algorithm).load(out / "checkpoints" / latest["model"], env=vec_env,
+                                                           device=device)
             if latest.get("replay_buffer"):
                 model.load_replay_buffer(out / "checkpoints" / latest["replay_buffer"])
         model.set_logger(make_logger(out / "logs", None if latest is None else latest["num_timesteps"]))
@@ -468,7 +470,7 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
             else []
         matching = [e for e in map(json.loads, evaluations) if e["num_timesteps"] == latest["num_timesteps"]]
         evaluation = matching[-1] if matching else {}
-    model = SAC.load(model_path, device="cpu")
+    model = algorithm_class(config.algorithm).load(model_path, device="cpu")
     training = {"run": str(run), "model": which, "steps": int(model.num_timesteps), "seed": info["seed"],
                 "config_name": info.get("name"), "config": info["config"], "starts": info["starts"]}
     # a skill of the machine is named after its state (counter-attack trained in its task plays counter_attack)

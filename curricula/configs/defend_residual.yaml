@@ -15,9 +15,8 @@ algorithm_kwargs:
   # steps, fell from the script's 0.85 defend success to 0.53 by 20k steps: docs/training.md)
   learning_rate: 0.0001
   buffer_size: 500000
-  # the policy acts from the first step: SB3 plays uniformly random actions before learning_starts, which here
-  # are residuals as wide as the action box
-  learning_starts: 0
+  # SB3 plays uniformly random residuals (at most scale wide) before learning_starts, filling the replay buffer
+  learning_starts: 5000
   batch_size: 256
   gamma: 0.99
   train_freq: 2
@@ -30,8 +29,9 @@ env: {realism: ideal, observe_weights: false}
 observe_command: true
 # the residual acts in the machine's defend state only (the machine plays the others), as the version plays it
 machine_state: defend
-# explores 0.1 around the script (SB3's initial spread, about 1, plays noise)
-residual: {agent: baseline, scale: 1.0, initial_std: 0.1}
+# a residual of at most 0.2 in each action component: at scale 1 and at learning_starts 0 the actor, following
+# an untrained critic, fell from the script's 0.65 hit success to 0.07 at 10k steps (docs/training.md)
+residual: {agent: baseline, scale: 0.2}
 # the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): the residual plays through the agent's controller
 atacom: {ee_x_upper: 1.45}
 reward_scale: 0.001
