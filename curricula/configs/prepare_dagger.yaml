@@ -1,7 +1,7 @@
 # Not shipped (a negative result, docs/training.md "Shipped skills"): the defend recipe (behaviour cloning and
 # DAgger of the baseline machine's prepare state, half ideal and half noisy episodes) applied to prepare:
 # the clone scored 0.440 [0.373, 0.509] of 200 evaluation episodes (seed 10,000)
-# where the script scores 0.80 or more; its DAgger rounds 0.20-0.475, |action error| 0.20.
+# where the script scores 0.900; its DAgger rounds 0.20-0.475, |action error| 0.20.
 #   airhockey train prepare --config curricula/configs/prepare_dagger.yaml --seed 0 --out runs/prepare-dagger-s0
 skill: prepare
 robot: iiwa14
