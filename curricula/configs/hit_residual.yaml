@@ -5,7 +5,7 @@
 #   airhockey export runs/hit-residual-s0 --out policies/checkpoints/hit_residual
 skill: hit
 robot: iiwa14
-algorithm: SAC
+algorithm: AnchoredSAC
 # defend.yaml's SAC settings (benchmarks/train.py): [128, 128] runs about 2.4x the env steps per second of
 # [256, 256] at the same update ratio; the dagger configs' [256, 256] was capacity to reproduce the script's
 # actions, which a residual gets for free (the script is added outside the network)
@@ -23,6 +23,11 @@ algorithm_kwargs:
   # a fixed, small entropy coefficient (as in the dagger configs): the automatic one starts at 1 and widens the
   # spread around the script
   ent_coef: 0.001
+  # the actor waits 5,000 updates (10k env steps) for the critics, then stays near the script unless the critic's
+  # gain outweighs anchor_weight x |residual|^2 (curricula/anchored_sac.py): plain SAC residuals drifted off the
+  # script within 10-20k steps (docs/training.md, "Residual skills")
+  actor_delay: 5000
+  anchor_weight: 1.0
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true

@@ -189,13 +189,13 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
     assert config_from_mapping(MINIMAL).residual is None
     # 0 steps: the zero start alone, the script played through the residual's path
     assert config_from_mapping({**RESIDUAL, "total_steps": 0}).total_steps == 0
-    # defend.yaml's sizes, a slower actor from the first step at a fixed entropy, a narrow start around the script
+    # defend.yaml's sizes; a slower, delayed and anchored actor at a fixed entropy; residuals at most 0.2 wide
     residual_sac = {**load_config(CONFIGS / "defend.yaml").algorithm_kwargs, "learning_rate": 0.0001,
-                    "learning_starts": 0, "ent_coef": 0.001}
+                    "ent_coef": 0.001, "actor_delay": 5000, "anchor_weight": 1.0}
     for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend")):
         config = load_config(CONFIGS / f"{name}.yaml")
         assert (config.skill, config.machine_state, config.residual.agent) == (skill, skill, "baseline")
-        assert config.residual.initial_std == 0.1
+        assert (config.algorithm, config.residual.scale, config.residual.initial_std) == ("AnchoredSAC", 0.2, 1.0)
         assert config.algorithm_kwargs == residual_sac and config.observe_command is True
         assert (config.total_steps, config.evaluation.episodes, config.evaluation.every_steps) == (100_000, 200, 10_000)
         assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == {"ee_x_upper": 1.45}
