@@ -129,7 +129,8 @@ def _draw_group(ax: object, curves: list[tuple[np.ndarray, np.ndarray]], color: 
         ax.plot(steps, values, style, color=color, lw=0.6, alpha=0.45)  # type: ignore[attr-defined]
     grid, mean, low, high = group_mean_band(curves)
     if grid.size:
-        ax.plot(grid, mean, style, color=color, lw=1.8, label=label)  # type: ignore[attr-defined]
+        # markers: a run with one evaluation so far is a point, not an invisible line
+        ax.plot(grid, mean, style, color=color, lw=1.8, marker="o", ms=3, label=label)  # type: ignore[attr-defined]
         if len(curves) > 1:
             ax.fill_between(grid, low, high, color=color, alpha=0.18, lw=0)  # type: ignore[attr-defined]
 
