@@ -26,8 +26,8 @@ Keys (docs/training.md has the full table)::
     teacher: null                  # the automatic curriculum over reward coefficients (curricula.teacher_callback):
       # {name: lp_ucb, kwargs: {}, features: [ee_progress, puck_progress, ee_speed, goal], target: {goal: 1.0},
       #  assign: episode, smoothing: null}   (smoothing: {episodes: K} and/or {mix: alpha})
-    residual: null                 # {agent: baseline, scale: 1.0}: train a residual on the machine_state skill of
-                                   # agent's machine (curricula.residual), its mean layer zeroed at the start
+    residual: null                 # {agent: baseline, scale: 1.0, initial_std: 1.0}: train a residual on the
+                                   # machine_state skill of agent's machine (curricula.residual), from a zero start
 
 With a teacher the reward weights of the features it names come from the teacher, and the schedule keeps the rest:
 its initial-state ranges, and through its reward stage the weight of every feature the teacher does not name (the
@@ -362,8 +362,7 @@ def _teacher_section(value: Any, skill: str, env: Mapping[str, Any], schedule: S
     if not any(target.values()):
         raise ConfigError("teacher.target must give at least one feature a positive weight")
     assign = _choice("teacher.assign", value.get("assign", "episode"), TEACHER_ASSIGNMENTS)
-    staged = sorted({p.reward_stage for p in schedule.phases if p.reward_stage == 2})
-    if staged:
+    if any(p.reward_stage == 2 for p in schedule.phases):
         raise ConfigError("teacher with schedule reward_stage 2: stage 2 adds the conceded-goal penalty, a weight "
                           "the teacher sets; use stage 1 (no constraint term) or 3 (with it)")
     kwargs = dict(_mapping("teacher.kwargs", value.get("kwargs") or {}))
@@ -448,7 +447,7 @@ def algorithm_class(name: str) -> type:
     return classes[name]
 
 
-def _algorithm_kwargs(value: Any, algorithm: str = "SAC") -> dict[str, Any]:
+def _algorithm_kwargs(value: Any, algorithm: str) -> dict[str, Any]:
     from stable_baselines3 import SAC
 
     kwargs = dict(_mapping("algorithm_kwargs", value))

@@ -333,7 +333,7 @@ def write_report(experiment: Experiment) -> list[Path]:
               f"{list(experiment.seeds)}\n\n")
     table.write_text(header + results_table(experiment))
     written.append(table)
-    weights = experiment.base.teacher.target if experiment.base.teacher is not None else {}
+    weights = experiment.base.teacher.target  # (load_experiment refuses a base config without a teacher)
     target = max(weights, key=weights.__getitem__)  # the target's main feature (the hit task's goal)
     with contextlib.suppress(PlotError):  # no evaluation yet: the table says so
         written.append(plot_teacher_comparison(groups, experiment.out / EVALUATION_FIGURE, target,

@@ -36,6 +36,7 @@ from agent.strategy import STATES
 from agent.versions import resolve_participant
 from arena.agents import load_factory
 from control.atacom import AtacomController
+from curricula.warmstart import ScriptedShadow
 from curricula.wrappers import make_training_env
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
@@ -62,27 +63,15 @@ class ResidualAction(gym.Wrapper):
             raise ValueError(f"scale must be a number in (0, {MAX_RESIDUAL_SCALE}], got {scale!r}")
         if machine_state is not None and machine_state not in STATES:
             raise ValueError(f"machine_state must be one of {STATES} or None, got {machine_state!r}")
-        self.task = env.unwrapped
-        self.controller: AtacomController = env.get_wrapper_attr("controller")
-        agent = agent_factory(self.task.env_info(), **dict(agent_kwargs))
-        agent_controller = getattr(agent, "ctrl", None)
-        if not isinstance(agent_controller, AtacomController):
-            raise ValueError(f"{type(agent).__name__} has no ATACOM controller ('ctrl'): it cannot run in shadow")
-        if not hasattr(agent, "last_action"):
-            raise ValueError(f"{type(agent).__name__} keeps no 'last_action': its ATACOM actions cannot be read")
-        if not hasattr(agent, "before_step"):
-            raise ValueError(f"{type(agent).__name__} has no 'before_step' hook: the env cannot step from its "
+        #: the scripted agent in shadow (curricula.warmstart.ScriptedShadow, as the warm start's labels)
+        self.shadow = ScriptedShadow(env, agent_factory, agent_kwargs, machine_state)
+        self.agent, self.controller = self.shadow.agent, self.shadow.controller
+        if not hasattr(self.agent, "before_step"):
+            raise ValueError(f"{type(self.agent).__name__} has no 'before_step' hook: the env cannot step from its "
                              "controller's state")
-        if agent_controller.cfg != self.controller.cfg:
-            raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
-                             "commands there")
-        if machine_state is not None and not hasattr(getattr(agent, "strategy", None), "state"):
-            raise ValueError(f"{type(agent).__name__} has no strategy state: the residual cannot act in "
-                             f"{machine_state!r} only")
-        self.agent, self.agent_controller = agent, agent_controller
         #: the agent's controller after the skill acted, before it stepped (what the env's controller steps from)
         self._before_step = AtacomController(self.controller.robot, self.controller.cfg)
-        agent.before_step = self._before_step.copy_state_from
+        self.agent.before_step = self._before_step.copy_state_from
         self.machine_state, self.scale = machine_state, float(scale)
         m = self.controller.action_dim
         action_space = env.action_space
@@ -100,26 +89,14 @@ class ResidualAction(gym.Wrapper):
         self.scripted_action: np.ndarray | None = None
         #: whether the residual acts in the current state (the agent's machine is in ``machine_state``)
         self.residual_active = False
-        self._first_step = True
-
-    def _shadow_step(self) -> None:
-        """The scripted agent acts on the current observation from the env's controller state."""
-        if not self._first_step:
-            # (the agent resets its controller on an episode's first observation, as the env's wrapper does)
-            self.agent_controller.copy_state_from(self.controller)
-        self._first_step = False
-        self.agent.draw_action(self.task.last_raw_observation.copy())
-        self.scripted_action = np.clip(np.asarray(self.agent.last_action, dtype=float), -1.0, 1.0)
-        self.residual_active = self.machine_state is None or self.agent.strategy.state == self.machine_state
 
     def _observation(self, observation: np.ndarray) -> np.ndarray:
         return np.concatenate([np.asarray(observation, dtype=np.float32), self.scripted_action.astype(np.float32)])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         observation, info = self.env.reset(seed=seed, options=options)
-        self.agent.reset()
-        self._first_step = True
-        self._shadow_step()
+        self.shadow.reset()
+        self.scripted_action, self.residual_active = self.shadow.act()
         return self._observation(observation), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -131,7 +108,7 @@ class ResidualAction(gym.Wrapper):
         self.controller.copy_state_from(self._before_step)
         observation, reward, terminated, truncated, info = self.env.step(sent)
         # the last observation gets its scripted action too: a truncated episode's value bootstraps from it
-        self._shadow_step()
+        self.scripted_action, self.residual_active = self.shadow.act()
         return self._observation(observation), reward, terminated, truncated, {**info, "residual_active": active}
 
 

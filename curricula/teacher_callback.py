@@ -105,9 +105,6 @@ class TeacherCallback(BaseCallback):
         self.assign = assign
         self.stage_weights = stage_weights or (lambda _step: {})
         self.smoother = smoother
-        #: the arm grid of an arm teacher (pulls are counted per arm), None for continuous teachers
-        self.arms: np.ndarray | None = _arms_of(teacher)
-        self.pulls: list[int] = [] if self.arms is None else [0] * len(self.arms)
         self.proposals = 0
         self.episodes = 0
         self.active: list[Assignment | None] = []
@@ -118,12 +115,12 @@ class TeacherCallback(BaseCallback):
 
     # ---------------------------------------------------------------------------------------------- state
     def state_dict(self) -> dict[str, Any]:
-        """JSON-ready: the teacher's and smoother's state, the proposal and episode counts, the pulls and each
-        copy's active and pending assignment."""
+        """JSON-ready: the teacher's and smoother's state (an arm teacher's holds its pulls), the proposal and
+        episode counts and each copy's active and pending assignment."""
         return {"version": STATE_VERSION, "assign": self.assign, "features": list(self.space.features),
                 "teacher": self.teacher.state_dict(),
                 "smoother": None if self.smoother is None else self.smoother.state_dict(),
-                "proposals": self.proposals, "episodes": self.episodes, "pulls": list(self.pulls),
+                "proposals": self.proposals, "episodes": self.episodes,
                 "active": [None if a is None else a.as_dict() for a in self.active],
                 "pending": [None if a is None else a.as_dict() for a in self.pending]}
 
@@ -134,16 +131,12 @@ class TeacherCallback(BaseCallback):
         if state["features"] != list(self.space.features) or state["assign"] != self.assign:
             raise ValueError(f"the saved teacher state is for features {state['features']} assigned per "
                              f"{state['assign']}, not {list(self.space.features)} per {self.assign}")
-        if len(state["pulls"]) != len(self.pulls):
-            raise ValueError(f"the saved teacher state counts {len(state['pulls'])} arms, this teacher has "
-                             f"{len(self.pulls)}")
         self.teacher.load_state_dict(state["teacher"])
         if (state["smoother"] is None) != (self.smoother is None):
             raise ValueError("the saved teacher state and this run differ in smoothing")
         if self.smoother is not None:
             self.smoother.load_state_dict(state["smoother"])
         self.proposals, self.episodes = int(state["proposals"]), int(state["episodes"])
-        self.pulls = [int(p) for p in state["pulls"]]
         self._restored = {"active": [None if a is None else Assignment.from_dict(a) for a in state["active"]],
                           "pending": [None if a is None else Assignment.from_dict(a) for a in state["pending"]]}
 
@@ -218,9 +211,8 @@ class TeacherCallback(BaseCallback):
         episode_return, success = float(info["episode"]["r"]), bool(info.get("is_success", False))
         self.teacher.update(np.array(ran.theta), episode_return, success)
         self.episodes += 1
-        arm = self._arm_of(ran.theta)
-        if arm is not None:
-            self.pulls[arm] += 1
+        # an arm teacher counts the pull itself (its ``pulls``); the record names the arm
+        arm = self.teacher.arm_of(np.array(ran.theta)) if hasattr(self.teacher, "arm_of") else None
         coefficients = normalise_weights(ran.weights, self.task_features)
         row = {"step": self.num_timesteps, "copy": copy, "proposal": ran.proposal, "theta": list(ran.theta),
                "arm": arm, "coefficients": coefficients, "return": episode_return, "success": success,
@@ -236,11 +228,6 @@ class TeacherCallback(BaseCallback):
             self.pending[copy] = self.propose(copy)
             self._queue(self.pending[copy], [copy])
 
-    def _arm_of(self, theta: Sequence[float]) -> int | None:
-        if self.arms is None:
-            return None
-        return int(np.argmin(np.linalg.norm(self.arms - np.asarray(theta), axis=1)))
-
     def _record(self) -> None:
         # the logger forgets recorded values at each dump, which SB3 may do after any step
         if self._last is None:
@@ -251,13 +238,8 @@ class TeacherCallback(BaseCallback):
         for name in self.space.features:
             log(f"teacher/c_{name}", self._last.weights[name])
         log("teacher/episodes", self.episodes)
-        for arm, count in enumerate(self.pulls):
-            log(f"teacher/pulls_{arm}", count)
-
-
-def _arms_of(teacher: Any) -> np.ndarray | None:
-    arms = getattr(teacher, "arms", None)
-    return None if arms is None else np.asarray(arms, dtype=float)
+        for arm, count in enumerate(getattr(self.teacher, "pulls", ())):
+            log(f"teacher/pulls_{arm}", int(count))
 
 
 def cut_teacher_log(path: Path, keep_until: int) -> None:

@@ -60,6 +60,54 @@ class Demonstrations:
         return self.successes / self.episodes if self.episodes else 0.0
 
 
+class ScriptedShadow:
+    """A scripted agent acting in shadow on a training env (``curricula.wrappers.make_training_env``): each step
+    its controller takes over the env's controller state, it acts on the task env's challenge observation
+    (``last_raw_observation``), and :meth:`act` returns its ATACOM action, so the action means what it would mean
+    there; the agent's own bookkeeping (puck filter, strategy, skills) follows the episode as observed. The warm
+    start's labels and a residual's scripted action (``curricula.residual``) are both read this way.
+
+    The agent, ``agent_factory(env_info, **agent_kwargs)``, must control the arm through an ``AtacomController`` in
+    its ``ctrl`` attribute with the env's ATACOM config and keep the action it handed it in ``last_action`` (as the
+    hierarchical agent does); with ``machine_state`` it must have a ``strategy.state``.
+    """
+
+    def __init__(self, env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
+                 machine_state: str | None = None) -> None:
+        self.task = env.unwrapped
+        self.controller: AtacomController = env.get_wrapper_attr("controller")
+        agent = agent_factory(self.task.env_info(), **dict(agent_kwargs))
+        agent_controller = getattr(agent, "ctrl", None)
+        if not isinstance(agent_controller, AtacomController):
+            raise ValueError(f"{type(agent).__name__} has no ATACOM controller ('ctrl'): it cannot act in shadow")
+        if not hasattr(agent, "last_action"):
+            raise ValueError(f"{type(agent).__name__} keeps no 'last_action': its ATACOM actions cannot be read")
+        if agent_controller.cfg != self.controller.cfg:
+            raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
+                             "commands there")
+        if machine_state is not None and not hasattr(getattr(agent, "strategy", None), "state"):
+            raise ValueError(f"{type(agent).__name__} has no strategy state: it cannot tell when it is in "
+                             f"{machine_state!r}")
+        self.agent, self.agent_controller, self.machine_state = agent, agent_controller, machine_state
+        self._first_step = True
+
+    def reset(self) -> None:
+        """Start an episode (after the env's reset)."""
+        self.agent.reset()
+        self._first_step = True
+
+    def act(self) -> tuple[np.ndarray, bool]:
+        """The agent's ATACOM action on the env's current observation (clipped to [-1, 1]) and whether its machine
+        is in ``machine_state`` (always True without one)."""
+        if not self._first_step:
+            # (the agent resets its controller on an episode's first observation, as the env's wrapper does)
+            self.agent_controller.copy_state_from(self.controller)
+        self._first_step = False
+        self.agent.draw_action(self.task.last_raw_observation.copy())
+        action = np.clip(np.asarray(self.agent.last_action, dtype=float), -1.0, 1.0)
+        return action, self.machine_state is None or self.agent.strategy.state == self.machine_state
+
+
 def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agent_kwargs: Mapping[str, Any],
                            episodes: int, seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None,
                            machine_state: str | None = None) -> Demonstrations:
@@ -74,40 +122,19 @@ def collect_demonstrations(env: gym.Env, agent_factory: Callable[..., Any], agen
 
     With ``machine_state`` the skill is one state of the agent's machine, as a version plays it: only the steps in
     which the agent's strategy is in that state are recorded (and, with ``policy``, played by the policy); the agent
-    plays the others itself. Without it every step is the skill's. The agent must control the arm through an
-    ``AtacomController`` in its ``ctrl`` attribute with the env's ATACOM config and keep the action it handed it in
-    ``last_action`` (as the hierarchical agent does)."""
+    plays the others itself. Without it every step is the skill's. The agent acts as a :class:`ScriptedShadow`."""
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive int, got {episodes!r}")
-    task = env.unwrapped
-    controller = env.get_wrapper_attr("controller")
-    agent = agent_factory(task.env_info(), **dict(agent_kwargs))
-    agent_controller = getattr(agent, "ctrl", None)
-    if not isinstance(agent_controller, AtacomController):
-        raise ValueError(f"{type(agent).__name__} has no ATACOM controller ('ctrl'): its actions cannot be recorded")
-    if not hasattr(agent, "last_action"):
-        raise ValueError(f"{type(agent).__name__} keeps no 'last_action': its ATACOM actions cannot be recorded")
-    if agent_controller.cfg != controller.cfg:
-        raise ValueError("the agent's ATACOM config differs from the training env's: its actions would mean other "
-                         "commands there")
-    if machine_state is not None and not hasattr(getattr(agent, "strategy", None), "state"):
-        raise ValueError(f"{type(agent).__name__} has no strategy state: it cannot hand the state "
-                         f"{machine_state!r} to the policy")
+    shadow = ScriptedShadow(env, agent_factory, agent_kwargs, machine_state)
     obs_rows, label_rows, action_rows, reward_rows, next_rows, done_rows = [], [], [], [], [], []
     successes = 0
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed + episode)
-        agent.reset()
-        first = True
+        shadow.reset()
         while True:
-            if not first:
-                # (the agent resets its controller on an episode's first observation, as the env's wrapper does)
-                agent_controller.copy_state_from(controller)
-            first = False
-            agent.draw_action(task.last_raw_observation.copy())
+            scripted, skill_step = shadow.act()
             # float32, as the replay buffer keeps it (the agent's controller integrated the float64 value)
-            label = np.clip(np.asarray(agent.last_action, dtype=float), -1.0, 1.0).astype(np.float32)
-            skill_step = machine_state is None or agent.strategy.state == machine_state
+            label = scripted.astype(np.float32)
             action = label if policy is None or not skill_step else np.asarray(policy(obs), dtype=np.float32).reshape(
                 label.shape)
             next_obs, reward, terminated, truncated, info = env.step(action)

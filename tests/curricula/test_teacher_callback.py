@@ -236,7 +236,7 @@ def test_a_saved_state_of_another_setup_is_refused(tmp_path):
     assert json.loads(json.dumps(saved)) == saved
     with pytest.raises(ValueError, match="assigned per episode, not"):
         callback("rollout").load_state_dict(saved)
-    with pytest.raises(ValueError, match="counts 0 arms, this teacher has 27"):
+    with pytest.raises(ValueError, match="state of teacher .random. cannot be loaded into .lp_ucb."):
         callback("episode", "lp_ucb").load_state_dict(saved)
     with pytest.raises(ValueError, match="not a teacher callback state"):
         callback("episode").load_state_dict({"version": 0})
