@@ -35,21 +35,22 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / n if n > 1e-9 else np.array([1.0, 0.0])
 
 
-def clamp_reach(p: np.ndarray) -> np.ndarray:
-    """The nearest point of the planning box ``REACH``."""
-    return np.array([np.clip(p[0], REACH[0], REACH[1]), np.clip(p[1], -REACH[2], REACH[2])])
+def clamp_reach(p: np.ndarray, x_max: float = REACH[1]) -> np.ndarray:
+    """The nearest point of the planning box ``REACH`` (its far x bound moved to ``x_max``: strokes that run on
+    toward the centre line, inside ATACOM's own bound)."""
+    return np.array([np.clip(p[0], REACH[0], x_max), np.clip(p[1], -REACH[2], REACH[2])])
 
 
-def in_reach(p: np.ndarray, tol: float = 1e-6) -> bool:
-    """Whether ``p`` lies inside ``REACH`` grown by ``tol``."""
-    return bool(REACH[0] - tol <= p[0] <= REACH[1] + tol and abs(p[1]) <= REACH[2] + tol)
+def in_reach(p: np.ndarray, tol: float = 1e-6, x_max: float = REACH[1]) -> bool:
+    """Whether ``p`` lies inside ``REACH`` (far x bound ``x_max``) grown by ``tol``."""
+    return bool(REACH[0] - tol <= p[0] <= x_max + tol and abs(p[1]) <= REACH[2] + tol)
 
 
 def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
-         v_max: float = 1.0) -> np.ndarray:
-    """ATACOM action that drives the EE toward ``target`` (clamped into reach) with a feed-forward velocity: a P law
-    saturated at ``v_max``, made safe by the shared controller's projection."""
-    target = clamp_reach(np.asarray(target, dtype=float))
+         v_max: float = 1.0, x_max: float = REACH[1]) -> np.ndarray:
+    """ATACOM action that drives the EE toward ``target`` (clamped into reach, far x bound ``x_max``) with a
+    feed-forward velocity: a P law saturated at ``v_max``, made safe by the shared controller's projection."""
+    target = clamp_reach(np.asarray(target, dtype=float), x_max)
     v = gain * (target - ctx.ee[:2])
     if v_ff is not None:
         v = v + v_ff

@@ -1,4 +1,5 @@
-"""The prepare skill: push a puck stuck at a side rim or in a corner back into the hit zone, slow."""
+"""The prepare skill: push a puck stuck at a side rim or in a corner back into the hit zone, slow; or, once the
+puck has been on our side for ``clear_time`` seconds, clear it over the centre line before the referee's 15 s fault."""
 
 from __future__ import annotations
 
@@ -39,6 +40,11 @@ class PrepareParams:
     angle_spread: float = param(0.08, number(0.0, 0.5), "[rad] direction offset of the perturbed outcomes")
     rest_speed: float = param(0.05, number(0.0, 1.0), "[m/s] the retreat hands over once the puck is slower")
     max_time: float = param(6.0, number(0.1, 30.0), "[s] gives up after this long")
+    clear_time: float = param(5.0, number(0.0, 15.0), "[s] a prepare that starts with the puck on our side this "
+                                                      "long clears it over the centre line instead (a fault "
+                                                      "costs more than a puck given away)")
+    clear_x_max: float = param(1.40, number(0.7, 1.45), "[m] a clearance may reach and push up to this x (the "
+                                                        "agent's ATACOM EE bound is 1.45; REACH stops at 1.27)")
     plan_samples: int = param(5, integer(1, 250), "samples of every candidate path the planner rolls out per "
                                                   "control step (at most 2400 paths): the plan takes horizon / "
                                                   "0.04 s / this steps")
@@ -54,11 +60,13 @@ class PathJudge:
     succeeds when, within its T samples, it never leaves our half or enters our goal, and either crosses the table's
     long axis (y = 0) inside the zone moving toward the centre line at less than ``max_vx`` m/s, or ends inside the
     zone slower than ``settle_speed``. Zone (robot frame): 0.2 to 0.8 m from the centre line, |y| < 0.391 m, shrunk
-    by ``zone_margin``. The verdict does not depend on how the samples are split over :meth:`update` calls."""
+    by ``zone_margin``. With ``clear`` a path succeeds instead when it crosses the centre line (by 5 cm) before it
+    nears our goal mouth. The verdict does not depend on how the samples are split over :meth:`update` calls."""
 
-    def __init__(self, params: PrepareParams, paths: int, samples: int) -> None:
+    def __init__(self, params: PrepareParams, paths: int, samples: int, clear: bool = False) -> None:
         self.p = params
         self.samples = samples
+        self.clear = clear
         m = params.zone_margin
         self.x_lo, self.x_hi = X_CENTER - 0.8 + m, X_CENTER - 0.2 - m
         #: index of each path's first sample past y = 0 / first lost sample (``samples`` while none yet)
@@ -66,6 +74,9 @@ class PathJudge:
         self.first_lost = np.full(paths, samples)
         #: the zone and vx test at the first crossing
         self.cross_ok = np.zeros(paths, dtype=bool)
+        #: clearing: index of each path's first sample past the centre line / near our goal mouth
+        self.first_exit = np.full(paths, samples)
+        self.first_danger = np.full(paths, samples)
         self._start_sign: np.ndarray | None = None
         self._seen = 0
 
@@ -79,6 +90,10 @@ class PathJudge:
         if len(ps) == 0:
             return
         x, y = ps[..., 0], ps[..., 1]
+        if self.clear:
+            self._first(self.first_exit, x > X_CENTER + 0.05, offset)
+            self._first(self.first_danger, (x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06), offset)
+            return
         if self._start_sign is None:
             self._start_sign = np.signbit(y[0])
         crossed = np.signbit(y) != self._start_sign
@@ -89,15 +104,21 @@ class PathJudge:
             self.first_cross[new] = offset + k
             self.cross_ok[new] = (xk > self.x_lo) & (xk < self.x_hi) & (vs[k, new, 0] < self.p.max_vx)
         # leaving our half, or coming near our goal mouth (a near miss there is a conceded goal in reality)
-        lost = (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06))
-        new = np.flatnonzero(lost.any(axis=0) & (self.first_lost == self.samples))
+        self._first(self.first_lost, (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06)),
+                    offset)
+
+    def _first(self, first: np.ndarray, hit: np.ndarray, offset: int) -> None:
+        """Record, for the paths not yet recorded in ``first``, the index of their first sample where ``hit``."""
+        new = np.flatnonzero(hit.any(axis=0) & (first == self.samples))
         if len(new):
-            self.first_lost[new] = offset + lost[:, new].argmax(axis=0)
+            first[new] = offset + hit[:, new].argmax(axis=0)
 
     def successes(self, last_position: np.ndarray, last_velocity: np.ndarray) -> np.ndarray:
         """The verdict (M,) booleans once all samples are in; the last sample's positions and velocities (M, 2)."""
         if self._seen != self.samples:
             raise ValueError(f"{self._seen} of {self.samples} samples seen")
+        if self.clear:
+            return (self.first_exit < self.samples) & (self.first_exit < self.first_danger)
         m = self.p.zone_margin
         x, y = last_position[:, 0], last_position[:, 1]
         end_ok = ((x > self.x_lo) & (x < self.x_hi) & (np.abs(y) < 0.391 - m)
@@ -107,9 +128,9 @@ class PathJudge:
                         end_ok & (self.first_lost == self.samples))
 
 
-def path_successes(params: PrepareParams, ps: np.ndarray, vs: np.ndarray) -> np.ndarray:
+def path_successes(params: PrepareParams, ps: np.ndarray, vs: np.ndarray, clear: bool = False) -> np.ndarray:
     """Which sampled paths (T, M, 2) succeed (see :class:`PathJudge`); (M,) booleans."""
-    judge = PathJudge(params, ps.shape[1], len(ps))
+    judge = PathJudge(params, ps.shape[1], len(ps), clear)
     judge.update(ps, vs)
     return judge.successes(ps[-1], vs[-1])
 
@@ -147,15 +168,17 @@ class PushPlanner:
     :class:`control.puck_filter.PuckRollout`) under perturbed outcomes (puck speed x ``speed_spread``^{-1,0,1,2},
     direction +-``angle_spread``) and judged by :class:`PathJudge`. Score: the share of successful outcomes, minus
     0.3 x the distance of the outcomes' mean end x from the middle of the zone's x range, minus a small penalty for
-    speed. :meth:`advance` rolls out a few samples of every path per call, so that a skill can spread the plan over
-    control steps; the result does not depend on the split."""
+    speed. With ``clear`` the judge counts paths over the centre line (see :class:`PathJudge`), and the score is
+    the share of them plus 0.1 x the push's component toward the centre line, ties going to the faster push. :meth:`advance` rolls out a few samples of every path per
+    call, so that a skill can spread the plan over control steps; the result does not depend on the split."""
 
     def __init__(self, params: PrepareParams, puck: np.ndarray, candidates: PushCandidates | None = None,
-                 buffer: np.ndarray | None = None) -> None:
+                 buffer: np.ndarray | None = None, clear: bool = False) -> None:
         """``candidates``: the table for ``params`` (made here when None); ``buffer``: memory for the rollout's
         samples (see :class:`control.puck_filter.PuckRollout`; a plan into the same buffer overwrites this one's
-        samples, the chosen path is a copy)."""
+        samples, the chosen path is a copy); ``clear``: plan a clearance over the centre line."""
         self.p = params
+        self.clear = clear
         puck = np.array(puck, dtype=float).reshape(-1)
         if puck.shape != (2,) or not np.isfinite(puck).all():
             raise ValueError(f"the puck position must be a finite (x, y), got {puck}")
@@ -166,7 +189,8 @@ class PushPlanner:
         #: the puck position planned for
         self.puck = puck
         contacts = puck[None, :] - candidates.dirs * (R_CONTACT + 0.02)
-        excess = np.linalg.norm(contacts - np.clip(contacts, REACH_LOW, REACH_HIGH), axis=1)
+        high = np.array([params.clear_x_max, REACH[2]]) if clear else REACH_HIGH
+        excess = np.linalg.norm(contacts - np.clip(contacts, REACH_LOW, high), axis=1)
         reachable = excess < 1e-6
         #: the chosen push (unit direction, puck speed) and its nominal path (N, 2), once :attr:`finished`
         self.direction: np.ndarray | None = None
@@ -180,7 +204,7 @@ class PushPlanner:
         self.dirs = candidates.dirs[reachable]
         vel = candidates.velocities[reachable].reshape(-1, 2)
         self.rollout = PuckRollout(np.broadcast_to(puck, vel.shape), vel, params.horizon, buffer=buffer)
-        self.judge = PathJudge(params, self.rollout.count, self.rollout.steps)
+        self.judge = PathJudge(params, self.rollout.count, self.rollout.steps, clear)
 
     @property
     def finished(self) -> bool:
@@ -224,8 +248,13 @@ class PushPlanner:
         # most robust first; then ends near the middle of the zone's x range (the puck travels farther than
         # planned more often than not), then slower
         end_x = r.positions[-1, :, 0].reshape(n_dirs, n_speeds, -1).mean(axis=2)
-        score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
-                 - 0.01 * np.arange(n_speeds)[None, :] / n_speeds)
+        if self.clear:
+            # toward the centre line first: the model lets a puck pushed steeply into a rim slide along it, but
+            # a pinned puck barely moves
+            score = (ok.mean(axis=2) + 0.1 * self.dirs[:, :1] + 0.01 * np.arange(n_speeds)[None, :] / n_speeds)
+        else:
+            score = (ok.mean(axis=2) - 0.3 * np.abs(end_x - (X_CENTER - 0.5))
+                     - 0.01 * np.arange(n_speeds)[None, :] / n_speeds)
         i, j = np.unravel_index(int(np.argmax(score)), score.shape)
         # the nominal path (offset 0, factor 1) of the chosen push: the retreat keeps clear of it (a copy: the
         # buffer may be reused by the next plan)
@@ -243,7 +272,11 @@ class PrepareSkill(Skill):
     more than the others), made for where the filter predicts the puck when the plan is done (the puck is slow
     when prepare starts). Meanwhile the mallet closes in on the puck from where it is, up to ``plan_standoff``
     farther out than the approach's stop point: most pushes start on the mallet's side of the puck, and the gap
-    keeps it clear of the puck whichever push the plan picks."""
+    keeps it clear of the puck whichever push the plan picks.
+
+    A start with the puck on our side for ``clear_time`` seconds or more plans a clearance instead (``clearing``):
+    the push that most robustly sends the puck over the centre line, often along the rim it is pressed against;
+    the skill is done once the puck is over the line."""
 
     name = "prepare"
 
@@ -257,6 +290,9 @@ class PrepareSkill(Skill):
         self.retreat_to = np.array(REACH[:2])
         self.path = np.zeros((1, 2))
         self.planner: PushPlanner | None = None
+        #: this start clears the puck over the centre line (``clear_time``)
+        self.clearing = False
+        self.x_max = REACH[1]
         # made once here, so that a plan's first step does not pay for them: the candidate table, and the rollout's
         # memory, written through now (its first touch would cost a page fault per 4 KiB)
         self.candidates = PushCandidates(self.p)
@@ -265,13 +301,16 @@ class PrepareSkill(Skill):
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.phase, self.phase_steps = "plan", 0
+        self.clearing = ctx.side_timer >= self.p.clear_time
+        #: the far x bound of the approach and the push
+        self.x_max = self.p.clear_x_max if self.clearing else REACH[1]
         pos, vel = ctx.puck.state()
-        planner = PushPlanner(self.p, pos, self.candidates, self.buffer)
+        planner = PushPlanner(self.p, pos, self.candidates, self.buffer, self.clearing)
         calls = planner.calls_needed(self.p.plan_samples)
         if calls > 1 and norm(vel) > 0.0:
             # the last share runs at step ``calls``: plan for where the puck will be then
             planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position, self.candidates,
-                                  self.buffer)
+                                  self.buffer, self.clearing)
         self.planner = planner
 
     @property
@@ -324,19 +363,32 @@ class PrepareSkill(Skill):
             pre = pos - d * (R_CONTACT + self.p.backoff)
             if norm(vel) > 0.3:
                 self._done = True  # something else moved it
-            err = norm(clamp_reach(pre) - ee)
+            err = norm(clamp_reach(pre, self.x_max) - ee)
             if err < 0.015 or (self.phase_steps > 100 and err < 0.05):
                 self.phase, self.phase_steps = "push", 0
-            return move(ctx, pre, gain=5.0, v_max=0.8)
+            return move(ctx, pre, gain=5.0, v_max=0.8, x_max=self.x_max)
         if self.phase == "push":
             rel = ee - pos
             lateral = rel - d * float(rel @ d)
-            if float(vel @ d) > 0.1 or self.phase_steps > 40 or not in_reach(ee + d * 0.02, tol=0.0):
+            # a clearance pushes through (a puck pinned at a rim starts slowly) and may run along the rim (ATACOM
+            # holds the EE's y bound); a prepare stops at the first touch
+            if self.clearing:
+                ended = float(vel @ d) > self.push_speed or ee[0] + d[0] * 0.02 > self.x_max
+            else:
+                ended = float(vel @ d) > 0.1 or not in_reach(ee + d * 0.02, tol=0.0)
+            if ended or self.phase_steps > 40:
                 self.phase, self.phase_steps = "retreat", 0
                 self.retreat_to = self._retreat_target(ee, d)
-            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, d * self.push_speed - 6.0 * lateral)
+            v = d * self.push_speed - 6.0 * lateral
+            if self.clearing and abs(ee[1]) > REACH[2] - 0.01 and v[1] * ee[1] > 0:
+                # at the EE's y bound, beside a puck pressed against the rim: run along the bound (pressing into
+                # it stalls the projection) and let the contact push the puck along the rim
+                v = np.array([self.push_speed * math.copysign(1.0, d[0]), 0.0])
+            return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v)
         # retreat: back away, out of the rebound's path, and let the puck come to rest before handing over (a plan
         # for a puck still rolling would run into it)
         if self.phase_steps > 150 or (self.phase_steps > 20 and norm(vel) < self.p.rest_speed):
             self._done = True
+        if self.clearing and pos[0] > X_CENTER:
+            self._done = True  # cleared: nothing left to wait for
         return move(ctx, self.retreat_to, gain=4.0, v_max=0.6)

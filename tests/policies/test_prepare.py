@@ -12,7 +12,8 @@ import pytest
 from arena.kinematics import RobotModel
 from arena.specs import BASE_X, CONTROL_DT
 from arena.world import AirHockeyWorld
-from control.atacom import AtacomController
+from agent.hierarchical import ATACOM_OVERRIDES
+from control.atacom import AtacomController, load_atacom_config
 from control.params import ParamError
 from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckFilter, PuckRollout, rollout_many
 from policies.geometry import R_CONTACT, REACH, in_reach
@@ -251,3 +252,50 @@ def test_a_rolling_puck_is_planned_where_it_will_be(ctrl: AtacomController) -> N
     ahead = puck.predict((calls - 1) * CONTROL_DT).position
     assert np.array_equal(skill.planner.puck, ahead)
     assert ahead[0] - puck.position[0] > 0.5 * 0.1 * (calls - 1) * CONTROL_DT
+
+
+def test_a_clearance_succeeds_over_the_centre_line_and_fails_toward_our_goal() -> None:
+    starts = np.array([[1.2, 0.3], [1.2, 0.3], [1.2, 0.3], [0.8, 0.3]])
+    velocities = np.array([[1.0, 0.0], [0.05, 0.0], [-0.3, 0.0], [-0.5, -0.55]])
+    ps, vs = rollout_many(starts, velocities, 4.0)
+    # over the centre line: yes; still on our side at the end: no; back toward our end: no; into our goal area: no
+    assert path_successes(PrepareParams(), ps, vs, clear=True).tolist() == [True, False, False, False]
+    # the ordinary judge refuses the first (it left our half)
+    assert path_successes(PrepareParams(), ps, vs)[0] == np.False_
+
+
+def test_a_clearance_reaches_a_rim_puck_beyond_the_planning_box_and_pushes_it_toward_the_centre_line() -> None:
+    # pressed against the side rim, 0.12 m from the centre line: beyond REACH's x bound for every contact point
+    puck = np.array([X_CENTER - 0.12, 0.486])
+    p = PrepareParams()
+    assert PushPlanner(p, puck).rollout is None  # the ordinary plan has nothing reachable
+    direction, speed = PushPlanner(p, puck, clear=True).run()
+    contact = puck - direction * (R_CONTACT + 0.02)
+    assert contact[0] > REACH[1] and in_reach(contact, x_max=p.clear_x_max)
+    assert direction[0] > 0.5  # along the rim toward the centre line, not pinned into it
+
+
+def test_the_skill_clears_a_rim_puck_once_the_side_timer_runs_long() -> None:
+    # the agent's controller: its EE x bound (1.45) lets the clearance run on toward the centre line
+    ctrl = AtacomController("iiwa14", load_atacom_config(None, **ATACOM_OVERRIDES))
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(-0.2, -0.485), puck_velocity=(0.0, 0.0, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    skill = PrepareSkill()
+    ctx = skill_context(world, ctrl, puck, kin)
+    ctx.side_timer = skill.p.clear_time
+    skill.start(ctx)
+    assert skill.clearing and skill.x_max == skill.p.clear_x_max
+    for step in range(300):
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        if skill.done:
+            break
+    # over the centre line within 6 s (the referee faults at 15 s on our side); the skill is done once it is
+    assert world.puck_state()[0][0] > 0.0 and skill.done and step < 300
+    # a start before clear_time prepares as before
+    ctx.side_timer = skill.p.clear_time - 0.1
+    skill.start(ctx)
+    assert not skill.clearing and skill.x_max == REACH[1]
