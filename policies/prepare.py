@@ -169,8 +169,9 @@ class PushPlanner:
     direction +-``angle_spread``) and judged by :class:`PathJudge`. Score: the share of successful outcomes, minus
     0.3 x the distance of the outcomes' mean end x from the middle of the zone's x range, minus a small penalty for
     speed. With ``clear`` the judge counts paths over the centre line (see :class:`PathJudge`), and the score is
-    the share of them plus 0.1 x the push's component toward the centre line, ties going to the faster push. :meth:`advance` rolls out a few samples of every path per
-    call, so that a skill can spread the plan over control steps; the result does not depend on the split."""
+    the share of them plus 0.1 x the push's component toward the centre line, ties going to the faster push.
+    :meth:`advance` rolls out a few samples of every path per call, so that a skill can spread the plan over control
+    steps; the result does not depend on the split."""
 
     def __init__(self, params: PrepareParams, puck: np.ndarray, candidates: PushCandidates | None = None,
                  buffer: np.ndarray | None = None, clear: bool = False) -> None:

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
+from agent.hierarchical import ATACOM_OVERRIDES
 from arena.kinematics import RobotModel
 from arena.specs import BASE_X, CONTROL_DT
 from arena.world import AirHockeyWorld
-from agent.hierarchical import ATACOM_OVERRIDES
 from control.atacom import AtacomController, load_atacom_config
 from control.params import ParamError
 from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckFilter, PuckRollout, rollout_many
@@ -288,13 +288,13 @@ def test_the_skill_clears_a_rim_puck_once_the_side_timer_runs_long() -> None:
     ctx.side_timer = skill.p.clear_time
     skill.start(ctx)
     assert skill.clearing and skill.x_max == skill.p.clear_x_max
-    for step in range(300):
+    for _ in range(300):
         world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
         ctx = skill_context(world, ctrl, puck, kin)
         if skill.done:
             break
     # over the centre line within 6 s (the referee faults at 15 s on our side); the skill is done once it is
-    assert world.puck_state()[0][0] > 0.0 and skill.done and step < 300
+    assert world.puck_state()[0][0] > 0.0 and skill.done
     # a start before clear_time prepares as before
     ctx.side_timer = skill.p.clear_time - 0.1
     skill.start(ctx)
