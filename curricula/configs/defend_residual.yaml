@@ -2,8 +2,9 @@
 # correction a of the baseline machine's defend state, which plays clip(a_scripted + scale * a, -1, 1) through
 # ATACOM. The actor's mean layer starts at zero, so the step-0 evaluation is the script's own success on those
 # episodes.
-#   airhockey train defend --config curricula/configs/defend_residual.yaml --seed 0 --out runs/defend-residual-s0
+#   airhockey train defend --config curricula/configs/defend_residual.yaml --seed 0 --out runs/defend-residual-s0 --steps 70000
 #   airhockey export runs/defend-residual-s0 --out policies/checkpoints/defend_residual
+# (the shipped one: best of the 200 evaluation episodes at 60k steps, from a run that went on and was resumed)
 skill: defend
 robot: iiwa14
 algorithm: AnchoredSAC
@@ -28,7 +29,8 @@ algorithm_kwargs:
   # gain outweighs anchor_weight x |residual|^2 (curricula/anchored_sac.py): plain SAC residuals drifted off the
   # script within 10-20k steps (docs/training.md, "Residual skills")
   actor_delay: 5000
-  anchor_weight: 1.0
+  # 0.05 trained the shipped checkpoint; 1.0 stayed at the script just the same (docs/training.md)
+  anchor_weight: 0.05
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true

@@ -1,8 +1,9 @@
 # Hit as a residual on the scripted hit (issue 15; docs/training.md, "Residual skills"): SAC learns a correction a of
 # the baseline machine's hit state, which plays clip(a_scripted + scale * a, -1, 1) through ATACOM. The actor's mean
 # layer starts at zero, so the step-0 evaluation is the script's own success on those episodes.
-#   airhockey train hit --config curricula/configs/hit_residual.yaml --seed 0 --out runs/hit-residual-s0
+#   airhockey train hit --config curricula/configs/hit_residual.yaml --seed 0 --out runs/hit-residual-s0 --steps 40000
 #   airhockey export runs/hit-residual-s0 --out policies/checkpoints/hit_residual
+# (the shipped one: best of the 200 evaluation episodes at 30k steps, from a run that went on and was resumed)
 skill: hit
 robot: iiwa14
 algorithm: AnchoredSAC
@@ -27,7 +28,8 @@ algorithm_kwargs:
   # gain outweighs anchor_weight x |residual|^2 (curricula/anchored_sac.py): plain SAC residuals drifted off the
   # script within 10-20k steps (docs/training.md, "Residual skills")
   actor_delay: 5000
-  anchor_weight: 1.0
+  # 0.05 trained the shipped checkpoint; 1.0 stayed at the script just the same (docs/training.md)
+  anchor_weight: 0.05
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: false}
 observe_command: true

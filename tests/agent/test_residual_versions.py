@@ -69,6 +69,20 @@ def test_the_shipped_learned_defend_plays_its_plain_checkpoint():
     assert type(agent.skills["defend"]) is LearnedSkill and agent.skills["defend"].manifest.kind == "plain"
 
 
+def test_the_shipped_residual_version_plays_residuals_in_the_hit_and_defend_states():
+    version = resolve_participant("residual")
+    version.verify_checkpoints()
+    env_info = gym.make("AirHockey/Hit-v0", robot="iiwa14", observation="challenge").unwrapped.env_info()
+    agent = build_agent(version, env_info)
+    for state in ("hit", "defend"):
+        skill = agent.skills[state]
+        assert type(skill) is ResidualSkill and skill.manifest.kind == "residual" and skill.residual_scale == 0.2
+        assert skill.manifest.skill == state
+    # prepare and counter-attack stay scripted
+    assert not isinstance(agent.skills["prepare"], LearnedSkill)
+    assert not isinstance(agent.skills["counter_attack"], LearnedSkill)
+
+
 def test_a_residual_without_the_scripted_done_rule_is_refused(tmp_path, checkpoints):
     version = load_version_file(_version(tmp_path, f"{{hit: {{checkpoint: {checkpoints['hit']}}}}}",
                                          [checkpoints["hit"]]))
