@@ -1,7 +1,8 @@
 """Version files with learned and residual skills: one with a plain learned defend skill and a residual hit skill
 loads, passes the checkpoint checks and plays a whole hit episode; the shipped learned-defend still plays its plain
-checkpoint; a residual without done_rule scripted, a residual as a whole-episode skill agent, an altered residual
-checkpoint and an SB3 .zip are refused before a game."""
+checkpoint, and the shipped residual and learned-hit their residuals; a residual without done_rule scripted, a
+residual as a whole-episode skill agent, an altered residual checkpoint and an SB3 .zip are refused before a
+game."""
 
 from __future__ import annotations
 
@@ -69,18 +70,20 @@ def test_the_shipped_learned_defend_plays_its_plain_checkpoint():
     assert type(agent.skills["defend"]) is LearnedSkill and agent.skills["defend"].manifest.kind == "plain"
 
 
-def test_the_shipped_residual_version_plays_residuals_in_the_hit_and_defend_states():
-    version = resolve_participant("residual")
+@pytest.mark.parametrize(("name", "residual_states"), [("residual", {"hit", "defend", "prepare"}),
+                                                       ("learned-hit", {"hit", "prepare"})])
+def test_the_shipped_residual_versions_play_residuals_in_their_states(name, residual_states):
+    version = resolve_participant(name)
     version.verify_checkpoints()
     env_info = gym.make("AirHockey/Hit-v0", robot="iiwa14", observation="challenge").unwrapped.env_info()
     agent = build_agent(version, env_info)
-    for state in ("hit", "defend"):
+    for state in residual_states:
         skill = agent.skills[state]
         assert type(skill) is ResidualSkill and skill.manifest.kind == "residual" and skill.residual_scale == 0.2
         assert skill.manifest.skill == state
-    # prepare and counter-attack stay scripted
-    assert not isinstance(agent.skills["prepare"], LearnedSkill)
-    assert not isinstance(agent.skills["counter_attack"], LearnedSkill)
+    # the other states stay scripted
+    for state in {"defend", "counter_attack", "hit", "prepare"} - residual_states:
+        assert not isinstance(agent.skills[state], LearnedSkill), state
 
 
 def test_a_residual_without_the_scripted_done_rule_is_refused(tmp_path, checkpoints):

@@ -192,7 +192,7 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
     # defend.yaml's sizes; a slower, delayed and anchored actor at a fixed entropy; residuals at most 0.2 wide
     residual_sac = {**load_config(CONFIGS / "defend.yaml").algorithm_kwargs, "learning_rate": 0.0001,
                     "ent_coef": 0.001, "actor_delay": 5000, "anchor_weight": 0.05}
-    for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend")):
+    for name, skill in (("hit_residual", "hit"), ("defend_residual", "defend"), ("prepare_residual", "prepare")):
         config = load_config(CONFIGS / f"{name}.yaml")
         assert (config.skill, config.machine_state, config.residual.agent) == (skill, skill, "baseline")
         assert (config.algorithm, config.residual.scale, config.residual.initial_std) == ("AnchoredSAC", 0.2, 1.0)
