@@ -55,6 +55,12 @@ class PrepareParams:
         check_fields(self)
 
 
+def near_own_goal(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Puck samples near our goal mouth (robot frame): a path through there is lost, since a near miss there is a
+    conceded goal in reality."""
+    return (x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06)
+
+
 class PathJudge:
     """Which sampled puck paths succeed, fed a run of samples at a time (T samples of M paths in all): a path
     succeeds when, within its T samples, it never leaves our half or enters our goal, and either crosses the table's
@@ -92,7 +98,7 @@ class PathJudge:
         x, y = ps[..., 0], ps[..., 1]
         if self.clear:
             self._first(self.first_exit, x > X_CENTER + 0.05, offset)
-            self._first(self.first_danger, (x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06), offset)
+            self._first(self.first_danger, near_own_goal(x, y), offset)
             return
         if self._start_sign is None:
             self._start_sign = np.signbit(y[0])
@@ -103,9 +109,8 @@ class PathJudge:
             xk = x[k, new]
             self.first_cross[new] = offset + k
             self.cross_ok[new] = (xk > self.x_lo) & (xk < self.x_hi) & (vs[k, new, 0] < self.p.max_vx)
-        # leaving our half, or coming near our goal mouth (a near miss there is a conceded goal in reality)
-        self._first(self.first_lost, (x > X_CENTER - 0.05) | ((x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06)),
-                    offset)
+        # leaving our half, or coming near our goal mouth
+        self._first(self.first_lost, (x > X_CENTER - 0.05) | near_own_goal(x, y), offset)
 
     def _first(self, first: np.ndarray, hit: np.ndarray, offset: int) -> None:
         """Record, for the paths not yet recorded in ``first``, the index of their first sample where ``hit``."""
