@@ -6,7 +6,7 @@ Keys (docs/training.md has the full table)::
     robot: iiwa14
     algorithm: SAC
     algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
-    env: {realism: ideal, observe_weights: false}   # task env kwargs
+    env: {realism: ideal, observe_weights: false}   # task env kwargs; opponents: [versions] plays robot 2 (a pool)
     observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
     machine_state: null            # the skill plays this state of the warm-start agent's machine (e.g. defend)
     atacom: {}                     # overrides of the shipped AtacomConfig defaults
@@ -62,6 +62,7 @@ from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
 from arena.yaml_files import read_yaml
 from control.atacom import AtacomConfig, load_atacom_config
+from curricula.opponents import version_opponents
 from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
 from curricula.schedule import Schedule, ScheduleError
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
@@ -246,6 +247,11 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if reserved:
         raise ConfigError(f"env.{reserved[0]} is set by the trainer (robot: the top-level key; ranges and weights: "
                           "the schedule)")
+    if env.get("opponents") is not None:
+        try:
+            version_opponents(env["opponents"])
+        except ValueError as exc:
+            raise ConfigError(f"env.opponents: {exc}") from None
     observe_command = raw.get("observe_command", _default("observe_command"))
     if not isinstance(observe_command, bool):
         raise ConfigError(f"observe_command must be true or false, got {observe_command!r}")

@@ -19,6 +19,7 @@ from arena.tasks.base import TaskEnv
 from arena.tasks.ranges import TaskRanges
 from arena.tasks.rewards import normalise_weights
 from control.atacom.envs import make_atacom_env
+from curricula.opponents import version_opponents
 
 
 class CurriculumWrapper(gym.Wrapper):
@@ -80,11 +81,14 @@ def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
     ScaleReward when ``reward_scale`` is 1; with ``observe_command`` a ``CommandObservation`` around the
     ``AtacomAction``).
 
-    ``env_kwargs`` go to the task env (robot, observation, realism, observe_weights, ...); the Monitor records the
+    ``env_kwargs`` go to the task env (robot, observation, realism, observe_weights, ...; ``opponents``: version
+    names or files, a pool of frozen agents for robot 2, see :mod:`curricula.opponents`); the Monitor records the
     unscaled episode return, length and ``is_success``.
     """
     kwargs = dict(env_kwargs or {})
     kwargs.setdefault("observation", "learning")
+    if kwargs.get("opponents") is not None:
+        kwargs["opponents"] = version_opponents(kwargs["opponents"])
     env: gym.Env = CurriculumWrapper(make_atacom_env(task, atacom_config, observe_command, **kwargs))
     monitor = Monitor(env, filename=monitor_file, info_keywords=("is_success",))
     return ScaleReward(monitor, reward_scale) if reward_scale != 1.0 else monitor

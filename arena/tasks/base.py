@@ -16,12 +16,13 @@ the next reset).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
+from arena.agents import AgentFactory, ChallengeAgent, load_factory
 from arena.env_info import task_env_name
 from arena.penalties import KIND_POINTS
 from arena.render import CAMERAS, FrameRenderer
@@ -57,7 +58,14 @@ class TaskEnv(gym.Env):
                  reward_weights: Mapping[str, float] | None = None,
                  task_ranges: TaskRanges | Mapping[str, Any] | None = None, horizon: int = HORIZON,
                  observe_weights: bool = False, controller_mode: str = "fast", render_mode: str | None = None,
-                 render_camera: str = "side") -> None:
+                 render_camera: str = "side", opponents: Sequence[str | AgentFactory] | None = None,
+                 opponent_order: int = AGENT_INTERPOLATION_ORDER) -> None:
+        """``opponents``: challenge-style agent factories (``module:function`` or callables taking ``env_info``)
+        that play robot 2 instead of the task's own opponent; each episode one of them, drawn uniformly, plays
+        (a pool). Each is built once, with robot 2's ``env_info`` of a two-robot world (``tournament``, so a
+        hierarchical agent plays its full machine), and reset at every episode start. ``opponent_order``: the
+        interpolation order of their commands. None: the task's own opponent (the hit task's scripted one on the
+        iiwa14, none otherwise)."""
         super().__init__()
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
@@ -73,12 +81,22 @@ class TaskEnv(gym.Env):
         self.robot = robot
         self.observation_kind = observation
         self.horizon = horizon
-        n_robots = 2 if self._has_opponent(robot) else 1
-        orders = (AGENT_INTERPOLATION_ORDER, OPPONENT_INTERPOLATION_ORDER)[:n_robots]
+        if opponents is not None:
+            if isinstance(opponents, str) or not opponents:
+                raise ValueError(f"opponents must be a non-empty list of agent factories, got {opponents!r}")
+            factories = [load_factory(factory) for factory in opponents]
+            n_robots, orders = 2, (AGENT_INTERPOLATION_ORDER, opponent_order)
+        else:
+            factories = []
+            n_robots = 2 if self._has_opponent(robot) else 1
+            orders = (AGENT_INTERPOLATION_ORDER, OPPONENT_INTERPOLATION_ORDER)[:n_robots]
         self.world = AirHockeyWorld(robot, n_robots=n_robots, interpolation_orders=orders, realism=realism,
                                     controller_mode=controller_mode)
         self.robot_spec = self.world.spec
-        self.opponent = ScriptedHitOpponent(robot) if n_robots == 2 else None
+        self.opponent = ScriptedHitOpponent(robot) if n_robots == 2 and not factories else None
+        #: the pool of agents that play robot 2 (empty: the task's own opponent), and this episode's one
+        self.opponent_agents: list[ChallengeAgent] = [factory(self.world.env_info(2)) for factory in factories]
+        self.opponent_index: int | None = None
         n = self.robot_spec.n_joints
         low = np.concatenate([self.robot_spec.joint_pos_limit[0], self.robot_spec.joint_vel_limit[0]])
         high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
@@ -156,6 +174,12 @@ class TaskEnv(gym.Env):
         self.world.reset(puck_position=state.position, puck_velocity=state.velocity, seed=world_seed)
         if self.opponent is not None:
             self.opponent.reset()
+        info: dict[str, Any] = {"initial_state": state.as_dict()}
+        if self.opponent_agents:
+            # drawn after the initial state, so that a seed gives the same states with a pool as without one
+            self.opponent_index = int(self.np_random.integers(len(self.opponent_agents)))
+            self.opponent_agents[self.opponent_index].reset()
+            info["opponent"] = self.opponent_index
         self._reset_episode_state()
         obs_raw = self.world.observe(1)
         self.last_raw_observation = obs_raw
@@ -163,7 +187,7 @@ class TaskEnv(gym.Env):
         self._ee_start = self._ee.copy()
         self._ee_velocity = np.zeros(3)
         self._puck, self._puck_velocity = self._puck_xy()
-        return self._observation(obs_raw), {"initial_state": state.as_dict()}
+        return self._observation(obs_raw), info
 
     @staticmethod
     def _as_state(given: InitialState | Mapping[str, Any]) -> InitialState:
@@ -189,6 +213,9 @@ class TaskEnv(gym.Env):
         actions = [self._command(action)]
         if self.opponent is not None:
             actions.append(self.opponent.command())
+        elif self.opponent_index is not None:
+            agent = self.opponent_agents[self.opponent_index]
+            actions.append(np.asarray(agent.draw_action(self.world.observe(2)), dtype=float))
         puck_prev, v_prev = self._puck, self._puck_velocity
         ee_prev = self._ee
         self.world.step(actions)
