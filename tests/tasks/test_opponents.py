@@ -72,6 +72,8 @@ def test_a_seed_gives_the_same_initial_states_with_a_pool_as_without_one():
         assert a.shape == b.shape
 
 
+# the raw joint action space is the challenge's, not normalised (the learners' ATACOM space is)
+@pytest.mark.filterwarnings("ignore:.*we recommend using a symmetric and normalized space:UserWarning")
 def test_a_task_env_with_a_pool_passes_the_gymnasium_checks():
     check_env(DefendEnv(opponents=["agent.simple:build_goal_guard"]), skip_render_check=True)
 
