@@ -22,8 +22,9 @@ sys.path[0] = str(Path(__file__).resolve().parents[1])
 
 import numpy as np  # noqa: E402
 
-from agent.versions import build_agent, resolve_participant  # noqa: E402
+from agent.versions import AgentVersion, build_agent, resolve_participant  # noqa: E402
 from arena.match import Referee  # noqa: E402
+from arena.specs import CONTROL_DT  # noqa: E402
 from arena.tasks.evaluation import wilson_interval  # noqa: E402
 from arena.world import AirHockeyWorld  # noqa: E402
 
@@ -45,11 +46,11 @@ def rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
     return out
 
 
-def play_rim_puck(agent_spec: str, position: tuple[float, float]) -> tuple[str, int]:
+def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: tuple[float, float]) -> tuple[str, int]:
     """One episode: (outcome, control steps). A fresh world and fresh agents each time, so episodes are independent."""
     world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
-    me = build_agent(resolve_participant(agent_spec), world.env_info(1))
-    statue = build_agent(resolve_participant("statue"), world.env_info(2))
+    me = build_agent(agent, world.env_info(1))
+    statue = build_agent(statue_version, world.env_info(2))
     world.reset(puck_position=position)
     me.reset()
     statue.reset()
@@ -78,8 +79,9 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     outcomes = collections.Counter()
     steps_cleared = []
+    agent, statue = resolve_participant(args.agent), resolve_participant("statue")
     for position in rim_positions(args.episodes, args.seed):
-        outcome, steps = play_rim_puck(args.agent, position)
+        outcome, steps = play_rim_puck(agent, statue, position)
         outcomes[outcome] += 1
         if outcome == "cleared":
             steps_cleared.append(steps)
@@ -87,7 +89,7 @@ def main(argv: list[str] | None = None) -> dict:
     low, high = wilson_interval(faults, args.episodes)
     figures = {"agent": args.agent, "episodes": args.episodes, "seed": args.seed, "outcomes": dict(outcomes),
                "fault_share": faults / args.episodes, "fault_ci95": [low, high],
-               "median_s_to_clear": float(np.median(steps_cleared)) * 0.02 if steps_cleared else None}
+               "median_s_to_clear": float(np.median(steps_cleared)) * CONTROL_DT if steps_cleared else None}
     print(f"{args.agent}: {args.episodes} rim pucks (seed {args.seed}): "
           + ", ".join(f"{k} {outcomes[k]}" for k in ("cleared", "goal", "fault", "own_goal", "other"))
           + f"; faults {faults / args.episodes:.3f} [{low:.3f}, {high:.3f}]"

@@ -27,10 +27,10 @@ class VersionOpponent:
         if version.interpolation_order != AGENT_INTERPOLATION_ORDER:
             raise ValueError(f"opponent {spec!r} sends interpolation order {version.interpolation_order}; training "
                              f"opponents must send order {AGENT_INTERPOLATION_ORDER}")
-        self.spec = spec
+        self.spec, self.version = spec, version
 
     def __call__(self, env_info: dict) -> Any:
-        return build_agent(resolve_participant(self.spec), env_info)
+        return build_agent(self.version, env_info)
 
     def __repr__(self) -> str:
         return f"VersionOpponent({self.spec!r})"

@@ -298,7 +298,6 @@ class PrepareSkill(Skill):
         self.planner: PushPlanner | None = None
         #: this start clears the puck over the centre line (``clear_time``)
         self.clearing = False
-        self.x_max = REACH[1]
         # made once here, so that a plan's first step does not pay for them: the candidate table, and the rollout's
         # memory, written through now (its first touch would cost a page fault per 4 KiB)
         self.candidates = PushCandidates(self.p)
@@ -308,8 +307,6 @@ class PrepareSkill(Skill):
         super().start(ctx)
         self.phase, self.phase_steps = "plan", 0
         self.clearing = ctx.side_timer >= self.p.clear_time
-        #: the far x bound of the approach and the push
-        self.x_max = self.p.clear_x_max if self.clearing else REACH[1]
         pos, vel = ctx.puck.state()
         planner = PushPlanner(self.p, pos, self.candidates, self.buffer, self.clearing)
         calls = planner.calls_needed(self.p.plan_samples)
@@ -318,6 +315,11 @@ class PrepareSkill(Skill):
             planner = PushPlanner(self.p, ctx.puck.predict((calls - 1) * CONTROL_DT).position, self.candidates,
                                   self.buffer, self.clearing)
         self.planner = planner
+
+    @property
+    def x_max(self) -> float:
+        """The far x bound of the approach and the push: a clearance's ``clear_x_max``, else the planning box's."""
+        return self.p.clear_x_max if self.clearing else REACH[1]
 
     @property
     def stroke_active(self) -> bool:

@@ -11,6 +11,7 @@ import pytest
 
 from agent.hierarchical import HierarchicalAgent
 from agent.simple import GoalGuardAgent
+from arena.world import AirHockeyWorld
 from curricula.config import ConfigError, config_from_mapping
 from curricula.opponents import VersionOpponent, version_opponents
 from curricula.training import build_vec_env
@@ -35,6 +36,7 @@ def test_a_config_with_opponents_trains_every_copy_against_the_pool():
 def test_opponent_factories_pickle_and_build_the_version():
     factory = pickle.loads(pickle.dumps(VersionOpponent("guard")))
     assert factory.spec == "guard" and repr(factory) == "VersionOpponent('guard')"
+    assert type(factory(AirHockeyWorld("iiwa14", 2).env_info(2))) is GoalGuardAgent
 
 
 @pytest.mark.parametrize(("opponents", "message"), [
