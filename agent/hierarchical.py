@@ -59,7 +59,8 @@ SKILL_CLASSES: dict[str, tuple[type[Skill], type]] = {
 #: only_tactic "auto": the state each task environment restricts play to (the reference's builder does the same);
 #: any other env_name (hit tasks, the tournament) plays the full machine
 TASK_TACTICS: dict[str, str] = {"7dof-defend": "defend", "3dof-defend": "defend", "7dof-prepare": "prepare",
-                                "3dof-prepare": "prepare"}
+                                "3dof-prepare": "prepare", "7dof-counter-attack": "counter_attack",
+                                "3dof-counter-attack": "counter_attack"}
 #: the agent's ATACOM settings over the shipped defaults: the stroke at a puck near the centre line is not braked
 #: from x = 1.1 m on
 ATACOM_OVERRIDES: Mapping[str, Any] = MappingProxyType({"ee_x_upper": 1.45})
@@ -84,8 +85,8 @@ class AgentParams:
 
 
 def resolve_only_tactic(only_tactic: str | None, env_info: Mapping[str, Any]) -> str | None:
-    """The state play is restricted to: "auto" picks it from ``env_info["env_name"]`` (defend / prepare tasks),
-    None is the full machine, a state name forces it."""
+    """The state play is restricted to: "auto" picks it from ``env_info["env_name"]`` (defend, prepare and
+    counter-attack tasks), None is the full machine, a state name forces it."""
     if only_tactic == "auto":
         return TASK_TACTICS.get(str(env_info.get("env_name", "")))
     return only_tactic
@@ -152,6 +153,16 @@ def validate_params(params: Mapping[str, Any]) -> AgentParams:
                        only_tactic=only)
 
 
+def scripted_skill(state: str, params: AgentParams) -> Skill:
+    """The scripted skill of ``state`` with the version's params; a block-and-shoot counter-attack gets its own
+    scripted defend and hit with the version's ``skills.defend`` / ``skills.hit`` params."""
+    skill_cls, _ = SKILL_CLASSES[state]
+    if state == "counter_attack":
+        return CounterAttackSkill(params.skills[state], block=DefendSkill(params.skills["defend"]),
+                                  shoot=HitSkill(params.skills["hit"]))
+    return skill_cls(params.skills[state])
+
+
 class HierarchicalAgent:
     """Challenge-style agent: the strategy picks a skill each step, the skill's ATACOM action becomes the command."""
 
@@ -179,16 +190,16 @@ class HierarchicalAgent:
         self.damping = DampingEstimator(f.damping, f.position_std) if f.estimate_damping else None
         self.strategy = Strategy(params.strategy, f.model, resolve_only_tactic(params.only_tactic, env_info))
         self.skills: dict[str, Skill] = {}
-        for state, (skill_cls, _) in SKILL_CLASSES.items():
+        for state in SKILL_CLASSES:
             if state in params.learned:
                 # refused here (CheckpointError) unless made for this state, robot and ATACOM config; the scripted
                 # skill decides when it is done if the version asks for it (done_rule: scripted), and a residual
                 # checkpoint corrects its action
                 learned = params.learned[state]
-                scripted = skill_cls(params.skills[state]) if learned.done_rule == "scripted" else None
+                scripted = scripted_skill(state, params) if learned.done_rule == "scripted" else None
                 self.skills[state] = build_learned_skill(state, learned, self.ctrl, PROJECT_ROOT, scripted)
             else:
-                self.skills[state] = skill_cls(params.skills[state])
+                self.skills[state] = scripted_skill(state, params)
         #: state sequence of the episode (for traces and tests)
         self.trace: list[str] = []
         #: the ATACOM action of the last draw_action (what the skill handed the controller; recorded by warm starts)

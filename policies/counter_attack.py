@@ -1,4 +1,13 @@
-"""The counter-attack skill: meet an incoming puck and deflect it straight back at the opponent's goal."""
+"""The counter-attack skill: turn an incoming puck into a shot at the opponent's goal.
+
+Two modes:
+
+- ``deflect`` (the baseline's): meet the puck and deflect it straight back at the goal in one touch;
+- ``block_and_shoot`` (the seed's counter-attack, thesis §4.3.4: "shoot it back towards the opponent's goal
+  immediately after blocking it"): block the puck with a defend skill, then shoot it with a hit skill at once,
+  without going through the strategy's other states. The agent hands it the version's scripted defend and hit
+  (their ``skills.defend`` / ``skills.hit`` params).
+"""
 
 from __future__ import annotations
 
@@ -7,8 +16,11 @@ from typing import ClassVar
 
 import numpy as np
 
-from control.params import check_fields, flag, number, param
-from policies.geometry import R_CONTACT, move, norm, unit
+from control.params import check_fields, choice, flag, number, param
+from control.puck_filter import X_CENTER
+from policies.defend import DefendSkill
+from policies.geometry import R_CONTACT, in_reach, move, norm, unit
+from policies.hit import HitSkill
 from policies.shots import plan_shot
 from policies.skill import Skill, SkillContext
 
@@ -19,6 +31,10 @@ class CounterAttackParams:
 
     section: ClassVar[str] = "skills.counter_attack"
 
+    mode: str = param("deflect", choice("deflect", "block_and_shoot"),
+                      "deflect: one touch back at the goal; block_and_shoot: block (defend), then shoot (hit) at once")
+    shoot_max_speed: float = param(0.6, number(0.0, 3.0),
+                                   "[m/s] block_and_shoot: after the block, shoots a puck up to this speed")
     line_x: float = param(0.85, number(0.62, 1.27), "[m] interception line (robot frame x)")
     strike_time: float = param(0.15, number(0.0, 1.0), "[s] before contact the mallet starts moving along the normal")
     strike_speed: float = param(1.0, number(0.0, 3.0), "[m/s] mallet speed along the contact normal at contact")
@@ -31,25 +47,61 @@ class CounterAttackParams:
 
 
 class CounterAttackSkill(Skill):
-    """Intercept the incoming puck and shoot it back at the opponent's goal (direct or bank): the contact normal
-    is chosen so that the deflected velocity points at the aim, and the mallet moves along it at contact."""
+    """Turn an incoming puck into a shot (see the module docstring for the two modes).
+
+    ``deflect``: intercept the puck and shoot it back at the opponent's goal (direct or bank) in one touch; the
+    contact normal is chosen so that the deflected velocity points at the aim, and the mallet moves along it at
+    contact. ``block_and_shoot``: ``block`` until it is done, then ``shoot`` if the puck is on our side, within
+    reach and no faster than ``shoot_max_speed``; done when the shot is."""
 
     name = "counter_attack"
 
-    def __init__(self, params: CounterAttackParams | None = None) -> None:
+    def __init__(self, params: CounterAttackParams | None = None, block: Skill | None = None,
+                 shoot: Skill | None = None) -> None:
         super().__init__()
         self.p = params or CounterAttackParams()
         self.contact_step: int | None = None
+        #: block_and_shoot's two skills (default: the scripted defend and hit with their default params)
+        self.block = block if block is not None else DefendSkill()
+        self.shoot = shoot if shoot is not None else HitSkill()
+        #: block_and_shoot's phase: "block", then "shoot"
+        self.phase = "block"
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.contact_step = None
+        self.phase = "block"
+        if self.p.mode == "block_and_shoot":
+            self.block.start(ctx)
 
     @property
     def stroke_active(self) -> bool:
+        # the whole counter-attack is one stroke: once the puck is blocked, the counter-attack guard no longer holds
+        # (the puck is slow), and the strategy would otherwise leave before the shot
         return not self._done
 
     def act(self, ctx: SkillContext) -> np.ndarray:
+        if self.p.mode == "block_and_shoot":
+            return self._block_and_shoot(ctx)
+        return self._deflect(ctx)
+
+    def _block_and_shoot(self, ctx: SkillContext) -> np.ndarray:
+        self.steps += 1
+        if self.phase == "block":
+            action = self.block.act(ctx)
+            if not self.block.done:
+                return action
+            pos, vel = ctx.puck.state()
+            if pos[0] >= X_CENTER or not in_reach(pos) or norm(vel) > self.p.shoot_max_speed:
+                self._done = True
+                return action
+            self.phase = "shoot"
+            self.shoot.start(ctx)
+        action = self.shoot.act(ctx)
+        self._done = self.shoot.done
+        return action
+
+    def _deflect(self, ctx: SkillContext) -> np.ndarray:
         cfg = self.p
         self.steps += 1
         pos, vel = ctx.puck.state()

@@ -184,6 +184,7 @@ def test_complete_params_and_only_the_differences_build_the_same_agent() -> None
     ("7dof-defend", "auto", "defend"),
     ("3dof-defend", "auto", "defend"),
     ("7dof-prepare", "auto", "prepare"),
+    ("7dof-counter-attack", "auto", "counter_attack"),
     ("7dof-hit", "auto", None),
     ("3dof-hit", "auto", None),
     ("tournament", "auto", None),
