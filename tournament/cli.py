@@ -345,9 +345,20 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         version.verify_checkpoints()
         factory = version.factory
         kwargs = dict(version.params)
+    opponents = None
+    if args.opponent:
+        from curricula.opponents import version_opponents  # the training floor's picklable version factories
+
+        try:
+            opponents = version_opponents(args.opponent)
+        except ValueError as exc:
+            raise UsageError(f"--opponent: {exc}") from None
     report = evaluate(factory, args.task, episodes=args.episodes, robot=args.robot, realism=args.realism,
-                      workers=args.workers, seed=args.seed, progress=not args.quiet, agent_kwargs=kwargs)
-    table = Table(title=f"{args.agent} on {args.task} ({report['episodes']} episodes, {args.robot}, {args.realism})")
+                      workers=args.workers, seed=args.seed, progress=not args.quiet, agent_kwargs=kwargs,
+                      opponents=opponents)
+    against = f", against {' / '.join(args.opponent)}" if args.opponent else ""
+    table = Table(title=f"{args.agent} on {args.task} ({report['episodes']} episodes, {args.robot}, "
+                        f"{args.realism}{against})")
     table.add_column("figure")
     table.add_column("value")
     lo, hi = report["success_ci95"]
@@ -569,6 +580,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help=f"{_REALISM_HELP} (default: {EVALUATE_DEFAULTS['realism']})")
     games.add_argument("--seed", type=int, default=EVALUATE_DEFAULTS["seed"],
                        help=f"seed of the episodes' initial states (default: {EVALUATE_DEFAULTS['seed']})")
+    games.add_argument("--opponent", action="append", default=None, metavar="VERSION",
+                       help="a version (name or file) that plays robot 2 in place of the task's own opponent; "
+                            "repeat it for a pool, one drawn per episode (default: the task's own opponent)")
     run = p.add_argument_group("concurrency")
     run.add_argument("--workers", type=_positive_int, default=EVALUATE_DEFAULTS["workers"], metavar="N",
                      help=f"episodes played at the same time in worker processes "

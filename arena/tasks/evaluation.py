@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -52,11 +53,11 @@ def draw_initial_states(task: str, robot: str, episodes: int, seed: int) -> list
 
 def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], list[int]]:
     """Run some episodes in one process: (factory, task, robot, realism, seed, states, index offset)."""
-    factory_ref, kwargs, task, robot, realism, seed, states, offset = job
+    factory_ref, kwargs, task, robot, realism, seed, states, offset, opponents = job
     import gymnasium as gym
 
-    env = gym.make(TASK_NAMES[task], robot=robot, observation="challenge",
-                   realism=realism).unwrapped
+    env = gym.make(TASK_NAMES[task], robot=robot, observation="challenge", realism=realism,
+                   opponents=opponents).unwrapped
     agent = load_factory(factory_ref)(env.env_info(), **kwargs)
     account = PenaltyAccount()
     successes: list[bool] = []
@@ -87,8 +88,12 @@ def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], lis
 
 def evaluate(agent_factory: str | AgentFactory, task: str, episodes: int = 1000, robot: str = "iiwa14",
              realism: str = "ideal", workers: int = 1, seed: int = 0, progress: bool = True,
-             agent_kwargs: dict[str, Any] | None = None) -> dict:
-    """Evaluate an agent on ``task`` ('hit', 'defend', 'prepare', 'counter_attack'); returns a JSON-ready dict."""
+             agent_kwargs: dict[str, Any] | None = None,
+             opponents: Sequence[str | AgentFactory] | None = None) -> dict:
+    """Evaluate an agent on ``task`` ('hit', 'defend', 'prepare', 'counter_attack'); returns a JSON-ready dict.
+
+    ``opponents``: agent factories for robot 2 (``TaskEnv``'s pool, one drawn per episode after the initial state,
+    in place of the task's own opponent; picklable with ``workers`` > 1); None plays the task as it is."""
     if task not in TASK_NAMES:
         raise ValueError(f"unknown task {task!r}; choose one of {sorted(TASK_NAMES)}")
     if not isinstance(episodes, int) or episodes < 1:
@@ -100,7 +105,8 @@ def evaluate(agent_factory: str | AgentFactory, task: str, episodes: int = 1000,
     load_factory(agent_factory)  # fail early in the parent
     states = draw_initial_states(task, robot, episodes, seed)
     kwargs = dict(agent_kwargs or {})
-    jobs = [(agent_factory, kwargs, task, robot, realism, seed, states[i:i + CHUNK], i)
+    opponents = None if opponents is None else list(opponents)
+    jobs = [(agent_factory, kwargs, task, robot, realism, seed, states[i:i + CHUNK], i, opponents)
             for i in range(0, episodes, CHUNK)]
     start = time.perf_counter()
     results: list[tuple] = [None] * len(jobs)  # type: ignore[list-item]
@@ -136,6 +142,7 @@ def evaluate(agent_factory: str | AgentFactory, task: str, episodes: int = 1000,
         "robot": robot,
         "realism": realism,
         "seed": seed,
+        "opponents": None if opponents is None else [getattr(o, "spec", str(o)) for o in opponents],
         "episodes": episodes,
         "workers": workers,
         "success_rate": n_success / episodes,

@@ -94,3 +94,17 @@ def test_a_bad_pool_or_a_bad_command_is_refused():
     env.reset(seed=0)
     with pytest.raises(InvalidAction):
         env.step(hold_still(env))
+
+
+def test_evaluate_plays_the_opponents_as_robot_2():
+    from arena.tasks.evaluation import evaluate
+
+    CountingHold.instances.clear()
+    report = evaluate("arena.tasks.evaluation:hold_agent", "hit", episodes=2, seed=5, progress=False,
+                      opponents=[CountingHold])
+    (opponent,) = CountingHold.instances
+    # built once for the run's env, with robot 2's env_info of the two-robot world, reset at each episode
+    assert opponent.env_info["env_name"] == "tournament" and opponent.resets == 2
+    assert len(opponent.observations) == 2 * report["mean_episode_steps"]
+    assert report["opponents"] == [str(CountingHold)]
+    assert evaluate("arena.tasks.evaluation:hold_agent", "hit", episodes=1, progress=False)["opponents"] is None

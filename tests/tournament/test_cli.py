@@ -369,3 +369,12 @@ def test_sprt_of_a_version_against_itself(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "pair 1 (games 1-2)" in out and "pair 3 (games 5-6): LLR -0.46" in out and "pair 4" not in out
     assert "SPRT test 1: no decision after 6 games (--max-games 6)" in out and _games_in(db) == 6
+
+
+def test_evaluate_against_an_opponent(tmp_path, capsys):
+    out = tmp_path / "report.json"
+    assert main(["evaluate", "statue", "--task", "hit", "--episodes", "1", "--opponent", "guard", "--quiet",
+                 "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["opponents"] == ["guard"]
+    assert main(["evaluate", "statue", "--task", "hit", "--episodes", "1", "--opponent", "nosuch"]) == 2
+    assert "--opponent: opponent 'nosuch': unknown agent version" in _error_line(capsys)

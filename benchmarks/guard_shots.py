@@ -1,0 +1,117 @@
+"""How fast must a shot be to beat the goal guard? Pucks launched at the guard's goal at given speeds.
+
+    python benchmarks/guard_shots.py [--speeds 1.0 1.5 2.0 3.0 4.0] [--shots 100] [--seed 0] [--json PATH]
+
+Each shot starts with the puck at rest at a point of our hit zone (world x uniform in [-0.75, -0.2], |y| <= 0.3)
+while the guard (agent 2, the ``guard`` version) settles for ``SETTLE_STEPS`` control steps: a puck at rest has no
+predicted crossing, so the guard stands at the puck's y, clipped to its reach, as it does while our hit skill
+approaches. Then the puck is launched, without a mallet, at the given speed toward a uniform point of the goal
+mouth (|y| <= 0.09 on the goal line, where the puck fits in) or, for a share of the shots (``--bank``), off a side
+rim. Agent 1 is the statue. The match's referee (arena.match.Referee) says whether it ends in a goal. The figure per
+speed is the goal share with its 95 % interval; our strikes send the puck at about 1.1 m/s (docs/agent.md, at most
+1.8-1.9 m/s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+# benchmarks/arena.py would shadow the arena package: put the project root first on the path.
+sys.path[0] = str(Path(__file__).resolve().parents[1])
+
+import numpy as np  # noqa: E402
+
+from agent.versions import AgentVersion, build_agent, resolve_participant  # noqa: E402
+from arena.match import Referee  # noqa: E402
+from arena.specs import BASE_X  # noqa: E402
+from arena.tasks.evaluation import wilson_interval  # noqa: E402
+from arena.world import AirHockeyWorld  # noqa: E402
+from control.puck_filter import Y_RIM  # noqa: E402
+from policies.geometry import GOAL  # noqa: E402
+
+SETTLE_STEPS = 40
+#: a launched puck reaches the far end within 3 s at 1 m/s (a bank shot's path is at most 2.6 m)
+MAX_STEPS = 200
+X_RANGE = (-0.75, -0.2)
+ABS_Y_MAX = 0.3
+MOUTH_Y = 0.09
+
+
+def launch_directions(shots: int, seed: int, bank_share: float) -> list[tuple[tuple[float, float], np.ndarray, str]]:
+    """The shots' start points (world) and unit directions, drawn from ``seed``; a bank shot aims at the goal
+    mirrored in the side rim its start is nearer to (an ideal bounce)."""
+    rng = np.random.default_rng(seed)
+    goal_x = float(GOAL[0] - BASE_X)  # GOAL is in our robot frame
+    out = []
+    for _ in range(shots):
+        start = np.array([rng.uniform(*X_RANGE), rng.uniform(-ABS_Y_MAX, ABS_Y_MAX)])
+        aim = np.array([goal_x, rng.uniform(-MOUTH_Y, MOUTH_Y)])
+        kind = "direct"
+        if rng.uniform() < bank_share:
+            side = 1.0 if start[1] >= 0 else -1.0
+            aim = np.array([goal_x, 2 * side * Y_RIM - aim[1]])
+            kind = "bank"
+        d = aim - start
+        out.append(((float(start[0]), float(start[1])), d / np.linalg.norm(d), kind))
+    return out
+
+
+def play_shot(guard: AgentVersion, statue: AgentVersion, start: tuple[float, float], velocity: np.ndarray) -> str:
+    """One shot in a fresh world: 'goal', 'blocked' (the puck comes back or stops) or 'miss'."""
+    world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
+    me, them = build_agent(statue, world.env_info(1)), build_agent(guard, world.env_info(2))
+    world.reset(puck_position=start)
+    me.reset()
+    them.reset()
+    for _ in range(SETTLE_STEPS):
+        world.step([me.draw_action(world.observe(1)), them.draw_action(world.observe(2))])
+    world.set_puck(start, (float(velocity[0]), float(velocity[1]), 0.0))
+    referee = Referee()
+    for _ in range(MAX_STEPS):
+        world.step([me.draw_action(world.observe(1)), them.draw_action(world.observe(2))])
+        pos, vel = world.puck_state()
+        event = referee.observe(pos, vel)
+        if event is not None and event.kind == "goal":
+            return "goal" if event.side == 1 else "own_goal"
+        if vel[0] < 0.0 and pos[0] > 0.0:
+            return "blocked"
+    return "miss"
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--guard", default="guard", help="the defending version (default: guard)")
+    parser.add_argument("--speeds", type=float, nargs="+", default=[1.0, 1.5, 2.0, 3.0, 4.0],
+                        help="launch speeds in m/s (default: 1.0 1.5 2.0 3.0 4.0)")
+    parser.add_argument("--shots", type=int, default=100, help="shots per speed (default: 100)")
+    parser.add_argument("--bank", type=float, default=0.5, help="share of bank shots (default: 0.5)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the shots (default: 0)")
+    parser.add_argument("--json", default=None, help="also write the figures as JSON to this path")
+    args = parser.parse_args(argv)
+    guard, statue = resolve_participant(args.guard), resolve_participant("statue")
+    shots = launch_directions(args.shots, args.seed, args.bank)
+    rows = []
+    for speed in args.speeds:
+        goals = {"direct": 0, "bank": 0}
+        counts = {"direct": 0, "bank": 0}
+        for start, direction, kind in shots:
+            counts[kind] += 1
+            goals[kind] += play_shot(guard, statue, start, speed * direction) == "goal"
+        total = goals["direct"] + goals["bank"]
+        low, high = wilson_interval(total, len(shots))
+        rows.append({"speed": speed, "shots": len(shots), "goals": total, "goal_share": total / len(shots),
+                     "goal_ci95": [low, high], "direct": [goals["direct"], counts["direct"]],
+                     "bank": [goals["bank"], counts["bank"]]})
+        print(f"{speed:.1f} m/s: {total}/{len(shots)} goals {total / len(shots):.3f} [{low:.3f}, {high:.3f}] "
+              f"(direct {goals['direct']}/{counts['direct']}, bank {goals['bank']}/{counts['bank']})", flush=True)
+    figures = {"guard": args.guard, "seed": args.seed, "bank_share": args.bank, "rows": rows}
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1))
+    return figures
+
+
+if __name__ == "__main__":
+    main()
