@@ -41,7 +41,9 @@ schedule:
   phases: [{hold: hard, steps: 150000, reward_stage: 3}]
 curriculum_update_steps: 1000
 init_from: ../../runs/defend-dagger-s0/best/model.zip
-warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
+# the baseline's full machine (the counter-attack task plays the counter-attack state alone otherwise)
+warm_start: {agent: curricula/configs/versions/full-machine.yaml, episodes: 400, seed: 20000, epochs: 40,
+             batch_size: 256, learning_rate: 0.001,
              dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15}
 evaluation: {episodes: 200, seed: 10000, every_steps: 10000, realism: ideal}
 checkpoint: {every_steps: 10000, replay_buffer: true}

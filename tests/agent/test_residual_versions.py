@@ -1,8 +1,8 @@
 """Version files with learned and residual skills: one with a plain learned defend skill and a residual hit skill
 loads, passes the checkpoint checks and plays a whole hit episode; the shipped learned-defend still plays its plain
-checkpoint, and the shipped residual and learned-hit their residuals; a residual without done_rule scripted, a
-residual as a whole-episode skill agent, an altered residual checkpoint and an SB3 .zip are refused before a
-game."""
+defend checkpoint and its residual counter-attack, and the shipped residual and learned-hit their residuals; a
+residual without done_rule scripted, a residual as a whole-episode skill agent, an altered residual checkpoint and
+an SB3 .zip are refused before a game."""
 
 from __future__ import annotations
 
@@ -62,12 +62,17 @@ def test_a_version_with_learned_and_residual_skills_plays_a_hit_episode(tmp_path
     assert steps == len(agent.trace) and steps > 50
 
 
-def test_the_shipped_learned_defend_plays_its_plain_checkpoint():
+def test_the_shipped_learned_defend_plays_its_plain_defend_and_its_residual_counter_attack():
     version = resolve_participant("learned-defend")
     version.verify_checkpoints()
     env_info = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped.env_info()
     agent = build_agent(version, env_info)
     assert type(agent.skills["defend"]) is LearnedSkill and agent.skills["defend"].manifest.kind == "plain"
+    counter = agent.skills["counter_attack"]
+    assert type(counter) is ResidualSkill and counter.manifest.skill == "counter_attack"
+    # the residual corrects the block-and-shoot script, which says when it is done
+    assert counter.manifest.kind == "residual" and counter.residual_scale == 0.2
+    assert counter.scripted.p.mode == "block_and_shoot"
 
 
 @pytest.mark.parametrize(("name", "residual_states"), [("residual", {"hit", "defend", "prepare"}),
