@@ -3,8 +3,7 @@
 The seed trained in three reward steps (prior art, ``curriculum_learning_step1/2/3``):
 
 1. the shaped outcome alone: every default-weighted feature of the task except a conceded-goal feature;
-2. plus the conceded-goal penalty (``counter_conceded``; the defend task has no separate one: its
-   ``defend_outcome`` holds the -2000 of a conceded goal already, so stages 1 and 2 are the same there);
+2. plus the conceded-goal penalty (``counter_conceded``, ``defend_conceded``);
 3. plus the constraint term. The seed used the constraint slack weighted by penalty points; our task envs give
    ``constraint``, minus the penalty points (end-effector and link 3, joint position 2, joint velocity 1) of the
    constraint kinds violated in the step, which carries the same 3 / 2 / 1 weighting on violations.

@@ -9,8 +9,8 @@ Features (values as documented in docs/tasks.md):
 - ``ee_puck_distance``: -||p_ee - p_puck|| (xy) on every step before the first hit, else 0 (Eq. 5.1, signed so
   that approaching pays).
 - ``defend_hit``: 1000 - 300 ||v_puck|| on the step of the first hit (Eq. 5.2).
-- ``defend_outcome``: +2000 on the last step if the defend success test holds, -2000 on the step the puck enters
-  our goal.
+- ``defend_stop``: +2000 on the last step if the defend success test holds.
+- ``defend_conceded``: -2000 on the step the puck enters our goal (the seed's conceded-goal penalty, reward step 2).
 - ``counter_hit``: 100 + 50 ||v_puck||^3 on the step of the first hit (Eq. 5.5).
 - ``counter_goal``: +2000 on the step the puck enters the opponent's goal after our hit.
 - ``counter_miss``: -100 ||P_puck - P_goal|| when the puck, after our hit, first reaches the opponent's end rim
@@ -82,10 +82,12 @@ def defend_hit(c: StepContext) -> float:
     return 1000.0 - 300.0 * float(np.linalg.norm(c.puck_velocity)) if c.first_hit else 0.0
 
 
-def defend_outcome(c: StepContext) -> float:
-    if c.conceded:
-        return -GOAL_REWARD
-    return GOAL_REWARD if (c.last_step and c.success) else 0.0
+def defend_stop(c: StepContext) -> float:
+    return GOAL_REWARD if (c.last_step and c.success and not c.conceded) else 0.0
+
+
+def defend_conceded(c: StepContext) -> float:
+    return -GOAL_REWARD if c.conceded else 0.0
 
 
 def counter_hit(c: StepContext) -> float:
@@ -137,8 +139,9 @@ def constraint(c: StepContext) -> float:
 
 
 FEATURES: dict[str, Callable[[StepContext], float]] = {
-    f.__name__: f for f in (ee_puck_distance, defend_hit, defend_outcome, counter_hit, counter_goal, counter_miss,
-                            counter_conceded, ee_progress, puck_progress, ee_speed, goal, prepare_outcome, constraint)
+    f.__name__: f for f in (ee_puck_distance, defend_hit, defend_stop, defend_conceded, counter_hit, counter_goal,
+                            counter_miss, counter_conceded, ee_progress, puck_progress, ee_speed, goal,
+                            prepare_outcome, constraint)
 }
 
 

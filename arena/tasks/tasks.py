@@ -46,8 +46,8 @@ class DefendEnv(TaskEnv):
     slows below 0.1 m/s; success: -0.8 < x <= -0.2 and vx < 0.1 on the last step."""
 
     task = "defend"
-    features = ("ee_puck_distance", "defend_hit", "defend_outcome", "constraint")
-    default_weights = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_outcome": 1.0}
+    features = ("ee_puck_distance", "defend_hit", "defend_stop", "defend_conceded", "constraint")
+    default_weights = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_stop": 1.0, "defend_conceded": 1.0}
 
     def _task_end(self, puck: np.ndarray, v: np.ndarray) -> bool:
         return bool((puck[0] > 0.0 and v[0] > 0.0) or float(np.linalg.norm(v)) < 0.1)

@@ -16,12 +16,13 @@ def test_counter_attack_stages_add_the_conceded_goal_then_the_constraint():
     assert stage_weights(f, w, 3, constraint_weight=0.5) == {**outcome, "counter_conceded": 1.0, "constraint": 0.5}
 
 
-def test_defend_has_no_separate_conceded_feature_so_stage_2_equals_stage_1():
+def test_defend_stages_add_the_conceded_goal_then_the_constraint():
     f, w = DefendEnv.features, DefendEnv.default_weights
-    outcome = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_outcome": 1.0}
-    assert stage_weights(f, w, 1) == stage_weights(f, w, 2) == outcome
-    assert stage_weights(f, w, 3) == {**outcome, "constraint": 1.0}
-    assert stage_weights(f, w, 3, constraint_weight=0.0) == outcome
+    outcome = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_stop": 1.0}
+    assert stage_weights(f, w, 1) == outcome
+    assert stage_weights(f, w, 2) == {**outcome, "defend_conceded": 1.0}
+    assert stage_weights(f, w, 3) == {**outcome, "defend_conceded": 1.0, "constraint": 1.0}
+    assert stage_weights(f, w, 3, constraint_weight=0.0) == {**outcome, "defend_conceded": 1.0}
 
 
 @pytest.mark.parametrize("stage", [0, 4, "1"])

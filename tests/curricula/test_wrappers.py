@@ -11,7 +11,7 @@ from arena.tasks.tasks import DefendEnv
 from curricula.wrappers import CurriculumWrapper, make_training_env
 
 EASY = {"x": (0.7, 0.9), "speed": (1.0, 1.5), "angle": (-0.1, 0.1), "spin": (0.0, 0.0)}
-STAGE_3 = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_outcome": 1.0, "constraint": 3.0}
+STAGE_3 = {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_stop": 1.0, "defend_conceded": 1.0, "constraint": 3.0}
 
 
 def _curriculum(env):

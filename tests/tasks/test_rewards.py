@@ -39,9 +39,11 @@ def test_defend_and_counter_features():
     assert rewards.defend_hit(ctx(first_hit=True, puck_velocity=v)) == pytest.approx(700.0)
     assert rewards.defend_hit(ctx(puck_velocity=v)) == 0.0
     assert rewards.counter_hit(ctx(first_hit=True, puck_velocity=2 * v)) == pytest.approx(100.0 + 50.0 * 8.0)
-    assert rewards.defend_outcome(ctx(last_step=True, success=True)) == 2000.0
-    assert rewards.defend_outcome(ctx(conceded=True, last_step=True)) == -2000.0
-    assert rewards.defend_outcome(ctx(success=True)) == 0.0
+    assert rewards.defend_stop(ctx(last_step=True, success=True)) == 2000.0
+    assert rewards.defend_stop(ctx(success=True)) == 0.0
+    assert rewards.defend_stop(ctx(conceded=True, last_step=True)) == 0.0
+    assert rewards.defend_conceded(ctx(conceded=True, last_step=True)) == -2000.0
+    assert rewards.defend_conceded(ctx(last_step=True, success=True)) == 0.0
     assert rewards.ee_puck_distance(ctx(ee=np.array([0.0, 0.0]), puck=np.array([0.3, 0.4]))) == pytest.approx(-0.5)
     assert rewards.ee_puck_distance(ctx(first_hit=True)) == 0.0
     assert rewards.counter_goal(ctx(scored=True)) == 0.0  # no hit of ours: no reward
@@ -64,7 +66,7 @@ def test_weights_normalised():
 def test_env_reward_is_weighted_sum_and_hit_values():
     env = make("AirHockey/Defend-v0")
     coefficients = env.set_reward_weights({"defend_hit": 1.0, "ee_puck_distance": 1.0})
-    assert coefficients["defend_hit"] == pytest.approx(2**-0.5) and coefficients["defend_outcome"] == 0.0
+    assert coefficients["defend_hit"] == pytest.approx(2**-0.5) and coefficients["defend_stop"] == 0.0
     rec = run_from(env, (-0.6, 0.0), (-2.0, 0.0, 0.0), steps=30)
     hits = [r for r in rec if r[4]["hit"]]
     assert len(hits) == 1  # the puck shot into the held mallet is hit exactly once

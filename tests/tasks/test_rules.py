@@ -19,7 +19,7 @@ def test_defend_success_when_puck_stops_in_zone():
     rec = run_from(env, (-0.5, 0.3), (0.05, 0.0, 0.0))
     _, r, term, trunc, info = last(rec)
     assert term and not trunc and len(rec) == 1  # |v| < 0.1 ends at once
-    assert info["success"] and info["reward_features"]["defend_outcome"] == 2000.0
+    assert info["success"] and info["reward_features"]["defend_stop"] == 2000.0
 
 
 @pytest.mark.parametrize("position,velocity", [((-0.1, 0.3), (-0.05, 0.0, 0.0)),   # stopped, but x > -0.2
@@ -39,7 +39,7 @@ def test_defend_goal_conceded_ends_with_penalty():
     _, _, term, _, info = last(rec)
     puck, _ = env.world.puck_state()
     assert term and puck[0] < -0.974 and not info["success"]
-    assert info["reward_features"]["defend_outcome"] == -2000.0
+    assert info["reward_features"]["defend_conceded"] == -2000.0
     assert env.hit_step is None
 
 
