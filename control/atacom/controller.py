@@ -411,8 +411,11 @@ class AtacomController:
     def _box_correction(self, J_u: np.ndarray, rhs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
         """The joint part of the w closest to J_u w = rhs (ridge-regularised) with the joint part inside [low, high]
         and the slack rates free (BVLS)."""
+        # BVLS wants low < high: a joint past a limit has both bounds clipped to the same value, so it gets a sliver
+        # of width 1e-12, and the clip below pins it back to the bound
+        upper = np.maximum(high, low + 1e-12)
         fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
-                         bounds=(np.r_[low, -self._free], np.r_[high, self._free]), method="bvls")
+                         bounds=(np.r_[low, -self._free], np.r_[upper, self._free]), method="bvls")
         return _clip(fit.x[: self.n], low, high)
 
     def _tangent_command(self, u_aux: np.ndarray, B: np.ndarray, action: np.ndarray, low: np.ndarray,

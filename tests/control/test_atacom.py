@@ -100,6 +100,21 @@ def test_action_sanitising_and_command_shape(ctrl: AtacomController) -> None:
         c.step(np.zeros(N + 1), q, dq)
 
 
+@pytest.mark.parametrize("joint", range(N))
+def test_a_joint_past_its_limit_is_driven_back(joint: int) -> None:
+    # past the limit the joint's safety bounds meet (both clipped to full speed back inside): the box-constrained
+    # solve must still run (a from-scratch counter-attack run crashed there) and the command turns the joint back
+    c = AtacomController("iiwa14", load_atacom_config())
+    q, dq = IIWA14.q0.copy(), np.zeros(N)
+    q[joint] = c.q_high[joint] + 0.3
+    c.reset(q, dq)
+    for action in (np.zeros(c.action_dim), np.ones(c.action_dim), -np.ones(c.action_dim)):
+        c.reset(q, dq)
+        cmd = c.step(action, q, dq)
+        assert np.isfinite(cmd).all() and cmd[1][joint] < 0.0 and cmd[0][joint] < q[joint]
+    assert c.warnings["box_solve"] > 0
+
+
 @pytest.mark.parametrize("level", ["acceleration", "velocity"])
 def test_planar_and_velocity_level_stay_feasible(level: str) -> None:
     rng = np.random.default_rng(7)
