@@ -91,6 +91,13 @@ class Experiment:
         raw["total_steps"] = self.steps
         return raw
 
+    @property
+    def steps_after_last_evaluation(self) -> int:
+        """Env steps the runs train after their last evaluation (the base config's ``every_steps``): a run stopped
+        between two evaluations reports the earlier one in the results table, so a slice that ends there adds no
+        point; 0 when ``steps`` is a multiple of the interval."""
+        return self.steps % self.base.evaluation.every_steps
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -226,6 +233,11 @@ def run_experiment(experiment: Experiment, jobs: int = DEFAULT_JOBS, ray_address
     skipped = [spec for spec, status in planned if status == FINISHED]
     todo = [(spec, status == RESUME) for spec, status in planned if status != FINISHED]
     commands = {spec: train_command(spec, experiment.base.skill, experiment.steps, resume) for spec, resume in todo}
+    gap = experiment.steps_after_last_evaluation
+    if gap and todo:
+        every = experiment.base.evaluation.every_steps
+        echo(f"note: {experiment.steps} steps end {gap} steps after the runs' last evaluation (every {every}); "
+             f"the results table shows the evaluation at {experiment.steps - gap}")
     for spec, resume in todo:
         echo(f"{'resume' if resume else 'start'} {spec.label} seed {spec.seed} -> {spec.out_dir}")
     statuses = _run_on_ray(commands, ray_address) if ray_address is not None else _run_local(commands, jobs, echo)

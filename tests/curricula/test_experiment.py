@@ -113,3 +113,15 @@ def test_a_base_config_without_a_teacher_and_ray_missing(tmp_path, monkeypatch, 
     monkeypatch.setitem(__import__("sys").modules, "ray", None)  # import ray raises ImportError
     assert experiment_main([str(path), "--ray", "auto"]) == 2
     assert "--ray needs the 'ray' package" in capsys.readouterr().err
+
+
+def test_a_slice_that_ends_between_evaluations_is_named(tmp_path):
+    path = _experiment_file(tmp_path, teachers=[{"name": "none"}])
+    assert load_experiment(path, steps=320).steps_after_last_evaluation == 0
+    between = load_experiment(path, steps=200)
+    assert between.steps_after_last_evaluation == 40
+    lines: list[str] = []
+    assert not run_experiment(between, echo=lines.append).failed
+    assert lines[0] == ("note: 200 steps end 40 steps after the runs' last evaluation (every 160); the results "
+                        "table shows the evaluation at 160")
+
