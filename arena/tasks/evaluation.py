@@ -52,7 +52,8 @@ def draw_initial_states(task: str, robot: str, episodes: int, seed: int) -> list
 
 
 def _run_chunk(job: tuple) -> tuple[list[bool], PenaltyAccount, list[float], list[int]]:
-    """Run some episodes in one process: (factory, task, robot, realism, seed, states, index offset)."""
+    """Run some episodes in one process: (factory, its kwargs, task, robot, realism, seed, states, index offset,
+    opponents)."""
     factory_ref, kwargs, task, robot, realism, seed, states, offset, opponents = job
     import gymnasium as gym
 
