@@ -372,6 +372,9 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                "torch": torch.__version__})
     write_json_atomic(run_path, run_info)
 
+    # the machine's version is read now, once: a version file of the registry edited while a long warm start runs
+    # must not fail the run at its first evaluation (it once lost a 40-minute DAgger run)
+    machine = machine_of(config)
     vec_env = build_vec_env(config)
     try:
         if latest is None:
@@ -407,7 +410,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         evaluation = EvaluationCallback(out, config.skill, config.robot, config.atacom, ev.episodes, ev.seed,
                                         ev.every_steps, ev.realism, observed_weights(config),
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
-                                        machine=machine_of(config), returns=return_evaluation(config),
+                                        machine=machine, returns=return_evaluation(config),
                                         residual_scale=residual_scale(config))
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,

@@ -205,3 +205,26 @@ def test_a_machine_state_clone_is_evaluated_inside_the_machine(tmp_path):
     assert json.loads((exported / "manifest.json").read_text())["training"]["steps"] == 0
     with pytest.raises(ConfigError, match="total_steps 0 trains nothing"):
         config_from_mapping({**SMOKE, "total_steps": 0})
+
+
+def test_a_version_file_edited_during_the_warm_start_does_not_fail_the_run(tmp_path, monkeypatch):
+    """The machine's version is read when the run starts: a demonstrator file broken while a long warm start runs
+    (as a new version file once broke the registry) leaves the run to evaluate its clone."""
+    import curricula.training as training
+
+    demonstrator = tmp_path / "demonstrator.yaml"
+    demonstrator.write_text("name: demonstrator\nfactory: agent.hierarchical:build_agent\n")
+    original = training.warm_start
+
+    def warm_start_then_break_the_file(*args, **kwargs):
+        figures = original(*args, **kwargs)
+        demonstrator.write_text("name: [unclosed\n")
+        return figures
+
+    monkeypatch.setattr(training, "warm_start", warm_start_then_break_the_file)
+    warm = {**SMOKE, "total_steps": 0, "atacom": {"ee_x_upper": 1.45}, "observe_command": True,
+            "machine_state": "defend",
+            "warm_start": {"agent": str(demonstrator), "episodes": 1, "epochs": 1, "batch_size": 16}}
+    train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
+    evaluations = [json.loads(line) for line in (tmp_path / "m" / "evaluations.jsonl").read_text().splitlines()]
+    assert [e["num_timesteps"] for e in evaluations] == [0]
