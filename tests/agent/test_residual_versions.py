@@ -1,6 +1,7 @@
 """Version files with learned and residual skills: one with a plain learned defend skill and a residual hit skill
 loads, passes the checkpoint checks and plays a whole hit episode; the shipped learned-defend still plays its plain
-defend checkpoint and its residual counter-attack, and the shipped residual and learned-hit their residuals; a
+defend checkpoint and its residual counter-attack, the shipped residual and learned-hit their residuals, and the
+shipped learned a plain learned actor in each of its four skill states; a
 residual without done_rule scripted, a residual as a whole-episode skill agent, an altered residual checkpoint and
 an SB3 .zip are refused before a game."""
 
@@ -73,6 +74,19 @@ def test_the_shipped_learned_defend_plays_its_plain_defend_and_its_residual_coun
     # the residual corrects the block-and-shoot script, which says when it is done
     assert counter.manifest.kind == "residual" and counter.residual_scale == 0.2
     assert counter.scripted.p.mode == "block_and_shoot"
+
+
+def test_the_shipped_learned_version_plays_a_plain_learned_actor_in_every_skill_state():
+    version = resolve_participant("learned")
+    version.verify_checkpoints()
+    env_info = gym.make("AirHockey/Hit-v0", robot="iiwa14", observation="challenge").unwrapped.env_info()
+    agent = build_agent(version, env_info)
+    for state in ("defend", "counter_attack", "hit", "prepare"):
+        skill = agent.skills[state]
+        # plain actors, no residual on a script: the scripted skill only says when the state is done
+        assert type(skill) is LearnedSkill and skill.manifest.kind == "plain", state
+        assert skill.manifest.skill == state and skill.scripted is not None, state
+    assert agent.skills["counter_attack"].scripted.p.mode == "block_and_shoot"
 
 
 @pytest.mark.parametrize(("name", "residual_states"), [("residual", {"hit", "defend", "prepare"}),
