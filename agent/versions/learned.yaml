@@ -5,8 +5,8 @@ description: >-
   seed's block-then-shoot counter-attack) whose defend, counter-attack, hit and prepare states each play a plain
   actor cloned from that state's script by behaviour cloning and DAgger (docs/training.md, "The version learned").
   The scripted skills still run alongside, only to say when a state is done (done_rule scripted, as the clones were
-  trained and evaluated); home is the scripted return to the rest posture. The hit and prepare clones miss their
-  scripts by far (the scripts plan a stroke the observation does not show): figures in learned.figures.md.
+  trained and evaluated); home is the scripted return to the rest posture. The hit, prepare and counter-attack clones
+  miss their scripts by far (the scripts plan a stroke the observation does not show): figures in learned.figures.md.
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:

@@ -3,7 +3,7 @@
 # counter-attack state of curricula/configs/versions/counter-script.yaml, the seed's block-then-shoot, which the
 # counter-attack task plays with home alone (only_tactic auto).
 #   airhockey train counter_attack --config curricula/configs/counter_attack_state_dagger.yaml --seed 0 --out runs/counter-state-dagger-s0
-#   airhockey export runs/counter-state-dagger-s0 --model latest --out policies/checkpoints/counter_attack
+#   airhockey export runs/counter-state-dagger-s0 --out policies/checkpoints/counter_attack
 skill: counter_attack
 robot: iiwa14
 algorithm: SAC
