@@ -1,6 +1,7 @@
 """How fast must a shot be to beat the goal guard? Pucks launched at the guard's goal at given speeds.
 
     python benchmarks/guard_shots.py [--speeds 1.0 1.5 2.0 3.0 4.0] [--shots 100] [--seed 0] [--json PATH]
+    python benchmarks/guard_shots.py --sweep 2 [--speeds 2.0 3.0 4.0] [--guard guard]
 
 Each shot starts with the puck at rest at a point of our hit zone (world x uniform in [-0.75, -0.2], |y| <= 0.3)
 while the guard (agent 2, the ``guard`` version) settles for ``SETTLE_STEPS`` control steps: a puck at rest has no
@@ -10,6 +11,11 @@ mouth (|y| <= 0.09 on the goal line, where the puck fits in) or, for a share of 
 rim. Agent 1 is the statue. The match's referee (arena.match.Referee) says whether it ends in a goal. The figure per
 speed is the goal share with its 95 % interval; our strikes send the puck at about 1.1 m/s (docs/agent.md, at most
 1.8-1.9 m/s).
+
+``--sweep STEP`` asks instead whether *any* direction scores: from each of ``SWEEP_STARTS`` (the middle and the
+edges of the hit zone, and two pucks at the far side rim) it launches one shot every STEP degrees from -80 to +80
+(0 = straight at the far end, banks included wherever the direction sends the puck) and prints the directions
+that scored.
 """
 
 from __future__ import annotations
@@ -38,6 +44,9 @@ MAX_STEPS = 200
 X_RANGE = (-0.75, -0.2)
 ABS_Y_MAX = 0.3
 MOUTH_Y = 0.09
+#: --sweep's start points (world): the hit zone's middle and corners, and pucks at the side rim
+SWEEP_STARTS = ((-0.3, -0.3), (-0.3, 0.0), (-0.5, -0.3), (-0.5, 0.2), (-0.7, -0.3), (-0.3, -0.45), (-0.6, -0.45))
+SWEEP_MAX_DEG = 80.0
 
 
 def launch_directions(shots: int, seed: int, bank_share: float) -> list[tuple[tuple[float, float], np.ndarray, str]]:
@@ -81,6 +90,21 @@ def play_shot(guard: AgentVersion, statue: AgentVersion, start: tuple[float, flo
     return "miss"
 
 
+def sweep(guard: AgentVersion, statue: AgentVersion, speeds: list[float], step_deg: float) -> list[dict]:
+    """Every ``step_deg`` degrees from each of SWEEP_STARTS at each speed: the directions (degrees) that scored."""
+    angles = np.arange(-SWEEP_MAX_DEG, SWEEP_MAX_DEG + 1e-9, step_deg)
+    rows = []
+    for speed in speeds:
+        for start in SWEEP_STARTS:
+            scored = [float(a) for a in angles
+                      if play_shot(guard, statue, start, speed * np.array([np.cos(np.radians(a)),
+                                                                           np.sin(np.radians(a))])) == "goal"]
+            rows.append({"speed": speed, "start": list(start), "shots": len(angles), "goal_directions": scored})
+            print(f"{speed:.1f} m/s from ({start[0]:+.2f}, {start[1]:+.2f}): {len(scored)}/{len(angles)} directions "
+                  f"scored {scored}", flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--guard", default="guard", help="the defending version (default: guard)")
@@ -89,9 +113,18 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--shots", type=int, default=100, help="shots per speed (default: 100)")
     parser.add_argument("--bank", type=float, default=0.5, help="share of bank shots (default: 0.5)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the shots (default: 0)")
+    parser.add_argument("--sweep", type=float, default=None, metavar="STEP",
+                        help="sweep the directions every STEP degrees from fixed starts instead (default: off)")
     parser.add_argument("--json", default=None, help="also write the figures as JSON to this path")
     args = parser.parse_args(argv)
     guard, statue = resolve_participant(args.guard), resolve_participant("statue")
+    if args.sweep is not None:
+        if args.sweep <= 0:
+            parser.error(f"--sweep must be a positive step in degrees, got {args.sweep}")
+        figures = {"guard": args.guard, "sweep_deg": args.sweep, "rows": sweep(guard, statue, args.speeds, args.sweep)}
+        if args.json:
+            Path(args.json).write_text(json.dumps(figures, indent=1))
+        return figures
     shots = launch_directions(args.shots, args.seed, args.bank)
     rows = []
     for speed in args.speeds:
