@@ -46,6 +46,36 @@ def in_reach(p: np.ndarray, tol: float = 1e-6, x_max: float = REACH[1]) -> bool:
     return bool(REACH[0] - tol <= p[0] <= x_max + tol and abs(p[1]) <= REACH[2] + tol)
 
 
+#: a way that passes the puck closer than this (centre to centre) goes around it (``detour``): contact distance
+#: plus room for the projection bending the EE's path
+DETOUR_MARGIN = R_CONTACT + 0.04
+#: how far beside the puck (centre to centre) the detour's waypoint lies
+DETOUR_CLEARANCE = R_CONTACT + 0.07
+
+
+def detour(ee: np.ndarray, puck: np.ndarray, target: np.ndarray, x_max: float = REACH[1]) -> np.ndarray:
+    """Where to head for ``target`` without running into the puck: ``target`` itself when the straight way from
+    ``ee`` passes the puck by at least ``DETOUR_MARGIN`` (or leads away from it), else a waypoint
+    ``DETOUR_CLEARANCE`` beside the puck, across the way, on the mallet's side (the other side when that one is out
+    of reach), a little on toward the target. Recomputed every step, the waypoint turns around the puck until the
+    way is clear."""
+    way = target - ee
+    length2 = float(way @ way)
+    t = float(np.clip((puck - ee) @ way / length2, 0.0, 1.0)) if length2 > 1e-12 else 0.0
+    # t = 0: the way leads away from the puck (a mallet backing off to its run-up point), nothing to go around
+    if t <= 0.0 or norm(puck - (ee + t * way)) >= DETOUR_MARGIN:
+        return target
+    along = unit(way)
+    across = np.array([-along[1], along[0]])
+    if float((ee - puck) @ across) < 0.0:
+        across = -across
+    for side in (across, -across):
+        waypoint = puck + side * DETOUR_CLEARANCE + along * 0.03
+        if in_reach(waypoint, x_max=x_max):
+            return waypoint
+    return target
+
+
 def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
          v_max: float = 1.0, x_max: float = REACH[1]) -> np.ndarray:
     """ATACOM action that drives the EE toward ``target`` (clamped into reach, far x bound ``x_max``) with a

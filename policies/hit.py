@@ -10,7 +10,7 @@ from typing import ClassVar
 import numpy as np
 
 from control.params import check_fields, flag, integer, number, param
-from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, in_reach, move, norm, unit
+from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_reach, move, norm, unit
 from policies.opponent import OpponentTracker
 from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
@@ -219,12 +219,9 @@ class HitSkill(Skill):
                     ahead = ctx.puck.predict(self.p.urgent_time).position
                     clear_ok = not (REACH[0] + 0.1 <= ahead[0] <= self.p.strike_x_max - 0.1
                                     and abs(ahead[1]) <= REACH[2] - 0.04)
-            # do not run through the puck on the way: pass it on the side of the pre-hit point
-            rel = ee - p
-            if float(rel @ d) > -R_CONTACT * 0.5 and norm(rel) < R_CONTACT + 0.08:
-                side = np.array([-d[1], d[0]])
-                side *= 1.0 if float(rel @ side) >= 0 else -1.0
-                pre = p + side * (R_CONTACT + 0.06) - d * R_CONTACT
+            # do not run through the puck on the way to the pre-hit point (a mallet in front of it, after a prepare
+            # or a defend, would knock it toward our own goal): go around it
+            way_target = detour(ee, p, pre)
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
             slow = norm(ctx.ee_velocity) < 0.5
@@ -237,7 +234,7 @@ class HitSkill(Skill):
             aligned = lateral < self.p.align_tolerance and slow and clear_ok
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
                 self._start_strike(StrikeTrigger(aligned, closing, late, clear))
-            return move(ctx, pre, gain=5.0, v_max=self.p.approach_speed)
+            return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed)
         if self.phase == "strike":
             # contact time at the stroke speed
             t_c = max(0.0, norm(pos - ee) - R_CONTACT) / self.p.hit_speed

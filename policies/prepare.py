@@ -11,8 +11,8 @@ import numpy as np
 
 from arena.specs import CONTROL_DT
 from control.params import check_fields, integer, number, param
-from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckRollout
-from policies.geometry import R_CONTACT, REACH, clamp_reach, in_reach, move, norm, unit
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, Y_RIM, PuckRollout
+from policies.geometry import R_CONTACT, REACH, clamp_reach, detour, in_reach, move, norm, unit
 from policies.skill import Skill, SkillContext
 
 #: candidate puck speeds (m/s) and directions of the planner
@@ -22,6 +22,22 @@ ANGLES = 40
 PERTURBATIONS = 12
 #: the most paths one plan rolls out (every direction reachable)
 MAX_CANDIDATE_PATHS = ANGLES * len(SPEEDS) * PERTURBATIONS
+#: [m] a puck centre this close to a side rim or our end rim is pressed against it: a push into that rim does not
+#: bounce the puck off it (the mallet squeezes it against the rim), it slides along the rim (benchmarks/rim_pucks.py)
+PRESSED_GAP = 0.01
+
+
+def pressed_velocities(puck: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+    """The puck velocities (N, 2) after pushes of a puck at ``puck`` that may be pressed against a rim: the component
+    into a rim the puck touches (within ``PRESSED_GAP``) is dropped, the rest is kept."""
+    out = np.array(velocities, dtype=float)
+    if puck[1] > Y_RIM - PRESSED_GAP:
+        out[:, 1] = np.minimum(out[:, 1], 0.0)
+    elif puck[1] < -Y_RIM + PRESSED_GAP:
+        out[:, 1] = np.maximum(out[:, 1], 0.0)
+    if puck[0] < X_OWN_RIM + PRESSED_GAP:
+        out[:, 0] = np.maximum(out[:, 0], 0.0)
+    return out
 
 
 @dataclass(frozen=True)
@@ -50,6 +66,10 @@ class PrepareParams:
                                                   "0.04 s / this steps")
     plan_standoff: float = param(0.1, number(0.0, 1.0), "[m] while planning, the mallet closes in on the puck up to "
                                                         "this much farther out than where the approach stops")
+    clear_below: float = param(0.1, number(0.0, 1.0), "a prepare whose best push succeeds in fewer than this share "
+                                                      "of its perturbed outcomes and heads toward our end clears "
+                                                      "the puck at once (a puck pressed against a side rim only "
+                                                      "slides along it, into our corner); 0: never")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -202,13 +222,15 @@ class PushPlanner:
         self.direction: np.ndarray | None = None
         self.speed = 0.0
         self.path = puck[None, :].copy()
+        #: the chosen push's share of successful perturbed outcomes, once :attr:`finished` (0 when none reachable)
+        self.success_share = 0.0
         self.rollout: PuckRollout | None = None
         if not reachable.any():
             # nothing to plan: push from the closest contact point at a middling speed
             self.direction, self.speed = candidates.dirs[int(np.argmin(excess))], 0.5
             return
         self.dirs = candidates.dirs[reachable]
-        vel = candidates.velocities[reachable].reshape(-1, 2)
+        vel = pressed_velocities(puck, candidates.velocities[reachable].reshape(-1, 2))
         self.rollout = PuckRollout(np.broadcast_to(puck, vel.shape), vel, params.horizon, buffer=buffer)
         self.judge = PathJudge(params, self.rollout.count, self.rollout.steps, clear)
 
@@ -266,6 +288,7 @@ class PushPlanner:
         # buffer may be reused by the next plan)
         self.path = r.positions.reshape(r.steps, n_dirs, n_speeds, 3, 4, 2)[:, i, j, 1, 1].copy()
         self.direction, self.speed = self.dirs[i], float(SPEEDS[j])
+        self.success_share = float(ok[i, j].mean())
 
 
 class PrepareSkill(Skill):
@@ -340,12 +363,21 @@ class PrepareSkill(Skill):
                     best, best_gap = target, gap
         return best
 
-    def _advance_plan(self) -> bool:
-        """One share of the plan; True once the push is chosen (the skill then approaches)."""
+    def _advance_plan(self, puck: np.ndarray) -> bool:
+        """One share of the plan for the puck now at ``puck``; True once the push is chosen (the skill then
+        approaches)."""
         if self.planner is None:
             raise RuntimeError("PrepareSkill.act before start: the plan needs the puck")
         self.planner.advance(self.p.plan_samples)
         if not self.planner.finished:
+            return False
+        if (not self.clearing and self.planner.success_share < self.p.clear_below
+                and self.planner.direction is not None and self.planner.direction[0] < 0.0):
+            # no push brings the puck into the zone (it is pressed against a rim) and the best one slides it along
+            # toward our corner, where no clearance reaches it in time: clear it over the centre line now, not
+            # after clear_time (pressed pucks slid toward the centre line still come off the rim often enough)
+            self.clearing = True
+            self.planner = PushPlanner(self.p, puck, self.candidates, self.buffer, clear=True)
             return False
         assert self.planner.direction is not None
         self.direction, self.path = self.planner.direction, self.planner.path
@@ -361,7 +393,7 @@ class PrepareSkill(Skill):
         if self.phase == "plan":
             if norm(vel) > 0.3:
                 self._done = True  # something else moved it: the plan is for a puck that is not there
-            if not self._advance_plan():
+            if not self._advance_plan(pos):
                 standoff = R_CONTACT + self.p.backoff + self.p.plan_standoff
                 return move(ctx, pos - unit(pos - ctx.ee[:2]) * standoff, gain=5.0, v_max=0.8)
         self.phase_steps += 1
@@ -374,7 +406,9 @@ class PrepareSkill(Skill):
             err = norm(clamp_reach(pre, self.x_max) - ee)
             if err < 0.015 or (self.phase_steps > 100 and err < 0.05):
                 self.phase, self.phase_steps = "push", 0
-            return move(ctx, pre, gain=5.0, v_max=0.8, x_max=self.x_max)
+            # a push from the puck's far side: go around the puck, not through it toward our own corner
+            return move(ctx, detour(ee, pos, clamp_reach(pre, self.x_max), self.x_max), gain=5.0, v_max=0.8,
+                        x_max=self.x_max)
         if self.phase == "push":
             rel = ee - pos
             lateral = rel - d * float(rel @ d)

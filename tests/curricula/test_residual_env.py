@@ -193,7 +193,7 @@ def test_a_residual_model_exports_as_a_residual_checkpoint(tmp_path):
 def test_an_exported_residual_plays_in_the_agent_as_in_its_training_env(tmp_path):
     """A random (nonzero) residual trained in the hit state, exported and played by the baseline's machine on the
     task env: the arm and puck follow the training env's episode to 1e-6 (numpy against torch float32 actors)
-    through a re-entry into the hit state, until the strike's contact amplifies the rounding (step 163 here)."""
+    through a re-entry into the hit state, until the strike's contact amplifies the rounding (step 149 here)."""
     env = _residual_env("hit", scale=0.2)
     model = _tiny_sac(env, seed=5)
     path = export_sac_actor(model, tmp_path / "hit", "hit", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
@@ -204,13 +204,14 @@ def test_an_exported_residual_plays_in_the_agent_as_in_its_training_env(tmp_path
     task = task_env.unwrapped
     agent = build_agent(task.env_info(), learned={"hit": {"checkpoint": str(path), "done_rule": "scripted"}})
     played = []
-    for _ in range(150):
+    compared = 148  # the steps before the contact
+    for _ in range(compared):
         task_env.step(agent.draw_action(task.last_raw_observation).reshape(-1))
         played.append(task.last_raw_observation.copy())
-    entries = [k for k in range(1, 150) if active[k] and not active[k - 1]]
+    entries = [k for k in range(1, compared) if active[k] and not active[k - 1]]
     assert entries, "the machine must enter the hit state again within the compared steps"
-    assert agent.trace == ["hit" if a else "home" for a in active[:150]]
-    np.testing.assert_allclose(np.array(played), np.array(trained[:150]), rtol=0, atol=1e-6)
+    assert agent.trace == ["hit" if a else "home" for a in active[:compared]]
+    np.testing.assert_allclose(np.array(played), np.array(trained[:compared]), rtol=0, atol=1e-6)
 
 
 def test_a_residual_run_builds_its_envs_from_picklable_arguments():

@@ -15,11 +15,12 @@ from arena.specs import BASE_X, CONTROL_DT
 from arena.world import AirHockeyWorld
 from control.atacom import AtacomController, load_atacom_config
 from control.params import ParamError
-from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, PuckFilter, PuckRollout, rollout_many
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, Y_RIM, PuckFilter, PuckRollout, rollout_many
 from policies.geometry import R_CONTACT, REACH, in_reach
 from policies.prepare import (
     ANGLES,
     MAX_CANDIDATE_PATHS,
+    PRESSED_GAP,
     SPEEDS,
     PathJudge,
     PrepareParams,
@@ -27,6 +28,7 @@ from policies.prepare import (
     PushCandidates,
     PushPlanner,
     path_successes,
+    pressed_velocities,
 )
 from policies.skill import SkillContext
 from tests.policies.context import skill_context
@@ -299,3 +301,50 @@ def test_the_skill_clears_a_rim_puck_once_the_side_timer_runs_long() -> None:
     ctx.side_timer = skill.p.clear_time - 0.1
     skill.start(ctx)
     assert not skill.clearing and skill.x_max == REACH[1]
+
+
+def test_pressed_velocities_drop_the_push_into_a_rim_the_puck_touches():
+    pushes = np.array([[0.3, 0.4], [0.3, -0.4], [-0.3, 0.4]])
+    # pressed against the +y rim: no bounce off it, the push only slides the puck along it
+    pressed = pressed_velocities(np.array([1.0, Y_RIM - PRESSED_GAP / 2]), pushes)
+    assert np.array_equal(pressed, [[0.3, 0.0], [0.3, -0.4], [-0.3, 0.0]])
+    assert np.array_equal(pressed_velocities(np.array([1.0, -Y_RIM + 0.001]), pushes), [[0.3, 0.4], [0.3, 0.0],
+                                                                                       [-0.3, 0.4]])
+    # against our end rim: nothing goes into it
+    assert np.array_equal(pressed_velocities(np.array([X_OWN_RIM + 0.001, 0.3]), pushes)[:, 0], [0.3, 0.3, 0.0])
+    # clear of the rims: unchanged
+    assert np.array_equal(pressed_velocities(np.array([1.0, Y_RIM - 2 * PRESSED_GAP]), pushes), pushes)
+
+
+def test_planner_finds_no_push_off_a_rim_the_puck_is_pressed_against():
+    """A pressed puck's reachable pushes all go into the rim (the mallet cannot get between puck and rim), which
+    only slides it along: no push succeeds. 4 cm off the rim, the push into it bounces it back into the zone."""
+    params = PrepareParams()
+    pressed = PushPlanner(params, np.array([1.217, Y_RIM - 0.004]))
+    pressed.run()
+    assert pressed.success_share == 0.0
+    free = PushPlanner(params, np.array([1.217, Y_RIM - 0.04]))
+    free.run()
+    assert free.success_share > 0.9
+
+
+def test_prepare_clears_a_pressed_puck_at_once_rather_than_slide_it_toward_our_corner():
+    """benchmarks/rim_pucks.py: pushing a pressed puck toward our end slid it into our corner, where no clearance
+    reached it before the referee's 15 s fault. With no successful push that way, the skill clears at once."""
+    ctrl = AtacomController("iiwa14", load_atacom_config(None, **ATACOM_OVERRIDES))
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(-0.293, 0.483), puck_velocity=(0.0, 0.0, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    skill = PrepareSkill()
+    ctx = skill_context(world, ctrl, puck, kin)
+    skill.start(ctx)
+    assert not skill.clearing  # side_timer 0: a prepare at the start
+    for _ in range(400):
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        if skill.done:
+            break
+    assert skill.clearing and skill.done
+    assert world.puck_state()[0][0] > 0.0  # over the centre line within 8 s

@@ -11,7 +11,7 @@ from arena.world import AirHockeyWorld
 from control.atacom import AtacomController
 from control.puck_filter import Y_RIM, PuckFilter, time_to_line
 from policies.defend import DefendSkill
-from policies.geometry import GOAL, R_CONTACT
+from policies.geometry import DETOUR_CLEARANCE, GOAL, R_CONTACT, detour, move
 from policies.hit import HitParams, HitSkill, StrikeTrigger
 from policies.home import HomeParams, HomeSkill
 from policies.opponent import OpponentTracker
@@ -235,3 +235,57 @@ def test_direct_shot_clearances_equal_the_one_by_one_clearance():
         speeds, delays = rng.uniform(0.3, 1.5, 5), rng.uniform(0.1, 0.8, 5)
         expected = [shot_clearance(p, d, s, tr, dl) for d, s, dl in zip(dirs, speeds, delays, strict=True)]
         assert np.abs(direct_shot_clearances(p, dirs, speeds, tr, delays) - expected).max() < 1e-12
+
+
+def test_detour_keeps_a_clear_way_and_goes_around_a_puck_in_the_way():
+    puck = np.array([0.95, -0.2])
+    behind = np.array([0.70, -0.22])
+    # a clear way, and a way that leads away from the puck (backing off to the run-up point): the target itself
+    assert np.array_equal(detour(np.array([0.70, 0.10]), puck, np.array([0.70, -0.05])), np.array([0.70, -0.05]))
+    assert np.array_equal(detour(np.array([0.88, -0.2]), puck, behind), behind)
+    # from in front of the puck, straight through it: a waypoint beside it, on the mallet's side (below the way)
+    ee = np.array([1.20, -0.25])
+    waypoint = detour(ee, puck, behind)
+    way = (behind - ee) / np.linalg.norm(behind - ee)
+    across = np.array([-way[1], way[0]])
+    assert float((ee - puck) @ across) > 0.0
+    assert float((waypoint - puck) @ across) == pytest.approx(DETOUR_CLEARANCE)
+    assert waypoint[1] < puck[1]
+    assert float((waypoint - puck) @ way) == pytest.approx(0.03)
+    # the mallet's side out of reach (the EE box's y bound): the other side
+    near_rim = detour(np.array([1.20, -0.43]), np.array([0.95, -0.38]), np.array([0.70, -0.43]))
+    assert near_rim[1] > -0.38 + R_CONTACT
+
+
+def test_hit_from_in_front_of_the_puck_goes_around_it_and_shoots_forward(ctrl):
+    """A hit that starts with the mallet between the puck and the centre line (after a prepare's retreat) must not
+    knock the puck toward our own goal on its way to the run-up point."""
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(0.6, 0.0))  # out of the way, on the other half
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    ctx = skill_context(world, ctrl, puck, kin)
+    for _ in range(100):  # the mallet to robot (1.22, -0.36): in front of where the puck will lie
+        action = move(ctx, np.array([1.22, -0.36]), gain=5.0, v_max=1.0)
+        world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+    world.set_puck((-0.525, -0.217), (0.0, 0.05, 0.0))  # still rolling off the rim, slowly
+    puck = PuckFilter()
+    ctx = skill_context(world, ctrl, puck, kin)
+    skill = _RecordingHit(HitParams(timing=False))
+    skill.start(ctx)
+    first_move = None
+    for _ in range(250):
+        action = skill.act(ctx)
+        world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        _, vel = world.puck_state()
+        if first_move is None and np.linalg.norm(vel[:2]) > 0.05:
+            first_move = (skill.phase, vel.copy())
+        if skill.done:
+            break
+    assert first_move is not None
+    phase, vel = first_move
+    assert phase in ("strike", "follow")  # untouched until the stroke
+    assert vel[0] > 0.5  # and then shot forward
