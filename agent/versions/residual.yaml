@@ -8,6 +8,9 @@ description: >-
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:
+  # the prepare residual was trained before clear_below: with it, a noisy prepare episode in 1,000 touched the EE
+  # bound (3 points; none without it), so these versions clear pressed pucks after clear_time only
+  skills: {prepare: {clear_below: 0.0}}
   learned:
     # residuals trained inside the machine (machine_state hit / defend / prepare): done as the script would be
     hit: {checkpoint: policies/checkpoints/hit_residual, done_rule: scripted}
