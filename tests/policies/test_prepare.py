@@ -200,15 +200,22 @@ def test_bad_input_is_refused() -> None:
         PuckRollout(np.zeros((24, 2)), np.zeros((24, 2)), 4.0, buffer=np.zeros(9599))
 
 
-def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
+def start_prepare(ctrl: AtacomController, puck_world: tuple[float, float]
+                  ) -> tuple[AirHockeyWorld, PuckFilter, RobotModel, PrepareSkill, SkillContext]:
+    """A world with the puck at rest at ``puck_world``, the arm at home, and a default prepare started on it."""
     world = AirHockeyWorld("iiwa14", 1, seed=0)
-    world.reset(puck_position=(-0.45, 0.45), puck_velocity=(0.0, 0.0, 0.0))
+    world.reset(puck_position=puck_world, puck_velocity=(0.0, 0.0, 0.0))
     obs = world.observe(1)
     ctrl.reset(obs[6:13], obs[13:20])
     puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
     skill = PrepareSkill()
     ctx = skill_context(world, ctrl, puck, kin)
     skill.start(ctx)
+    return world, puck, kin, skill, ctx
+
+
+def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl: AtacomController) -> None:
+    world, puck, kin, skill, ctx = start_prepare(ctrl, (-0.45, 0.45))
     assert skill.planner is not None and skill.planner.rollout is not None
     plan_steps = skill.planner.calls_needed(skill.p.plan_samples)
     expected = one_shot_plan(skill.p, ctx.puck.state()[0])
@@ -332,14 +339,7 @@ def test_prepare_clears_a_pressed_puck_at_once_rather_than_slide_it_toward_our_c
     """benchmarks/rim_pucks.py: pushing a pressed puck toward our end slid it into our corner, where no clearance
     reached it before the referee's 15 s fault. With no successful push that way, the skill clears at once."""
     ctrl = AtacomController("iiwa14", load_atacom_config(None, **ATACOM_OVERRIDES))
-    world = AirHockeyWorld("iiwa14", 1, seed=0)
-    world.reset(puck_position=(-0.293, 0.483), puck_velocity=(0.0, 0.0, 0.0))
-    obs = world.observe(1)
-    ctrl.reset(obs[6:13], obs[13:20])
-    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
-    skill = PrepareSkill()
-    ctx = skill_context(world, ctrl, puck, kin)
-    skill.start(ctx)
+    world, puck, kin, skill, ctx = start_prepare(ctrl, (-0.293, 0.483))
     assert not skill.clearing  # side_timer 0: a prepare at the start
     for _ in range(400):
         world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
