@@ -371,15 +371,14 @@ class PrepareSkill(Skill):
         self.planner.advance(self.p.plan_samples)
         if not self.planner.finished:
             return False
-        if (not self.clearing and self.planner.success_share < self.p.clear_below
-                and self.planner.direction is not None and self.planner.direction[0] < 0.0):
+        assert self.planner.direction is not None
+        if not self.clearing and self.planner.success_share < self.p.clear_below and self.planner.direction[0] < 0.0:
             # no push brings the puck into the zone (it is pressed against a rim) and the best one slides it along
             # toward our corner, where no clearance reaches it in time: clear it over the centre line now, not
             # after clear_time (pressed pucks slid toward the centre line still come off the rim often enough)
             self.clearing = True
             self.planner = PushPlanner(self.p, puck, self.candidates, self.buffer, clear=True)
             return False
-        assert self.planner.direction is not None
         self.direction, self.path = self.planner.direction, self.planner.path
         self.push_speed = float(np.clip(self.planner.speed / self.p.push_ratio, 0.12, 0.8))
         self.phase, self.phase_steps = "approach", 0

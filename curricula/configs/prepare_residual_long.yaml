@@ -1,5 +1,5 @@
-# prepare_residual.yaml run 4x longer (400k env steps: the hit task's goal reward is sparse, and 100k steps held about
-# 400 episodes), evaluated every 50k steps instead of 10k (200 evaluation episodes cost about as many env steps as
+# prepare_residual.yaml run 4x longer (400k env steps: the success is judged once per episode, and 100k steps hold
+# a few hundred episodes), evaluated every 50k steps instead of 10k (200 evaluation episodes cost about as many env steps as
 # 45k of training). Everything else is prepare_residual.yaml's recipe (docs/training.md, "Residual skills"):
 #   airhockey train prepare --config curricula/configs/prepare_residual_long.yaml --seed 0 --out runs/prepare-residual-long-s0
 skill: prepare
