@@ -1,10 +1,14 @@
-"""Pucks left at our side rims: how often an agent lets the referee fault it (the 15 s rule).
+"""Pucks left at our side rims or rolling into our corners: how often an agent lets the referee fault it (the 15 s
+rule).
 
-    python benchmarks/rim_pucks.py [--agent baseline] [--episodes 60] [--seed 0] [--json PATH]
+    python benchmarks/rim_pucks.py [--agent baseline] [--start side|corner] [--episodes 60] [--seed 0] [--json PATH]
 
-Each episode puts the puck at rest against a side rim of agent 1's half (world x uniform in [-0.85, -0.16], |y| in
-[0.44, 0.487], the sign at random), with the statue (which never plays) as agent 2, and plays it under the match's
-referee (arena.match.Referee) until the rally ends or the puck crosses the centre line. Outcomes: cleared (over the
+With ``--start side`` (the default) each episode puts the puck at rest against a side rim of agent 1's half (world x
+uniform in [-0.85, -0.16], |y| in [0.44, 0.487], the sign at random). With ``--start corner`` the puck rolls into
+one of our corners instead, the way a shot that misses our goal arrives: from world x in [-0.7, -0.3], |y| in
+[0.1, 0.45], aimed at the corner (the puck centre's corner point) within +-15 degrees, at 0.3 to 1.2 m/s. The
+statue (which never plays) is agent 2; the match's referee (arena.match.Referee) judges until the rally ends or the
+puck crosses the centre line. Outcomes: cleared (over the
 centre line), goal (ours, straight from the rim), fault (the referee's 15 s fault on our side), own_goal, other
 (a stuck or lost puck). In full games such pucks cost faults: docs/agent.md, "Open".
 """
@@ -14,6 +18,7 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -24,7 +29,7 @@ import numpy as np  # noqa: E402
 
 from agent.versions import AgentVersion, build_agent, resolve_participant  # noqa: E402
 from arena.match import Referee  # noqa: E402
-from arena.specs import CONTROL_DT  # noqa: E402
+from arena.specs import CONTROL_DT, PUCK, TABLE  # noqa: E402
 from arena.tasks.evaluation import wilson_interval  # noqa: E402
 from arena.world import AirHockeyWorld  # noqa: E402
 
@@ -33,10 +38,20 @@ MAX_STEPS = 800
 #: world x: the referee calls a still puck within 0.15 m of the centre line stuck (re-served), never a fault
 X_RANGE = (-0.85, -0.16)
 ABS_Y_RANGE = (0.44, 0.487)
+#: --start corner: where the rolling puck starts (world x, |y|), its aim's spread and its speed
+CORNER_X_RANGE = (-0.7, -0.3)
+CORNER_ABS_Y_RANGE = (0.1, 0.45)
+CORNER_AIM_SPREAD = np.radians(15.0)
+CORNER_SPEED_RANGE = (0.3, 1.2)
+#: the puck centre's corner point of our half (world, upper side; the lower one mirrors it)
+CORNER = (-(TABLE.half_length - PUCK.radius), TABLE.half_width - PUCK.radius)
+
+#: a start: world position (x, y) and velocity (vx, vy)
+Start = tuple[tuple[float, float], tuple[float, float]]
 
 
 def rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
-    """The episodes' puck positions (world frame), drawn from ``seed``."""
+    """The episodes' puck positions at a side rim (world frame), drawn from ``seed``."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(episodes):
@@ -46,12 +61,35 @@ def rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
     return out
 
 
-def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: tuple[float, float]) -> tuple[str, int]:
+def corner_starts(episodes: int, seed: int) -> list[Start]:
+    """The episodes' rolling pucks aimed into our corners (world frame), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(episodes):
+        sign = rng.choice([-1.0, 1.0])
+        x, y = rng.uniform(*CORNER_X_RANGE), sign * rng.uniform(*CORNER_ABS_Y_RANGE)
+        aim = math.atan2(sign * CORNER[1] - y, CORNER[0] - x) + rng.uniform(-CORNER_AIM_SPREAD, CORNER_AIM_SPREAD)
+        speed = rng.uniform(*CORNER_SPEED_RANGE)
+        out.append(((float(x), float(y)), (float(speed * math.cos(aim)), float(speed * math.sin(aim)))))
+    return out
+
+
+def starts(kind: str, episodes: int, seed: int) -> list[Start]:
+    """The episodes' starts of ``kind`` ("side": at rest against a side rim, "corner": rolling into a corner)."""
+    if kind == "side":
+        return [(position, (0.0, 0.0)) for position in rim_positions(episodes, seed)]
+    if kind == "corner":
+        return corner_starts(episodes, seed)
+    raise ValueError(f"unknown start {kind!r}: side or corner")
+
+
+def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: tuple[float, float],
+                  velocity: tuple[float, float] = (0.0, 0.0)) -> tuple[str, int]:
     """One episode: (outcome, control steps). A fresh world and fresh agents each time, so episodes are independent."""
     world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
     me = build_agent(agent, world.env_info(1))
     statue = build_agent(statue_version, world.env_info(2))
-    world.reset(puck_position=position)
+    world.reset(puck_position=position, puck_velocity=(velocity[0], velocity[1], 0.0))
     me.reset()
     statue.reset()
     referee = Referee()  # its fault timer starts at the first step, on agent 1's side
@@ -73,6 +111,8 @@ def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: t
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agent", default="baseline", help="a version name or version YAML file (default: baseline)")
+    parser.add_argument("--start", choices=("side", "corner"), default="side",
+                        help="side: at rest against a side rim; corner: rolling into a corner (default: side)")
     parser.add_argument("--episodes", type=int, default=60, help="rim pucks to play (default: 60)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the puck positions (default: 0)")
     parser.add_argument("--json", default=None, help="also write the figures as JSON to this path")
@@ -80,17 +120,18 @@ def main(argv: list[str] | None = None) -> dict:
     outcomes = collections.Counter()
     steps_cleared = []
     agent, statue = resolve_participant(args.agent), resolve_participant("statue")
-    for position in rim_positions(args.episodes, args.seed):
-        outcome, steps = play_rim_puck(agent, statue, position)
+    for position, velocity in starts(args.start, args.episodes, args.seed):
+        outcome, steps = play_rim_puck(agent, statue, position, velocity)
         outcomes[outcome] += 1
         if outcome == "cleared":
             steps_cleared.append(steps)
     faults = outcomes["fault"]
     low, high = wilson_interval(faults, args.episodes)
-    figures = {"agent": args.agent, "episodes": args.episodes, "seed": args.seed, "outcomes": dict(outcomes),
+    figures = {"agent": args.agent, "start": args.start, "episodes": args.episodes, "seed": args.seed,
+               "outcomes": dict(outcomes),
                "fault_share": faults / args.episodes, "fault_ci95": [low, high],
                "median_s_to_clear": float(np.median(steps_cleared)) * CONTROL_DT if steps_cleared else None}
-    print(f"{args.agent}: {args.episodes} rim pucks (seed {args.seed}): "
+    print(f"{args.agent}: {args.episodes} {args.start} pucks (seed {args.seed}): "
           + ", ".join(f"{k} {outcomes[k]}" for k in ("cleared", "goal", "fault", "own_goal", "other"))
           + f"; faults {faults / args.episodes:.3f} [{low:.3f}, {high:.3f}]"
           + (f"; cleared after {figures['median_s_to_clear']:.1f} s (median)" if steps_cleared else ""))

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from control.params import check_fields, number, param
-from policies.geometry import R_CONTACT, move, norm
+from policies.geometry import R_CONTACT, goal_threat, move, norm
 from policies.skill import Skill, SkillContext
 
 
@@ -32,7 +32,9 @@ class DefendParams:
 
 class DefendSkill(Skill):
     """Intercept on the defence line and take the speed out of the puck: at arrival the mallet gives way along
-    the puck's direction (a soft catch), then holds; done when the puck is slow or leaves."""
+    the puck's direction (a soft catch), then holds; done when the puck is slow or leaves. A glancing contact that
+    sends the puck toward our goal (off the mallet and a side rim) is blocked instead of held
+    (``policies.geometry.goal_threat``)."""
 
     name = "defend"
 
@@ -60,6 +62,9 @@ class DefendSkill(Skill):
         if (self.contact and (speed < p.done_speed or vel[0] > p.leave_speed)) or self.elapsed > p.max_time:
             self._done = True
         if self.contact or vel[0] > -0.05:
+            block = goal_threat(ctx.puck, ctx.ee[:2]) if self.contact else None
+            if block is not None:
+                return move(ctx, block, gain=6.0, v_max=p.speed)
             # after the catch: stay put (a moving mallet would re-launch the puck)
             return move(ctx, ctx.ee[:2], gain=2.0, v_max=0.3)
         # the puck centre meets the mallet one contact distance in front of the defence line

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from arena.specs import MALLET, PUCK
-from control.puck_filter import X_OPP_RIM, PuckModel
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OPP_RIM, X_OWN_RIM, PuckFilter, PuckModel
 from policies.skill import SkillContext
 
 R_CONTACT = MALLET.radius + PUCK.radius
@@ -74,6 +74,51 @@ def detour(ee: np.ndarray, puck: np.ndarray, target: np.ndarray, x_max: float = 
         if in_reach(waypoint, x_max=x_max):
             return waypoint
     return target
+
+
+#: a puck this slow or faster, and slower than ``THREAT_MAX_SPEED``, may creep into our goal unseen by defend (which
+#: waits for pucks approaching at 0.5 m/s or faster): ``goal_threat`` looks ahead for it
+THREAT_MIN_SPEED = 0.05
+THREAT_MAX_SPEED = 1.0
+#: [s] how far ahead, and in which steps, ``goal_threat`` follows the predicted path
+THREAT_HORIZON = 2.5
+THREAT_STEP = 0.1
+#: [m] the area in front of our goal mouth (puck centre): within this of the end rim's puck line, and of the mouth's
+#: width (``THREAT_MARGIN``, which is also how deep a path must run into the mallet to count as blocked); a
+#: threatening path reaches the goal line (within ``THREAT_LINE``) inside the mouth
+THREAT_DEPTH = 0.12
+THREAT_MARGIN = 0.02
+THREAT_LINE = 0.01
+
+
+def goal_threat(puck: PuckFilter, ee: np.ndarray) -> np.ndarray | None:
+    """Where to block a slow puck on our side whose predicted path (rim bounces included) reaches our goal line
+    inside the mouth within ``THREAT_HORIZON``: the path's first predicted point in the area in front of the mouth,
+    clamped into reach (the mallet then stands between the puck and the goal line). None when the path does not get
+    there, or when it runs into the mallet at ``ee`` (x, y) on the way (the mallet already blocks it: a caught puck
+    rests against it). Such
+    pucks creep along our end rim or come back off a side rim at a few tenths of a m/s; the ready pose at x = 0.68
+    leaves a gap in front of the end rim for them, and defend waits for faster ones."""
+    pos, vel = puck.state()
+    speed = norm(vel)
+    if not THREAT_MIN_SPEED <= speed < THREAT_MAX_SPEED or pos[0] > X_CENTER:
+        return None
+    entry, vx = None, vel[0]
+    for k in range(int(round(THREAT_HORIZON / THREAT_STEP)) + 1):
+        if k == 0:
+            p = pos
+        else:
+            prediction = puck.predict(k * THREAT_STEP)
+            p, vx_before, vx = prediction.position, vx, prediction.velocity[0]
+        if math.hypot(p[0] - ee[0], p[1] - ee[1]) < R_CONTACT - THREAT_MARGIN:
+            return None
+        if abs(p[1]) < GOAL_HALF + THREAT_MARGIN:
+            if entry is None and p[0] < X_OWN_RIM + THREAT_DEPTH:
+                entry = p
+            # at the goal line, or bounced off the end rim (the model has no mouth) since the last sample
+            if entry is not None and (p[0] < X_OWN_RIM + THREAT_LINE or (k > 0 and vx_before < 0.0 < vx)):
+                return clamp_reach(entry)
+    return None
 
 
 def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,

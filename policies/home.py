@@ -1,4 +1,5 @@
-"""The home skill: back to the ready pose in front of the goal, without sweeping a slow puck along on the way."""
+"""The home skill: back to the ready pose in front of the goal, without sweeping a slow puck along on the way, and
+in the way of a slow puck that creeps toward our goal mouth."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import ClassVar
 import numpy as np
 
 from control.params import check_fields, number, param
-from policies.geometry import R_CONTACT, move, norm, unit
+from policies.geometry import R_CONTACT, goal_threat, move, norm, unit
 from policies.skill import Skill, SkillContext
 
 
@@ -28,7 +29,9 @@ class HomeParams:
 
 
 class HomeSkill(Skill):
-    """Return to the ready pose (x_home, y_home) and wait there; done when close and slow."""
+    """Return to the ready pose (x_home, y_home) and wait there; done when close and slow. A slow puck whose path
+    runs into the area in front of our goal mouth (``policies.geometry.goal_threat``) is blocked first: the ready
+    pose leaves a gap in front of the end rim that such a puck slides through."""
 
     name = "home"
 
@@ -39,6 +42,9 @@ class HomeSkill(Skill):
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1
+        block = goal_threat(ctx.puck, ctx.ee[:2])
+        if block is not None:
+            return move(ctx, block, gain=6.0, v_max=self.p.speed)
         if norm(ctx.ee[:2] - self.target) < self.p.tolerance and norm(ctx.ee_velocity) < 0.1:
             self._done = True
         return move(ctx, self._clear_target(ctx), gain=4.0, v_max=self.p.speed)

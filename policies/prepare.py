@@ -25,6 +25,10 @@ MAX_CANDIDATE_PATHS = ANGLES * len(SPEEDS) * PERTURBATIONS
 #: [m] a puck centre this close to a side rim or our end rim is pressed against it: a push into that rim does not
 #: bounce the puck off it (the mallet squeezes it against the rim), it slides along the rim (benchmarks/rim_pucks.py)
 PRESSED_GAP = 0.01
+#: [m/s] the fastest mallet push; one toward our end runs the mallet toward the robot's base, where the projection
+#: bends a faster stroke off its direction and past the puck (benchmarks/rim_pucks.py --start corner)
+MAX_PUSH_SPEED = 0.8
+MAX_PUSH_SPEED_TOWARD_OUR_END = 0.45
 
 
 def pressed_velocities(puck: np.ndarray, velocities: np.ndarray) -> np.ndarray:
@@ -81,18 +85,35 @@ def near_own_goal(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (x < X_OWN_RIM + 0.12) & (np.abs(y) < GOAL_HALF + 0.06)
 
 
+#: [m] a puck centre within this of both our end rim and a side rim is in our corner, which keeps it: the two rims
+#: take most of its speed, and the mallet, held inside the EE box, touches it only from the field side, so every push
+#: drives it deeper in (docs/agent.md, "Pucks in our corner"). The planner's rim model would bounce it out again.
+#: 3 cm cost the prepare task 0.01 against 1.5 cm, which removes the same faults.
+CORNER_GAP = 0.015
+
+
+def in_own_corner(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Puck samples in one of our corners (robot frame): a path through there is lost (``CORNER_GAP``)."""
+    return (x < X_OWN_RIM + CORNER_GAP) & (np.abs(y) > Y_RIM - CORNER_GAP)
+
+
 class PathJudge:
     """Which sampled puck paths succeed, fed a run of samples at a time (T samples of M paths in all): a path
-    succeeds when, within its T samples, it never leaves our half or enters our goal, and either crosses the table's
-    long axis (y = 0) inside the zone moving toward the centre line at less than ``max_vx`` m/s, or ends inside the
-    zone slower than ``settle_speed``. Zone (robot frame): 0.2 to 0.8 m from the centre line, |y| < 0.391 m, shrunk
-    by ``zone_margin``. With ``clear`` a path succeeds instead when it crosses the centre line (by 5 cm) before it
-    nears our goal mouth. The verdict does not depend on how the samples are split over :meth:`update` calls."""
+    succeeds when, within its T samples, it never leaves our half, nears our goal mouth or enters one of our
+    corners (``in_own_corner``), and either crosses the table's long axis (y = 0) inside the zone moving toward the
+    centre line at less than ``max_vx`` m/s, or ends inside the zone slower than ``settle_speed``. Zone (robot
+    frame): 0.2 to 0.8 m from the centre line, |y| < 0.391 m, shrunk by ``zone_margin``. With ``clear`` a path
+    succeeds instead when it crosses the centre line (by 5 cm) before it nears our goal mouth or enters one of our
+    corners. The verdict does not depend on how the samples are split over :meth:`update` calls."""
 
-    def __init__(self, params: PrepareParams, paths: int, samples: int, clear: bool = False) -> None:
+    def __init__(self, params: PrepareParams, paths: int, samples: int, clear: bool = False,
+                 corner: bool = True) -> None:
+        """``corner``: paths into our corners are lost (False for a puck pressed against a side rim, whose slide
+        along the rim into the end rim comes back off it: benchmarks/rim_pucks.py)."""
         self.p = params
         self.samples = samples
         self.clear = clear
+        self.corner = corner
         m = params.zone_margin
         self.x_lo, self.x_hi = X_CENTER - 0.8 + m, X_CENTER - 0.2 - m
         #: index of each path's first sample past y = 0 / first lost sample (``samples`` while none yet)
@@ -118,7 +139,8 @@ class PathJudge:
         x, y = ps[..., 0], ps[..., 1]
         if self.clear:
             self._first(self.first_exit, x > X_CENTER + 0.05, offset)
-            self._first(self.first_danger, near_own_goal(x, y), offset)
+            danger = near_own_goal(x, y)
+            self._first(self.first_danger, danger | in_own_corner(x, y) if self.corner else danger, offset)
             return
         if self._start_sign is None:
             self._start_sign = np.signbit(y[0])
@@ -129,8 +151,9 @@ class PathJudge:
             xk = x[k, new]
             self.first_cross[new] = offset + k
             self.cross_ok[new] = (xk > self.x_lo) & (xk < self.x_hi) & (vs[k, new, 0] < self.p.max_vx)
-        # leaving our half, or coming near our goal mouth
-        self._first(self.first_lost, (x > X_CENTER - 0.05) | near_own_goal(x, y), offset)
+        # leaving our half, coming near our goal mouth, or into our corner
+        lost = (x > X_CENTER - 0.05) | near_own_goal(x, y)
+        self._first(self.first_lost, lost | in_own_corner(x, y) if self.corner else lost, offset)
 
     def _first(self, first: np.ndarray, hit: np.ndarray, offset: int) -> None:
         """Record, for the paths not yet recorded in ``first``, the index of their first sample where ``hit``."""
@@ -232,7 +255,9 @@ class PushPlanner:
         self.dirs = candidates.dirs[reachable]
         vel = pressed_velocities(puck, candidates.velocities[reachable].reshape(-1, 2))
         self.rollout = PuckRollout(np.broadcast_to(puck, vel.shape), vel, params.horizon, buffer=buffer)
-        self.judge = PathJudge(params, self.rollout.count, self.rollout.steps, clear)
+        # a puck pressed against a side rim slides along it into the end rim and back: no corner rule for it
+        self.judge = PathJudge(params, self.rollout.count, self.rollout.steps, clear,
+                               corner=abs(puck[1]) < Y_RIM - PRESSED_GAP)
 
     @property
     def finished(self) -> bool:
@@ -380,7 +405,8 @@ class PrepareSkill(Skill):
             self.planner = PushPlanner(self.p, puck, self.candidates, self.buffer, clear=True)
             return False
         self.direction, self.path = self.planner.direction, self.planner.path
-        self.push_speed = float(np.clip(self.planner.speed / self.p.push_ratio, 0.12, 0.8))
+        top = MAX_PUSH_SPEED if self.direction[0] >= 0.0 else MAX_PUSH_SPEED_TOWARD_OUR_END
+        self.push_speed = float(np.clip(self.planner.speed / self.p.push_ratio, 0.12, top))
         self.phase, self.phase_steps = "approach", 0
         return True
 
