@@ -19,6 +19,7 @@ from control.puck_filter import GOAL_HALF, X_CENTER, X_OWN_RIM, Y_RIM, PuckFilte
 from policies.geometry import R_CONTACT, REACH, in_reach
 from policies.prepare import (
     ANGLES,
+    CORNER_GAP,
     MAX_CANDIDATE_PATHS,
     PRESSED_GAP,
     SPEEDS,
@@ -27,6 +28,7 @@ from policies.prepare import (
     PrepareSkill,
     PushCandidates,
     PushPlanner,
+    in_own_corner,
     path_successes,
     pressed_velocities,
 )
@@ -348,3 +350,28 @@ def test_prepare_clears_a_pressed_puck_at_once_rather_than_slide_it_toward_our_c
             break
     assert skill.clearing and skill.done
     assert world.puck_state()[0][0] > 0.0  # over the centre line within 8 s
+
+
+def test_a_path_into_our_corner_is_lost_unless_the_puck_starts_pressed_against_a_side_rim():
+    """The rim model bounces a puck out of our corner; the arena's corner keeps it (the two rims take its speed and
+    no push from the field side gets it out): a clearance through there fails. The judge of a puck pressed against a
+    side rim keeps the path: its slide along the rim into the end rim comes back off it."""
+    start = np.array([[X_OWN_RIM + 0.1, Y_RIM - 0.1]])
+    ps, vs = rollout_many(start, np.array([[-1.3, 1.3]]), 4.0)
+    assert (ps[:, 0, 0] < X_OWN_RIM + CORNER_GAP).any() and (ps[:, 0, 0] > X_CENTER + 0.05).any()
+    assert path_successes(PrepareParams(), ps, vs, clear=True).tolist() == [False]
+    judge = PathJudge(PrepareParams(), 1, len(ps), clear=True, corner=False)
+    judge.update(ps, vs)
+    assert judge.successes(ps[-1], vs[-1]).tolist() == [True]
+    # in_own_corner marks both corners of our end, nothing beside them
+    x, y = np.array([X_OWN_RIM + 0.01, X_OWN_RIM + 0.01, X_OWN_RIM + 0.01, X_OWN_RIM + 0.05]), \
+        np.array([Y_RIM - 0.01, -Y_RIM + 0.01, 0.0, Y_RIM - 0.01])
+    assert in_own_corner(x, y).tolist() == [True, True, False, False]
+
+
+def test_a_clearance_of_a_pressed_puck_near_our_end_slides_it_into_the_end_rim_and_back():
+    """benchmarks/rim_pucks.py (300 side pucks of seed 1): with the corner rule for every puck, two pucks pressed
+    against a side rim 11 cm from our end rim found no clearance the mallet could make, and faulted."""
+    plan = PushPlanner(PrepareParams(), np.array([X_OWN_RIM + 0.109, -(Y_RIM - 0.004)]), clear=True)
+    direction, _ = plan.run()
+    assert plan.success_share > 0.5 and direction[0] < 0.0

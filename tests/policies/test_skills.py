@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from arena.kinematics import RobotModel
+from arena.specs import BASE_X, CONTROL_DT, TABLE
 from arena.world import AirHockeyWorld
 from control.atacom import AtacomController
-from control.puck_filter import Y_RIM, PuckFilter, time_to_line
+from control.puck_filter import GOAL_HALF, X_OWN_RIM, Y_RIM, PuckFilter, predict_state, time_to_line
 from policies.defend import DefendSkill
-from policies.geometry import DETOUR_CLEARANCE, GOAL, R_CONTACT, detour, move
+from policies.geometry import DETOUR_CLEARANCE, GOAL, R_CONTACT, REACH, detour, goal_threat, move
 from policies.hit import HitParams, HitSkill, StrikeTrigger
 from policies.home import HomeParams, HomeSkill
 from policies.opponent import OpponentTracker
@@ -289,3 +290,50 @@ def test_hit_from_in_front_of_the_puck_goes_around_it_and_shoots_forward(ctrl):
     phase, vel = first_move
     assert phase in ("strike", "follow")  # untouched until the stroke
     assert vel[0] > 0.5  # and then shot forward
+
+
+def _tracked(position: tuple[float, float], velocity: tuple[float, float], steps: int = 30) -> PuckFilter:
+    """A filter fed ``steps`` observations of a puck moving on the nominal model from ``position`` (robot frame)."""
+    puck = PuckFilter()
+    for k in range(steps):
+        puck.update(predict_state(np.array(position), np.array(velocity), k * CONTROL_DT).position)
+    return puck
+
+
+def test_goal_threat_blocks_a_slow_puck_headed_for_our_mouth_unless_the_mallet_is_in_its_way():
+    home = np.array([0.68, 0.0])
+    # creeping along our end rim toward the mouth (off a side rim): block where it enters the area before the mouth
+    creeping = _tracked((X_OWN_RIM + 0.01, -0.45), (-0.02, 0.35))
+    block = goal_threat(creeping, home)
+    assert block is not None
+    assert block[0] == REACH[0] and -GOAL_HALF - 0.06 < block[1] < -GOAL_HALF
+    # once the mallet stands there, the path runs into it: nothing more to do
+    assert goal_threat(creeping, block) is None
+    # slowly at the goal from the field, with the mallet at home in its way, and with the mallet aside
+    straight = _tracked((0.95, 0.05), (-0.5, 0.0))
+    assert goal_threat(straight, home) is None
+    aside = goal_threat(straight, np.array([0.8, 0.35]))
+    assert aside is not None and abs(aside[1] - 0.05) < 0.01 and aside[0] < X_OWN_RIM + 0.13
+    # moving away from the mouth, too fast (defend's), or at rest: none
+    assert goal_threat(_tracked((X_OWN_RIM + 0.01, -0.2), (0.0, -0.35)), home) is None
+    assert goal_threat(_tracked((1.2, 0.05), (-1.5, 0.0)), np.array([0.8, 0.35])) is None
+    assert goal_threat(_tracked((0.65, 0.05), (0.0, 0.0)), np.array([0.8, 0.35])) is None
+
+
+@pytest.mark.parametrize("gap, vx, vy", [(0.06, -0.08, 0.4), (0.09, -0.08, 0.3)])
+def test_home_blocks_a_puck_that_creeps_along_our_end_rim_into_the_mouth(ctrl, gap: float, vx: float, vy: float):
+    """benchmarks/rim_pucks.py --start corner: a puck back off a side rim crept along our end rim, between the ready
+    pose's mallet (x = 0.68) and the goal line, into our goal (3 own goals in 100). Both of these scored against the
+    home skill before it blocked."""
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(X_OWN_RIM + gap - BASE_X, -0.42), puck_velocity=(vx, vy, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    ctx = skill_context(world, ctrl, puck, kin)
+    skill = HomeSkill()
+    skill.start(ctx)
+    for _ in range(250):  # 5 s: the puck reaches the mouth after about 1 s
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        assert world.puck_state()[0][0] > -TABLE.half_length  # never in our goal
