@@ -96,12 +96,17 @@ def goal_threat(puck: PuckFilter, ee: np.ndarray) -> np.ndarray | None:
     inside the mouth within ``THREAT_HORIZON``: the path's first predicted point in the area in front of the mouth,
     clamped into reach (the mallet then stands between the puck and the goal line). None when the path does not get
     there, or when it runs into the mallet at ``ee`` (x, y) on the way (the mallet already blocks it: a caught puck
-    rests against it). Such
-    pucks creep along our end rim or come back off a side rim at a few tenths of a m/s; the ready pose at x = 0.68
-    leaves a gap in front of the end rim for them, and defend waits for faster ones."""
+    rests against it). Such pucks creep along our end rim or come back off a side rim at a few tenths of a m/s; the
+    ready pose at x = 0.68 leaves a gap in front of the end rim for them, and defend waits for faster ones."""
     pos, vel = puck.state()
     speed = norm(vel)
     if not THREAT_MIN_SPEED <= speed < THREAT_MAX_SPEED or pos[0] > X_CENTER:
+        return None
+    # the farthest x the puck can roll to toward our end (free flight; side bounces only slow vx): most slow pucks
+    # on our side never get near the mouth, and need no path
+    c = puck.model.damping
+    reach_x = pos[0] + min(vel[0], 0.0) / c if c > 0.0 else (pos[0] if vel[0] >= 0.0 else -math.inf)
+    if reach_x > X_OWN_RIM + THREAT_DEPTH:
         return None
     entry, vx = None, vel[0]
     for k in range(int(round(THREAT_HORIZON / THREAT_STEP)) + 1):
