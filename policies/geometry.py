@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from arena.specs import MALLET, PUCK
-from control.puck_filter import GOAL_HALF, X_CENTER, X_OPP_RIM, X_OWN_RIM, PuckFilter, PuckModel
+from control.puck_filter import GOAL_HALF, X_CENTER, X_OPP_RIM, X_OWN_RIM, PuckFilter, PuckModel, predict_state
 from policies.skill import SkillContext
 
 R_CONTACT = MALLET.radius + PUCK.radius
@@ -108,20 +108,21 @@ def goal_threat(puck: PuckFilter, ee: np.ndarray) -> np.ndarray | None:
     reach_x = pos[0] + min(vel[0], 0.0) / c if c > 0.0 else (pos[0] if vel[0] >= 0.0 else -math.inf)
     if reach_x > X_OWN_RIM + THREAT_DEPTH:
         return None
-    entry, vx = None, vel[0]
+    # the path in THREAT_STEP links, each rolled on from the last (the model is Markov: the same points as rolling
+    # from now, without redoing the whole way per sample)
+    entry, p, v = None, pos, vel
     for k in range(int(round(THREAT_HORIZON / THREAT_STEP)) + 1):
-        if k == 0:
-            p = pos
-        else:
-            prediction = puck.predict(k * THREAT_STEP)
-            p, vx_before, vx = prediction.position, vx, prediction.velocity[0]
+        vx_before = v[0]
+        if k > 0:
+            prediction = predict_state(p, v, THREAT_STEP, puck.model)
+            p, v = prediction.position, prediction.velocity
         if math.hypot(p[0] - ee[0], p[1] - ee[1]) < R_CONTACT - THREAT_MARGIN:
             return None
         if abs(p[1]) < GOAL_HALF + THREAT_MARGIN:
             if entry is None and p[0] < X_OWN_RIM + THREAT_DEPTH:
                 entry = p
             # at the goal line, or bounced off the end rim (the model has no mouth) since the last sample
-            if entry is not None and (p[0] < X_OWN_RIM + THREAT_LINE or (k > 0 and vx_before < 0.0 < vx)):
+            if entry is not None and (p[0] < X_OWN_RIM + THREAT_LINE or vx_before < 0.0 < v[0]):
                 return clamp_reach(entry)
     return None
 

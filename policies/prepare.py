@@ -31,6 +31,11 @@ MAX_PUSH_SPEED = 0.8
 MAX_PUSH_SPEED_TOWARD_OUR_END = 0.45
 
 
+def pressed_against_side_rim(puck: np.ndarray) -> bool:
+    """Whether a puck at ``puck`` (robot frame) touches a side rim (within ``PRESSED_GAP``)."""
+    return abs(float(puck[1])) > Y_RIM - PRESSED_GAP
+
+
 def pressed_velocities(puck: np.ndarray, velocities: np.ndarray) -> np.ndarray:
     """The puck velocities (N, 2) after pushes of a puck at ``puck`` that may be pressed against a rim: the component
     into a rim the puck touches (within ``PRESSED_GAP``) is dropped, the rest is kept."""
@@ -139,8 +144,7 @@ class PathJudge:
         x, y = ps[..., 0], ps[..., 1]
         if self.clear:
             self._first(self.first_exit, x > X_CENTER + 0.05, offset)
-            danger = near_own_goal(x, y)
-            self._first(self.first_danger, danger | in_own_corner(x, y) if self.corner else danger, offset)
+            self._first(self.first_danger, self._near_own_end(x, y), offset)
             return
         if self._start_sign is None:
             self._start_sign = np.signbit(y[0])
@@ -152,8 +156,12 @@ class PathJudge:
             self.first_cross[new] = offset + k
             self.cross_ok[new] = (xk > self.x_lo) & (xk < self.x_hi) & (vs[k, new, 0] < self.p.max_vx)
         # leaving our half, coming near our goal mouth, or into our corner
-        lost = (x > X_CENTER - 0.05) | near_own_goal(x, y)
-        self._first(self.first_lost, lost | in_own_corner(x, y) if self.corner else lost, offset)
+        self._first(self.first_lost, (x > X_CENTER - 0.05) | self._near_own_end(x, y), offset)
+
+    def _near_own_end(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Samples near our goal mouth, or in one of our corners when the corner rule is on: a path there is lost."""
+        near = near_own_goal(x, y)
+        return near | in_own_corner(x, y) if self.corner else near
 
     def _first(self, first: np.ndarray, hit: np.ndarray, offset: int) -> None:
         """Record, for the paths not yet recorded in ``first``, the index of their first sample where ``hit``."""
@@ -257,7 +265,7 @@ class PushPlanner:
         self.rollout = PuckRollout(np.broadcast_to(puck, vel.shape), vel, params.horizon, buffer=buffer)
         # a puck pressed against a side rim slides along it into the end rim and back: no corner rule for it
         self.judge = PathJudge(params, self.rollout.count, self.rollout.steps, clear,
-                               corner=abs(puck[1]) < Y_RIM - PRESSED_GAP)
+                               corner=not pressed_against_side_rim(puck))
 
     @property
     def finished(self) -> bool:
