@@ -62,8 +62,9 @@ TASK_TACTICS: dict[str, str] = {"7dof-defend": "defend", "3dof-defend": "defend"
                                 "3dof-prepare": "prepare", "7dof-counter-attack": "counter_attack",
                                 "3dof-counter-attack": "counter_attack"}
 #: the agent's ATACOM settings over the shipped defaults: the stroke at a puck near the centre line is not braked
-#: from x = 1.1 m on
-ATACOM_OVERRIDES: Mapping[str, Any] = MappingProxyType({"ee_x_upper": 1.45})
+#: from x = 1.1 m on; the EE box rows' viability gain is 20 /s, since with 4 /s the joint-space projection turns the
+#: x speed the ee_x_lower row withholds into y near the base, and pushes toward our end miss (docs/agent.md)
+ATACOM_OVERRIDES: Mapping[str, Any] = MappingProxyType({"ee_x_upper": 1.45, "zeta_ee": 20.0})
 ONLY_TACTIC_CHOICES = ("auto", *STATES[1:])
 TOP_KEYS = ("filter", "strategy", "skills", "learned", "atacom_config", "only_tactic")
 

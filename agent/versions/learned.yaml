@@ -10,6 +10,9 @@ description: >-
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:
+  # the ATACOM config these checkpoints were trained with (the agent's default before zeta_ee 20; a checkpoint
+  # is refused under another config)
+  atacom_config: {zeta_ee: 4.0}
   # counter-attack as in curricula/configs/versions/counter-script.yaml, the machine its clone learned from
   strategy:
     counter_max_speed: 3.5

@@ -8,6 +8,9 @@ description: >-
 factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:
+  # the ATACOM config these checkpoints were trained with (the agent's default before zeta_ee 20; a checkpoint
+  # is refused under another config)
+  atacom_config: {zeta_ee: 4.0}
   # the prepare residual was trained before clear_below: with it, a noisy prepare episode in 1,000 touched the EE
   # bound (3 points; none without it), so these versions clear pressed pucks after clear_time only
   skills: {prepare: {clear_below: 0.0}}

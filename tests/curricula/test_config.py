@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from agent.hierarchical import ATACOM_OVERRIDES
 from curricula.config import ConfigError, config_from_mapping, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -198,7 +199,7 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
         assert (config.algorithm, config.residual.scale, config.residual.initial_std) == ("AnchoredSAC", 0.2, 1.0)
         assert config.algorithm_kwargs == residual_sac and config.observe_command is True
         assert (config.total_steps, config.evaluation.episodes, config.evaluation.every_steps) == (100_000, 200, 10_000)
-        assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == {"ee_x_upper": 1.45}
+        assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == dict(ATACOM_OVERRIDES)
 
 
 @pytest.mark.parametrize(("change", "message"), [

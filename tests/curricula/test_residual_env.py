@@ -193,18 +193,19 @@ def test_a_residual_model_exports_as_a_residual_checkpoint(tmp_path):
 def test_an_exported_residual_plays_in_the_agent_as_in_its_training_env(tmp_path):
     """A random (nonzero) residual trained in the hit state, exported and played by the baseline's machine on the
     task env: the arm and puck follow the training env's episode to 1e-6 (numpy against torch float32 actors)
-    through a re-entry into the hit state, until the strike's contact amplifies the rounding (step 149 here)."""
+    through a re-entry into the hit state (step 69 of episode seed 2), until the strike's contact amplifies the
+    rounding (step 240 here)."""
     env = _residual_env("hit", scale=0.2)
     model = _tiny_sac(env, seed=5)
     path = export_sac_actor(model, tmp_path / "hit", "hit", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
                             residual_scale=0.2)
-    _, trained, _, active = _wrapped_episode(env, lambda o: model.predict(o, deterministic=True)[0], 0)
+    _, trained, _, active = _wrapped_episode(env, lambda o: model.predict(o, deterministic=True)[0], 2)
     task_env = gym.make("AirHockey/Hit-v0", robot="iiwa14")
-    task_env.reset(seed=0)
+    task_env.reset(seed=2)
     task = task_env.unwrapped
     agent = build_agent(task.env_info(), learned={"hit": {"checkpoint": str(path), "done_rule": "scripted"}})
     played = []
-    compared = 148  # the steps before the contact
+    compared = 238  # the steps before the contact
     for _ in range(compared):
         task_env.step(agent.draw_action(task.last_raw_observation).reshape(-1))
         played.append(task.last_raw_observation.copy())
