@@ -26,7 +26,7 @@ sys.path[0] = str(Path(__file__).resolve().parents[1])
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-from agent.versions import AgentVersion, build_agent, registered_versions  # noqa: E402
+from agent.versions import AgentVersion, AgentVersionError, build_agent, resolve_participant  # noqa: E402
 from arena.agents import HoldAgent  # noqa: E402
 from arena.match import LocalPlayer, play_match  # noqa: E402
 from arena.tasks import TASK_NAMES  # noqa: E402
@@ -92,7 +92,7 @@ def _first_step_line(label: str, figures: dict[str, float | int]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--version", default="baseline")
+    parser.add_argument("--version", default="baseline", help="a version name or version YAML file")
     parser.add_argument("--steps", type=int, default=45_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realism", default="ideal")
@@ -103,7 +103,10 @@ def main() -> None:
         parser.error("--task-episodes must be >= 0")
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    version = registered_versions()[args.version]
+    try:
+        version = resolve_participant(args.version)
+    except AgentVersionError as exc:
+        parser.error(str(exc))
     env_info = AirHockeyWorld("iiwa14", 2, seed=0).env_info(1)
     agent = build_agent(version, env_info)
     player = TimedPlayer(agent)
