@@ -23,8 +23,8 @@ def agent_atacom_config() -> AtacomConfig:
     return load_atacom_config(None, **ATACOM_OVERRIDES)
 
 
-def shipped_checkpoint_atacom_config() -> AtacomConfig:
-    """The ATACOM config the shipped checkpoints were trained with: what the version ``learned`` pins."""
+def learned_version_atacom_config() -> AtacomConfig:
+    """The ATACOM config the version ``learned`` pins, which its clones (``defend`` among them) were trained with."""
     params = validate_params(load_version_file(REGISTRY_DIR / "learned.yaml").params)
     return load_atacom_config(None, **params.atacom_config)
 

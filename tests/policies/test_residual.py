@@ -30,7 +30,7 @@ from policies.learned import (
 )
 from policies.residual import ResidualSkill, build_learned_skill
 from policies.skill import SkillContext
-from tests.policies.helpers import EVALUATION, TRAINING, agent_atacom_config, shipped_checkpoint_atacom_config
+from tests.policies.helpers import EVALUATION, TRAINING, agent_atacom_config, learned_version_atacom_config
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the learning layout of the iiwa14 (25 entries), then the 7 scripted-action entries
@@ -196,7 +196,7 @@ def test_a_manifest_without_kind_is_plain_and_the_shipped_defend_checkpoint_load
     manifest, _ = read_checkpoint(shipped)
     assert (manifest.kind, manifest.residual_scale, manifest.observation.scripted_action_size) == ("plain", None, 0)
     skill = build_learned_skill("defend", LearnedSkillParams(str(shipped)),
-                                AtacomController("iiwa14", shipped_checkpoint_atacom_config()), ROOT)
+                                AtacomController("iiwa14", learned_version_atacom_config()), ROOT)
     assert type(skill) is LearnedSkill
 
 
