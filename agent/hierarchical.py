@@ -65,6 +65,14 @@ TASK_TACTICS: dict[str, str] = {"7dof-defend": "defend", "3dof-defend": "defend"
 #: from x = 1.1 m on; the EE box rows' viability gain is 20 /s, since with 4 /s the joint-space projection turns the
 #: x speed the ee_x_lower row withholds into y near the base, and pushes toward our end miss (docs/agent.md)
 ATACOM_OVERRIDES: Mapping[str, Any] = MappingProxyType({"ee_x_upper": 1.45, "zeta_ee": 20.0})
+
+
+def agent_atacom_overrides(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The agent's ATACOM overrides of the shipped defaults (``ATACOM_OVERRIDES``) updated by ``overrides``: what a
+    mapping means as a version's ``atacom_config`` and as a training config's ``atacom``, so that a skill trained
+    with no ``atacom`` key plays through the default agent's controller."""
+    return {**ATACOM_OVERRIDES, **(overrides or {})}
+
 ONLY_TACTIC_CHOICES = ("auto", *STATES[1:])
 TOP_KEYS = ("filter", "strategy", "skills", "learned", "atacom_config", "only_tactic")
 
@@ -138,7 +146,7 @@ def validate_params(params: Mapping[str, Any]) -> AgentParams:
             raise ParamError(str(exc).replace("learned.<state>", f"learned.{state}")) from None
     cfg = params.get("atacom_config", ATACOM_OVERRIDES)
     if isinstance(cfg, Mapping):
-        cfg = MappingProxyType({**ATACOM_OVERRIDES, **cfg})
+        cfg = MappingProxyType(agent_atacom_overrides(cfg))
         try:  # validated now, so that a bad key fails at load with the key's name
             load_atacom_config(None, **cfg)
         except (TypeError, ValueError) as exc:

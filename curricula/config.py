@@ -9,7 +9,7 @@ Keys (docs/training.md has the full table)::
     env: {realism: ideal, observe_weights: false}   # task env kwargs; opponents: [versions] plays robot 2 (a pool)
     observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
     machine_state: null            # the skill plays this state of the warm-start agent's machine (e.g. defend)
-    atacom: {}                     # overrides of the shipped AtacomConfig defaults
+    atacom: {}                     # overrides of the agent's ATACOM settings (agent.hierarchical.ATACOM_OVERRIDES)
     reward_scale: 0.001            # training reward = task reward x reward_scale
     constraint_weight: 1.0         # raw weight of the constraint feature in reward stage 3
     n_envs: 1
@@ -56,6 +56,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from agent.hierarchical import agent_atacom_overrides
 from agent.strategy import STATES
 from agent.versions import HIERARCHICAL_FACTORY, AgentVersionError, resolve_participant
 from arena.realism import PROFILES
@@ -189,8 +190,10 @@ class TrainConfig:
     observe_command: bool = False
     #: the state of the warm-start agent's machine the skill plays (cloned, evaluated); None: whole episodes
     machine_state: str | None = None
-    atacom: AtacomConfig = field(default_factory=load_atacom_config)
-    atacom_overrides: dict[str, Any] = field(default_factory=dict)
+    #: the agent's ATACOM config (agent.hierarchical.ATACOM_OVERRIDES over the shipped defaults), updated by the
+    #: config's ``atacom``: a skill trained under it plays in the default agent
+    atacom: AtacomConfig = field(default_factory=lambda: load_atacom_config(None, **agent_atacom_overrides()))
+    atacom_overrides: dict[str, Any] = field(default_factory=agent_atacom_overrides)
     reward_scale: float = 1.0
     constraint_weight: float = DEFAULT_CONSTRAINT_WEIGHT
     n_envs: int = 1
@@ -265,7 +268,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if machine_state is not None and (env.get("observe_weights") or False):
         raise ConfigError("machine_state needs env.observe_weights false (the machine's learned skill feeds no "
                           "weights)")
-    atacom_overrides = _mapping("atacom", raw.get("atacom") or {})
+    atacom_overrides = agent_atacom_overrides(_mapping("atacom", raw.get("atacom") or {}))
     try:
         atacom = load_atacom_config(None, **atacom_overrides)
     except (TypeError, ValueError) as exc:

@@ -26,7 +26,6 @@ observe_command: true
 # state in 1 of 40 episodes (it plays defend, prepare and hit there), so the skill learns the whole episode, as the
 # thesis trained it, and is evaluated as an agent of its own (agent.skill_agent)
 machine_state: null
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

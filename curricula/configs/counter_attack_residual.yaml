@@ -27,7 +27,6 @@ env: {realism: ideal, observe_weights: false}
 observe_command: true
 machine_state: counter_attack
 residual: {agent: curricula/configs/versions/counter-script.yaml, scale: 0.2}
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

@@ -25,7 +25,6 @@ observe_command: true
 # machine, which plays the other states (whole-episode clones lost 0.12 success when the machine played them only
 # in that state: docs/training.md, "Warm start")
 machine_state: defend
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

@@ -17,10 +17,6 @@ algorithm_kwargs:
   gradient_steps: 1
   policy_kwargs: {net_arch: [128, 128]}
 env: {realism: ideal, observe_weights: true}
-# the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): a learned skill plays through the agent's
-# controller, and its checkpoint must match it (docs/agent.md, "Learned skills"); checkpoints trained before
-# commit de7a9fa used zeta_ee 4.0, the default then (docs/training.md, "ATACOM config")
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

@@ -24,7 +24,6 @@ env: {realism: ideal, observe_weights: false}
 observe_command: true
 # the machine's prepare state, cloned and evaluated inside the baseline's machine (as for defend)
 machine_state: prepare
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

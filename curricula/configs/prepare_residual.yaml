@@ -38,9 +38,6 @@ machine_state: prepare
 # a residual of at most 0.2 in each action component: at scale 1 and at learning_starts 0 the actor, following
 # an untrained critic, fell from the script's 0.65 hit success to 0.07 at 10k steps (docs/training.md)
 residual: {agent: baseline, scale: 0.2}
-# the agent's ATACOM config (agent.hierarchical ATACOM_OVERRIDES): the residual plays through the agent's controller
-# (checkpoints trained before commit de7a9fa used zeta_ee 4.0, the default then: docs/training.md, "ATACOM config")
-atacom: {ee_x_upper: 1.45, zeta_ee: 20.0}
 reward_scale: 0.001
 constraint_weight: 1.0
 n_envs: 1

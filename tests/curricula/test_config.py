@@ -6,7 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from agent.hierarchical import ATACOM_OVERRIDES
+from agent.hierarchical import ATACOM_OVERRIDES, build_agent
+from arena.world import AirHockeyWorld
+from control.atacom import load_atacom_config
 from curricula.config import ConfigError, config_from_mapping, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,6 +23,19 @@ def test_minimal_config_takes_the_defaults():
     assert config.reward_scale == 1.0 and config.curriculum_update_steps == 1000
     assert config.evaluation.episodes == 100 and config.checkpoint.replay_buffer is True
     assert config.schedule.total_steps == 100 and config.init_from is None
+
+
+def test_atacom_defaults_to_the_agents_controller_and_overrides_update_it():
+    # no atacom key: the default agent's ATACOM config, so a skill trained from it loads in the default agent
+    config = config_from_mapping(MINIMAL)
+    agent = build_agent(AirHockeyWorld("iiwa14", 2, seed=0).env_info(1))
+    assert config.atacom == agent.ctrl.cfg
+    assert config.atacom_overrides == dict(ATACOM_OVERRIDES)
+    # a key overrides the agent's value and keeps its other ones (not the shipped control defaults)
+    stiffer = config_from_mapping({**MINIMAL, "atacom": {"zeta_ee": 30.0}})
+    assert stiffer.atacom_overrides == {**ATACOM_OVERRIDES, "zeta_ee": 30.0}
+    assert stiffer.atacom == load_atacom_config(None, ee_x_upper=ATACOM_OVERRIDES["ee_x_upper"], zeta_ee=30.0)
+    assert stiffer.atacom != config.atacom
 
 
 @pytest.mark.parametrize(("change", "message"), [
