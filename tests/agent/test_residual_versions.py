@@ -1,7 +1,8 @@
 """Version files with learned and residual skills: one with a plain learned defend skill and a residual hit skill
 loads, passes the checkpoint checks and plays a whole hit episode; the shipped learned-defend still plays its plain
 defend checkpoint and its residual counter-attack, the shipped residual and learned-hit their residuals, and the
-shipped learned a plain learned actor in each of its four skill states; a
+shipped learned a plain learned actor in each of its four skill states; the residual versions play through the
+default agent's ATACOM config; a
 residual without done_rule scripted, a residual as a whole-episode skill agent, an altered residual checkpoint and
 an SB3 .zip are refused before a game."""
 
@@ -16,7 +17,9 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
+from agent.hierarchical import ATACOM_OVERRIDES
 from agent.versions import AgentVersionError, build_agent, file_sha256, load_version_file, resolve_participant
+from control.atacom import load_atacom_config
 from policies.learned import MANIFEST_FILE, LearnedSkill
 from policies.residual import ResidualSkill
 from tests.policies.helpers import export_tiny_defend
@@ -103,6 +106,7 @@ def test_the_shipped_residual_versions_play_residuals_in_their_states(name, resi
     # the other states stay scripted
     for state in {"defend", "counter_attack", "hit", "prepare"} - residual_states:
         assert not isinstance(agent.skills[state], LearnedSkill), state
+    assert agent.ctrl.cfg == load_atacom_config(None, **ATACOM_OVERRIDES)
 
 
 def test_a_residual_without_the_scripted_done_rule_is_refused(tmp_path, checkpoints):
