@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
-from agent.hierarchical import ATACOM_OVERRIDES
 from agent.versions import build_agent, file_sha256, load_version_file, resolve_participant
 from arena.tasks.evaluation import evaluate
 from curricula.config import config_from_mapping
@@ -29,7 +28,6 @@ RESIDUAL_HIT = {
     "observe_command": True,
     "machine_state": "hit",
     "residual": {"agent": "baseline", "scale": 0.5},
-    "atacom": dict(ATACOM_OVERRIDES),
     "reward_scale": 0.001,
     "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": STEPS, "reward_stage": 3}]},
     # updates from step 50 on at a high learning rate: the mean layer leaves zero within the run

@@ -9,7 +9,6 @@ import shutil
 
 import pytest
 
-from agent.hierarchical import ATACOM_OVERRIDES
 from curricula.cli import build_plot_parser, build_train_parser, export_main, plot_main, train_main
 from curricula.config import ConfigError, config_from_mapping
 from curricula.plot import plot_runs
@@ -172,8 +171,7 @@ def test_init_from_starts_with_the_other_runs_policy(smoke_run, tmp_path):
 
 
 def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
-    warm = {**SMOKE, "total_steps": 32, "atacom": dict(ATACOM_OVERRIDES),
-            "observe_command": True,
+    warm = {**SMOKE, "total_steps": 32, "observe_command": True,
             "warm_start": {"episodes": 1, "epochs": 2, "batch_size": 64, "dagger_iterations": 2, "dagger_episodes": 1,
                            "dagger_epochs": 1}}
     train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "warm", progress=False)
@@ -192,7 +190,7 @@ def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
 def test_a_machine_state_clone_is_evaluated_inside_the_machine(tmp_path):
     """machine_state with total_steps 0: the warm start alone, evaluated once as the defend state of the
     baseline's machine through an exported checkpoint; export_run names the skill after the state."""
-    warm = {**SMOKE, "total_steps": 0, "atacom": dict(ATACOM_OVERRIDES), "observe_command": True,
+    warm = {**SMOKE, "total_steps": 0, "observe_command": True,
             "machine_state": "defend",
             "warm_start": {"episodes": 2, "epochs": 2, "batch_size": 16, "realisms": ["ideal", "noisy"]}}
     result = train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
@@ -223,7 +221,7 @@ def test_a_version_file_edited_during_the_warm_start_does_not_fail_the_run(tmp_p
         return figures
 
     monkeypatch.setattr(training, "warm_start", warm_start_then_break_the_file)
-    warm = {**SMOKE, "total_steps": 0, "atacom": dict(ATACOM_OVERRIDES), "observe_command": True,
+    warm = {**SMOKE, "total_steps": 0, "observe_command": True,
             "machine_state": "defend",
             "warm_start": {"agent": str(demonstrator), "episodes": 1, "epochs": 1, "batch_size": 16}}
     train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
