@@ -1,7 +1,8 @@
 """Why hits fail: outcome counts of a hit-skill agent on the hit task (iiwa14, with the moving opponent).
 
-    python benchmarks/hit_outcomes.py [--factory agent.hierarchical:build_agent] [--episodes 200] [--seed 0]
-                                      [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--params '{...}'] [--json PATH]
+    python benchmarks/hit_outcomes.py [--agent VERSION | --factory agent.hierarchical:build_agent] [--episodes 200]
+                                      [--seed 0] [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--params '{...}']
+                                      [--json PATH]
 
 Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
 reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
@@ -12,7 +13,9 @@ shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck s
 as a + b * (the puck's velocity along the shot line just before it), and the direction error (degrees, from the shot
 line at the aimed goal point) fitted as a + b * (its velocity across the line), with the residual spread.
 ``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any
-section.
+section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified) instead of the
+factory's defaults; the overrides apply on top of the version's params. For a residual hit the launches recorded
+are those of the script under it (the residual corrects its actions, not when it strikes).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import arena.tasks  # noqa: E402,F401  (registers the task ids)
+from agent.versions import resolve_participant  # noqa: E402
 from arena.agents import load_factory  # noqa: E402
 from arena.specs import BASE_X  # noqa: E402
 from arena.tasks.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
@@ -88,32 +92,63 @@ def strike_physics(records: list[dict]) -> str:
     return f"strike physics ({len(a)} direct strikes): " + "; ".join(out)
 
 
+def merged_params(base: dict, overrides: dict) -> dict:
+    """``base`` with ``overrides`` applied section by section (nested mappings merged, other values replaced)."""
+    out = dict(base)
+    for key, value in overrides.items():
+        out[key] = merged_params(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) \
+            else value
+    return out
+
+
+def _recording_hit(agent: object) -> HitSkill | None:
+    """Swap the agent's scripted hit (under a residual hit: the script it corrects) for one that records its
+    launches, with the same params; returns it, or None where no scripted hit plays."""
+    skills = getattr(agent, "skills", {})
+    holder, attribute = skills, "hit"
+    skill = skills.get("hit")
+    if not isinstance(skill, HitSkill) and isinstance(getattr(skill, "scripted", None), HitSkill):
+        holder, attribute, skill = skill, "scripted", skill.scripted
+    if not isinstance(skill, HitSkill):
+        return None
+    recording = LaunchRecordingHit(skill)
+    if holder is skills:
+        skills["hit"] = recording
+    else:
+        setattr(holder, attribute, recording)
+    return recording
+
+
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
-             params: dict | None = None) -> tuple[collections.Counter, list, dict, list]:
+             params: dict | None = None, agent_spec: str | None = None) -> tuple[collections.Counter, list, dict, list]:
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
     if hit:
-        overrides.setdefault("skills", {}).setdefault("hit", {}).update(hit)
+        overrides = merged_params(overrides, {"skills": {"hit": hit}})
+    if agent_spec is not None:
+        version = resolve_participant(agent_spec)
+        version.verify_checkpoints()
+        factory, overrides = version.factory, merged_params(version.params, overrides)
     agent = load_factory(factory)(env.env_info(), **overrides)
     outcomes: collections.Counter = collections.Counter()
     speeds = []
     strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
+    recording = _recording_hit(agent)
+    # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
-    if isinstance(hit_skill, HitSkill):  # the same skill and params, recording its launches
-        hit_skill = agent.skills["hit"] = LaunchRecordingHit(hit_skill)
     contacts: list[dict] = []
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
         hit_step, blocked, steps, first_strike, contact = None, False, 0, None, None
-        if isinstance(hit_skill, LaunchRecordingHit):
-            hit_skill.launch = None
+        if recording is not None:
+            recording.launch = None
         while True:
             action = agent.draw_action(obs.copy())
-            if first_strike is None and getattr(hit_skill, "launch", None) is not None:
-                first_strike = _strike_group(hit_skill.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
+            if first_strike is None and recording is not None and recording.launch is not None:
+                first_strike = _strike_group(recording.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
             v_before = env.world.puck_state()[1][:2].copy()
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
             obs = env.last_raw_observation
@@ -121,7 +156,7 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
             if info["hit"] and hit_step is None:
                 hit_step = steps
                 if getattr(agent, "active", None) is hit_skill:
-                    contact = _contact_record(env, hit_skill, v_before)
+                    contact = _contact_record(env, recording, v_before)
             if hit_step is not None and steps == hit_step + 3:
                 v_after = env.world.puck_state()[1][:2].copy()
                 speeds.append(float(np.linalg.norm(v_after)))
@@ -152,6 +187,7 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factory", default="agent.hierarchical:build_agent")
+    parser.add_argument("--agent", default=None, help="a version name or version YAML file (instead of --factory)")
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realism", default="ideal")
@@ -166,16 +202,18 @@ def main() -> None:
     if not isinstance(hit, dict) or not isinstance(params, dict):
         raise SystemExit("--hit and --params must be JSON mappings")
     start = time.perf_counter()
-    outcomes, speeds, strikes, contacts = classify(args.factory, args.episodes, args.seed, args.realism, hit, params)
+    outcomes, speeds, strikes, contacts = classify(args.factory, args.episodes, args.seed, args.realism, hit, params,
+                                                   args.agent)
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
     median = round(float(np.median(speeds)), 2) if speeds else None
-    print(f"hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
+    who = args.agent or args.factory
+    print(f"{who}: hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
           f"puck speed after our hit, median {median} m/s; {time.perf_counter() - start:.0f} s")
     print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(strikes.items())))
     print(strike_physics(contacts))
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
+            json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
                        "params": params, "outcomes": dict(outcomes), "puck_speed_median": median,
                        "first_strikes": strikes}, fh, indent=2)
 

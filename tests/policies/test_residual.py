@@ -30,7 +30,7 @@ from policies.learned import (
 )
 from policies.residual import ResidualSkill, build_learned_skill
 from policies.skill import SkillContext
-from tests.policies.helpers import EVALUATION, TRAINING, agent_atacom_config, learned_version_atacom_config
+from tests.policies.helpers import EVALUATION, TRAINING, agent_atacom_config
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the learning layout of the iiwa14 (25 entries), then the 7 scripted-action entries
@@ -189,14 +189,16 @@ def test_the_manifest_records_the_kind_and_the_scripted_action_block(zero_residu
     assert plain["observation"]["scripted_action_size"] == 0 and plain["observation"]["size"] == 25
 
 
-def test_a_manifest_without_kind_is_plain_and_the_shipped_defend_checkpoint_loads_unchanged():
-    shipped = ROOT / "policies" / "checkpoints" / "defend"
-    raw = json.loads((shipped / MANIFEST_FILE).read_text())
-    assert "kind" not in raw and "scripted_action_size" not in raw["observation"]
-    manifest, _ = read_checkpoint(shipped)
+def test_a_manifest_written_before_kinds_existed_reads_as_plain(tmp_path):
+    # checkpoints exported before residual skills name no kind and no scripted-action block
+    directory = write_plain(tmp_path / "old", skill="defend")
+    raw = json.loads((directory / MANIFEST_FILE).read_text())
+    del raw["kind"], raw["observation"]["scripted_action_size"]
+    (directory / MANIFEST_FILE).write_text(json.dumps(raw))
+    manifest, _ = read_checkpoint(directory)
     assert (manifest.kind, manifest.residual_scale, manifest.observation.scripted_action_size) == ("plain", None, 0)
-    skill = build_learned_skill("defend", LearnedSkillParams(str(shipped)),
-                                AtacomController("iiwa14", learned_version_atacom_config()), ROOT)
+    skill = build_learned_skill("defend", LearnedSkillParams(str(directory)),
+                                AtacomController("iiwa14", agent_atacom_config()), ROOT)
     assert type(skill) is LearnedSkill
 
 
