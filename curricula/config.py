@@ -190,9 +190,8 @@ class TrainConfig:
     observe_command: bool = False
     #: the state of the warm-start agent's machine the skill plays (cloned, evaluated); None: whole episodes
     machine_state: str | None = None
-    #: the agent's ATACOM config (agent.hierarchical.ATACOM_OVERRIDES over the shipped defaults), updated by the
-    #: config's ``atacom``: a skill trained under it plays in the default agent
-    atacom: AtacomConfig = field(default_factory=lambda: load_atacom_config(None, **agent_atacom_overrides()))
+    #: the agent's ATACOM settings (agent.hierarchical.ATACOM_OVERRIDES) updated by the config's ``atacom``: what
+    #: the env builders and the agents take; :attr:`atacom` is the config they make
     atacom_overrides: dict[str, Any] = field(default_factory=agent_atacom_overrides)
     reward_scale: float = 1.0
     constraint_weight: float = DEFAULT_CONSTRAINT_WEIGHT
@@ -210,6 +209,12 @@ class TrainConfig:
     raw: dict[str, Any] = field(default_factory=dict)
     #: the config's name (its file's stem): runs of one config form one group in the plots
     name: str = ""
+
+    @property
+    def atacom(self) -> AtacomConfig:
+        """The ATACOM config the skill trains and is evaluated under (its checkpoint records it): the shipped
+        defaults with :attr:`atacom_overrides`, so a skill trained under it plays in the default agent."""
+        return load_atacom_config(None, **self.atacom_overrides)
 
 
 _TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "machine_state", "atacom",
@@ -270,7 +275,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
                           "weights)")
     atacom_overrides = agent_atacom_overrides(_mapping("atacom", raw.get("atacom") or {}))
     try:
-        atacom = load_atacom_config(None, **atacom_overrides)
+        load_atacom_config(None, **atacom_overrides)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"atacom: {exc}") from None
     schedule_raw = raw["schedule"]
@@ -305,7 +310,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
         residual = _residual_section(raw["residual"], machine_state, warm_start, algorithm_kwargs)
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
-        env=env, observe_command=observe_command, machine_state=machine_state, atacom=atacom,
+        env=env, observe_command=observe_command, machine_state=machine_state,
         atacom_overrides=atacom_overrides, total_steps=total_steps,
         reward_scale=_positive_float("reward_scale", raw.get("reward_scale", _default("reward_scale"))),
         constraint_weight=_non_negative_float("constraint_weight",
