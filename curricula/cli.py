@@ -38,7 +38,8 @@ def build_train_parser() -> argparse.ArgumentParser:
     parser.add_argument("--steps", type=int, default=None,
                         help="total env steps of the run (default: the config's total_steps)")
     parser.add_argument("--resume", action="store_true",
-                        help="continue the run in --out from its last checkpoint (default: a fresh run)")
+                        help="continue the run in --out from its last checkpoint, or its warm start after its "
+                             "last finished stage (default: a fresh run)")
     parser.add_argument("--device", choices=DEVICES, default="cpu",
                         help="torch device of the networks (default: %(default)s)")
     parser.add_argument("--no-progress", dest="progress", action="store_false",

@@ -9,18 +9,26 @@ A run folder holds::
     checkpoints/teacher_state.json    with a teacher: its state at the last checkpoint (curricula.teacher_callback)
     teacher.jsonl                 with a teacher: one record per training episode (theta, coefficients, return)
     best/model.zip, best/best.json     the policy of the best evaluation so far
+    warm_start/                   with a warm start, while it runs: its progress after the cloning and after each
+                                  DAgger round (state.json, the labels of each stage, the actor); removed when the
+                                  run ends
 
 ``resume=True`` loads ``checkpoints/latest.json``: the model (its step count), the replay buffer if it was saved,
 the teacher's state if the config has one, and cuts the CSV, ``evaluations.jsonl`` and ``teacher.jsonl`` back to the
 checkpoint's step (the steps after it are trained again);
-the schedule, evaluation and checkpoint grids follow from the step count.
+the schedule, evaluation and checkpoint grids follow from the step count. A run stopped during its warm start
+(before its first checkpoint) resumes the warm start after its last finished stage, the cloning or a DAgger
+round: a long DAgger warm start survives the end of a session, and the resumed run's clone is the one an
+unbroken run makes.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import functools
 import json
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -71,6 +79,9 @@ DEVICES = ("cpu", "cuda")
 LOG_INTERVAL_EPISODES = 10
 #: the CSV column of the env step of each logged row
 STEP_COLUMN = "time/total_timesteps"
+#: the run folder's record of a warm start in progress
+WARM_START_DIR = "warm_start"
+_DEMONSTRATION_ARRAYS = ("observations", "actions", "rewards", "next_observations", "dones", "executed_actions")
 
 
 class RunError(RuntimeError):
@@ -260,14 +271,72 @@ def residual_scale(config: TrainConfig) -> float | None:
     return None if config.residual is None else config.residual.scale
 
 
-def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
+class WarmStartProgress:
+    """A warm start's finished stages in ``directory`` (the run's ``warm_start/``): after the cloning (stage 0) and
+    after each DAgger round k (stage k), the labels that stage collected (``labels_<k>.npz``), the actor as fitted
+    then (``actor_<k>.pt``) and ``state.json`` naming the last stage, written last, so a run killed at any moment
+    leaves a consistent record of its last finished stage. ``state.json`` also keeps the warm-start config and the
+    seed: a record of another warm start is refused."""
+
+    def __init__(self, directory: Path, config: Any, seed: int) -> None:
+        # as JSON keeps it (tuples become lists), to compare with a record
+        self.directory, self.seed = directory, seed
+        self.config = json.loads(json.dumps(dataclasses.asdict(config)))
+
+    @property
+    def state_path(self) -> Path:
+        return self.directory / "state.json"
+
+    def exists(self) -> bool:
+        return self.state_path.exists()
+
+    def save(self, model: SAC, stage: int, labels: Demonstrations, figures: dict[str, Any], rounds: list[dict],
+             wall_s: float) -> None:
+        """Record stage ``stage`` finished: its labels, the model's actor now, the figures so far."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        tmp = self.directory / f"labels_{stage}.tmp.npz"
+        np.savez(tmp, episodes=labels.episodes, successes=labels.successes,
+                 **{name: getattr(labels, name) for name in _DEMONSTRATION_ARRAYS})
+        tmp.replace(self.directory / f"labels_{stage}.npz")
+        torch.save(model.actor.state_dict(), self.directory / f"actor_{stage}.tmp.pt")
+        (self.directory / f"actor_{stage}.tmp.pt").replace(self.directory / f"actor_{stage}.pt")
+        write_json_atomic(self.state_path, {"stage": stage, "config": self.config, "seed": self.seed,
+                                            "figures": figures, "rounds": rounds, "wall_s": wall_s})
+        (self.directory / f"actor_{stage - 1}.pt").unlink(missing_ok=True)
+
+    def check(self) -> dict[str, Any]:
+        """The record's state; RunError if it is another warm start's (config or seed)."""
+        state = json.loads(self.state_path.read_text())
+        if state["config"] != self.config or state["seed"] != self.seed:
+            raise RunError(f"{self.directory} records the warm start of another config or seed (seed "
+                           f"{state['seed']}, warm_start {state['config']}); remove it to start afresh")
+        return state
+
+    def load(self, model: SAC) -> tuple[int, list[Demonstrations], dict[str, Any], list[dict], float]:
+        """The last finished stage, the labels of stages 0 to it, the figures, the rounds' figures and the wall
+        time so far; loads that stage's actor into ``model``."""
+        state = self.check()
+        stage = int(state["stage"])
+        labelled = []
+        for k in range(stage + 1):
+            with np.load(self.directory / f"labels_{k}.npz") as data:
+                labelled.append(Demonstrations(**{name: data[name] for name in _DEMONSTRATION_ARRAYS},
+                                               episodes=int(data["episodes"]), successes=int(data["successes"])))
+        model.actor.load_state_dict(torch.load(self.directory / f"actor_{stage}.pt", weights_only=True))
+        return stage, labelled, state["figures"], state["rounds"], float(state["wall_s"])
+
+
+def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | None = None,
+               report: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Behaviour cloning of ``config.warm_start.agent`` into the model's actor, then its DAgger rounds, and every
     transition into the replay buffer (curricula.warmstart), on the training env at the schedule's first point;
-    returns the figures."""
+    returns the figures. With ``progress_dir`` each finished stage is recorded there (:class:`WarmStartProgress`),
+    and a record found there is resumed after its last stage. ``report`` gets one line per finished stage."""
     ws = config.warm_start
     if ws is None:
         raise ValueError("the config has no warm_start section")
     t0 = time.perf_counter()
+    progress = None if progress_dir is None else WarmStartProgress(progress_dir, ws, seed)
     version = resolve_participant(ws.agent)
     version.verify_checkpoints()
     factory = load_factory(version.factory)
@@ -294,17 +363,33 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
             offset += count
         return concatenate(parts)
 
-    rounds = []
+    def record(stage: int) -> None:
+        wall = earlier_wall + time.perf_counter() - t0
+        if progress is not None:
+            progress.save(model, stage, labelled[-1], figures, rounds, wall)
+        if report is not None:
+            last = rounds[-1] if rounds else figures
+            report(f"warm start: {'cloning' if stage == 0 else f'DAgger round {stage} of {ws.dagger_iterations}'} "
+                   f"done after {wall:.0f} s; {sum(p.steps for p in labelled)} labels, |action error| "
+                   f"{last['mean_abs_error']:.3f}")
+
+    earlier_wall = 0.0
     try:
-        demos = collect(ws.episodes, ws.seed)
-        before = demonstration_log_likelihood(model, demos)
-        losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
-        figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
-                   "demo_success_rate": demos.success_rate, "log_likelihood_before": before,
-                   "log_likelihood_after": demonstration_log_likelihood(model, demos), "epoch_loss": losses,
-                   "mean_abs_error": mean_absolute_error(model, demos)}
-        labelled = [demos]
-        for k in range(ws.dagger_iterations):
+        if progress is not None and progress.exists():
+            done, labelled, figures, rounds, earlier_wall = progress.load(model)
+            if report is not None:
+                report(f"warm start: resumed after {'the cloning' if done == 0 else f'DAgger round {done}'}")
+        else:
+            demos = collect(ws.episodes, ws.seed)
+            before = demonstration_log_likelihood(model, demos)
+            losses = behaviour_clone(model, demos, ws.epochs, ws.batch_size, ws.learning_rate, seed)
+            figures = {"agent": ws.agent, "episodes": demos.episodes, "steps": demos.steps,
+                       "demo_success_rate": demos.success_rate, "log_likelihood_before": before,
+                       "log_likelihood_after": demonstration_log_likelihood(model, demos), "epoch_loss": losses,
+                       "mean_abs_error": mean_absolute_error(model, demos)}
+            labelled, rounds, done = [demos], [], 0
+            record(0)
+        for k in range(done, ws.dagger_iterations):
             # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
             round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
             visited = collect(ws.dagger_episodes, round_seed, deterministic_policy(model))
@@ -315,6 +400,7 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
             rounds.append({"round": k + 1, "steps": visited.steps, "clone_success_rate": visited.success_rate,
                            "labels": everything.steps, "epoch_loss": round_losses,
                            "mean_abs_error": mean_absolute_error(model, everything)})
+            record(k + 1)
     finally:
         for env in envs:
             env.close()
@@ -323,7 +409,7 @@ def warm_start(model: SAC, config: TrainConfig, seed: int) -> dict[str, Any]:
     figures["dagger"] = rounds
     if ws.critic_steps:
         figures["critic_loss"] = pretrain_critics(model, ws.critic_steps, ws.batch_size)
-    figures["wall_s"] = time.perf_counter() - t0
+    figures["wall_s"] = earlier_wall + time.perf_counter() - t0
     return figures
 
 
@@ -343,15 +429,24 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
     if device == "cuda" and not torch.cuda.is_available():
         raise RunError("--device cuda: torch sees no CUDA device here")
     latest_path = out / "checkpoints" / LATEST
+    warm_progress = out / WARM_START_DIR
+    # a warm start stopped before the run's first checkpoint resumes from its record
+    resumes_warm_start = config.warm_start is not None and (warm_progress / "state.json").exists()
     latest = None
     if resume:
-        if not latest_path.exists():
-            raise RunError(f"--resume: {out} has no checkpoint ({latest_path} is missing)")
-        latest = json.loads(latest_path.read_text())
-        if latest["num_timesteps"] >= total:
-            raise RunError(f"--resume: {out} is at step {latest['num_timesteps']}, not below the {total} asked for")
-    elif latest_path.exists():
-        # a folder whose run died before its first checkpoint holds nothing to resume: a fresh start replaces it
+        if latest_path.exists():
+            latest = json.loads(latest_path.read_text())
+            if latest["num_timesteps"] >= total:
+                raise RunError(f"--resume: {out} is at step {latest['num_timesteps']}, not below the {total} asked "
+                               "for")
+        elif not resumes_warm_start:
+            raise RunError(f"--resume: {out} has no checkpoint ({latest_path} is missing) and no warm start in "
+                           "progress")
+        else:  # refused before anything is written
+            WarmStartProgress(warm_progress, config.warm_start, seed).check()
+    elif latest_path.exists() or resumes_warm_start:
+        # a folder whose run died before its first checkpoint (and warm-start stage) holds nothing to resume: a
+        # fresh start replaces it
         raise RunError(f"{out} holds a run already; pass --resume to continue it or choose another --out")
     out.mkdir(parents=True, exist_ok=True)
     if latest is None:  # what a run that died before its first checkpoint left is not this run's
@@ -385,7 +480,9 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             elif config.residual is not None:
                 zero_init_actor(model, config.residual.initial_std)
             if config.warm_start is not None:
-                run_info["warm_start"] = warm_start(model, config, seed)
+                run_info["warm_start"] = warm_start(model, config, seed, warm_progress,
+                                                    report=functools.partial(print, flush=True) if progress
+                                                    else None)
                 write_json_atomic(run_path, run_info)
         else:
             model = algorithm_class(config.algorithm).load(out / "checkpoints" / latest["model"], env=vec_env,
@@ -429,6 +526,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         vec_env.close()
     run_info["starts"][-1].update({"end_steps": model.num_timesteps, "wall_s": wall})
     write_json_atomic(run_path, run_info)
+    # the run's checkpoints hold what the warm start made (a resume reads those, never the record)
+    shutil.rmtree(warm_progress, ignore_errors=True)
     return TrainResult(out, start_steps, model.num_timesteps, wall, evaluation.last_result)
 
 

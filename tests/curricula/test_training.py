@@ -4,6 +4,7 @@ step count; the run-folder and init_from refusals; the CLI's exit status."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import shutil
 
@@ -185,6 +186,52 @@ def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
     assert rounds[1]["labels"] == rounds[0]["labels"] + rounds[1]["steps"]
     evaluations = [json.loads(line) for line in (tmp_path / "warm" / "evaluations.jsonl").read_text().splitlines()]
     assert [e["num_timesteps"] for e in evaluations] == [0]
+
+
+def test_a_warm_start_stopped_between_dagger_rounds_resumes_after_its_last_round(tmp_path, monkeypatch):
+    """A run killed in its second DAgger round (here: interrupted in that round's cloning) keeps the cloning and
+    the first round; --resume plays only the second round and makes the clone an unbroken run makes."""
+    import torch
+    from stable_baselines3 import SAC
+
+    import curricula.training as training
+
+    warm = config_from_mapping({**SMOKE, "total_steps": 0, "evaluation": {"episodes": 1, "seed": 5},
+                                "warm_start": {"episodes": 1, "epochs": 1, "batch_size": 64, "dagger_iterations": 2,
+                                               "dagger_episodes": 1, "dagger_epochs": 1}})
+    train(warm, seed=0, out_dir=tmp_path / "unbroken", progress=False)
+    assert not (tmp_path / "unbroken" / "warm_start").exists()  # the record goes when the run ends
+    original, calls = training.behaviour_clone, []
+
+    def clone_until_the_third_fit(*args, **kwargs):
+        calls.append(args[1].steps)
+        if len(calls) == 3:  # the cloning, round 1, then round 2 is stopped
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(training, "behaviour_clone", clone_until_the_third_fit)
+    with pytest.raises(KeyboardInterrupt):
+        train(warm, seed=0, out_dir=tmp_path / "broken", progress=False)
+    state = json.loads((tmp_path / "broken" / "warm_start" / "state.json").read_text())
+    assert state["stage"] == 1 and [r["round"] for r in state["rounds"]] == [1]
+    with pytest.raises(RunError, match="holds a run already; pass --resume"):
+        train(warm, seed=0, out_dir=tmp_path / "broken", progress=False)
+    other = dataclasses.replace(warm, warm_start=dataclasses.replace(warm.warm_start, dagger_epochs=2))
+    for config, seed in ((warm, 1), (other, 0)):
+        with pytest.raises(RunError, match="records the warm start of another config or seed"):
+            train(config, seed=seed, out_dir=tmp_path / "broken", progress=False, resume=True)
+    calls.clear()
+    train(warm, seed=0, out_dir=tmp_path / "broken", progress=False, resume=True)
+    assert len(calls) == 1  # round 2 only, on all the labels
+    unbroken, resumed = (json.loads((tmp_path / name / "run.json").read_text()) for name in ("unbroken", "broken"))
+    assert [r["labels"] for r in resumed["warm_start"]["dagger"]] == [r["labels"] for r in
+                                                                        unbroken["warm_start"]["dagger"]]
+    assert calls == [unbroken["warm_start"]["dagger"][1]["labels"]]
+    assert len(resumed["starts"]) == 2 and not (tmp_path / "broken" / "warm_start").exists()
+    # the whole policy: the resumed actor is the unbroken one's, the critics are still the seed's
+    ours, theirs = (SAC.load(tmp_path / name / "checkpoints" / "model_0_steps.zip", device="cpu").policy.state_dict()
+                    for name in ("broken", "unbroken"))
+    assert ours.keys() == theirs.keys() and all(torch.equal(ours[k], theirs[k]) for k in ours)
 
 
 def test_a_machine_state_clone_is_evaluated_inside_the_machine(tmp_path):
