@@ -57,7 +57,7 @@ from curricula.callbacks import (
     write_json_atomic,
 )
 from curricula.coefficients import CoefficientSpace
-from curricula.config import ConfigError, TrainConfig, algorithm_class, task_class, teacher_kwargs
+from curricula.config import ConfigError, TrainConfig, WarmStartConfig, algorithm_class, task_class, teacher_kwargs
 from curricula.residual import make_residual_training_env, zero_init_actor
 from curricula.rewards import stage_weights
 from curricula.teacher_callback import TEACHER_LOG, TeacherCallback, cut_teacher_log
@@ -278,7 +278,7 @@ class WarmStartProgress:
     leaves a consistent record of its last finished stage. ``state.json`` also keeps the warm-start config and the
     seed: a record of another warm start is refused."""
 
-    def __init__(self, directory: Path, config: Any, seed: int) -> None:
+    def __init__(self, directory: Path, config: WarmStartConfig, seed: int) -> None:
         # as JSON keeps it (tuples become lists), to compare with a record
         self.directory, self.seed = directory, seed
         self.config = json.loads(json.dumps(dataclasses.asdict(config)))
