@@ -104,19 +104,14 @@ def merged_params(base: dict, overrides: dict) -> dict:
 def _recording_hit(agent: object) -> HitSkill | None:
     """Swap the agent's scripted hit (under a residual hit: the script it corrects) for one that records its
     launches, with the same params; returns it, or None where no scripted hit plays."""
-    skills = getattr(agent, "skills", {})
-    holder, attribute = skills, "hit"
-    skill = skills.get("hit")
-    if not isinstance(skill, HitSkill) and isinstance(getattr(skill, "scripted", None), HitSkill):
-        holder, attribute, skill = skill, "scripted", skill.scripted
-    if not isinstance(skill, HitSkill):
-        return None
-    recording = LaunchRecordingHit(skill)
-    if holder is skills:
-        skills["hit"] = recording
-    else:
-        setattr(holder, attribute, recording)
-    return recording
+    skill = getattr(agent, "skills", {}).get("hit")
+    if isinstance(skill, HitSkill):
+        recording = agent.skills["hit"] = LaunchRecordingHit(skill)
+        return recording
+    if isinstance(getattr(skill, "scripted", None), HitSkill):
+        recording = skill.scripted = LaunchRecordingHit(skill.scripted)
+        return recording
+    return None
 
 
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,

@@ -8,8 +8,7 @@ from pathlib import Path
 from stable_baselines3 import SAC
 from torch import nn
 
-from agent.hierarchical import ATACOM_OVERRIDES, validate_params
-from agent.versions import REGISTRY_DIR, load_version_file
+from agent.hierarchical import ATACOM_OVERRIDES
 from control.atacom import AtacomConfig, load_atacom_config
 from control.atacom.envs import AtacomAction, make_atacom_env
 from curricula.export import export_sac_actor
@@ -21,12 +20,6 @@ EVALUATION = {"defend": {"success": 0.25, "episodes": 0}}
 def agent_atacom_config() -> AtacomConfig:
     """The hierarchical agent's default ATACOM config (the shipped defaults with the agent's overrides)."""
     return load_atacom_config(None, **ATACOM_OVERRIDES)
-
-
-def learned_version_atacom_config() -> AtacomConfig:
-    """The ATACOM config the version ``learned`` pins, which its clones (``defend`` among them) were trained with."""
-    params = validate_params(load_version_file(REGISTRY_DIR / "learned.yaml").params)
-    return load_atacom_config(None, **params.atacom_config)
 
 
 def defend_env(cfg: AtacomConfig) -> AtacomAction:
