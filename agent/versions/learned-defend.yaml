@@ -20,9 +20,9 @@ params:
     counter_attack: {mode: block_and_shoot}
   learned:
     # cloned inside the machine (machine_state defend): done when the scripted defend would be
-    defend: {checkpoint: policies/checkpoints/defend_zeta20, done_rule: scripted}
+    defend: {checkpoint: policies/checkpoints/defend, done_rule: scripted}
     # a residual trained inside the machine (machine_state counter_attack): done as the script would be
     counter_attack: {checkpoint: policies/checkpoints/counter_attack_residual, done_rule: scripted}
 checkpoints:
-  - {path: policies/checkpoints/defend_zeta20/manifest.json, sha256: 48d3003366fd2a817b4184de2e8d1e841c833451fd145f002781ba4ad380a28f}
+  - {path: policies/checkpoints/defend/manifest.json, sha256: 48d3003366fd2a817b4184de2e8d1e841c833451fd145f002781ba4ad380a28f}
   - {path: policies/checkpoints/counter_attack_residual/manifest.json, sha256: 051fd624d998cad8fd9824e7e49be020a86299a3bceacbb8c35de192053b2a0b}

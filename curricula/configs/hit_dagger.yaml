@@ -1,8 +1,10 @@
-# Not shipped (a negative result, docs/training.md "Shipped skills"): the defend recipe (behaviour cloning and
-# DAgger of the baseline machine's hit state, half ideal and half noisy episodes) applied to hit:
-# the clone scored 0.075 [0.046, 0.120] of 200 evaluation episodes (seed 10,000)
-# where the script scores 0.65; its DAgger rounds 0.00-0.095, |action error| 0.25.
+# The learned hit of the version `learned` (no script in the loop; docs/training.md, "The version learned"): the
+# defend recipe (behaviour cloning and DAgger of the baseline machine's hit state, half ideal and half noisy
+# episodes) applied to hit. Under the agent's ATACOM default (zeta_ee 20) the clone scored 0.225 [0.173, 0.288] of
+# 200 evaluation episodes (seed 10,000); the script's 400 demonstrations 0.6075, the DAgger rounds 0.01-0.175,
+# |action error| 0.18.
 #   airhockey train hit --config curricula/configs/hit_dagger.yaml --seed 0 --out runs/hit-dagger-s0
+#   airhockey export runs/hit-dagger-s0 --out policies/checkpoints/hit
 skill: hit
 robot: iiwa14
 algorithm: SAC

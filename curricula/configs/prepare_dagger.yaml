@@ -1,8 +1,9 @@
-# Not shipped (a negative result, docs/training.md "Shipped skills"): the defend recipe (behaviour cloning and
-# DAgger of the baseline machine's prepare state, half ideal and half noisy episodes) applied to prepare:
-# the clone scored 0.440 [0.373, 0.509] of 200 evaluation episodes (seed 10,000)
-# where the script scores 0.900; its DAgger rounds 0.20-0.475, |action error| 0.20.
+# The learned prepare of the version `learned` (no script in the loop; docs/training.md, "The version learned"): the
+# defend recipe (behaviour cloning and DAgger of the baseline machine's prepare state, half ideal and half noisy
+# episodes) applied to prepare, with one DAgger round. Under the agent's ATACOM default (zeta_ee 20) the clone scored
+# 0.245 [0.191, 0.309] of 200 evaluation episodes (seed 10,000); the script's 400 demonstrations 0.815.
 #   airhockey train prepare --config curricula/configs/prepare_dagger.yaml --seed 0 --out runs/prepare-dagger-s0
+#   airhockey export runs/prepare-dagger-s0 --out policies/checkpoints/prepare
 skill: prepare
 robot: iiwa14
 algorithm: SAC
@@ -38,7 +39,9 @@ schedule:
   phases: [{hold: hard, steps: 150000, reward_stage: 3}]
 curriculum_update_steps: 1000
 warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
-             dagger_iterations: 8, dagger_episodes: 200, dagger_epochs: 15,
+             # one DAgger round: under zeta_ee 20 eight rounds took the clone's own success from 0.20 (cloning) and
+             # 0.23 (round 1) down to 0.005 (round 8; 0.025 on the evaluation), its action error from 0.11 to 0.19
+             dagger_iterations: 1, dagger_episodes: 200, dagger_epochs: 15,
              # half the episodes in each profile: a clone of ideal episodes alone stopped 0.778 of noisy ones with 4
              # constraint points, one of noisy episodes alone only 0.678 of ideal ones (docs/training.md)
              realisms: [ideal, noisy]}
