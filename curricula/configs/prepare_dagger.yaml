@@ -40,7 +40,7 @@ schedule:
 curriculum_update_steps: 1000
 warm_start: {agent: baseline, episodes: 400, seed: 20000, epochs: 40, batch_size: 256, learning_rate: 0.001,
              # one DAgger round: under zeta_ee 20 eight rounds took the clone's own success from 0.20 (cloning) and
-             # 0.23 (round 1) down to 0.005 (round 8; 0.025 on the evaluation), its action error from 0.11 to 0.19
+             # 0.23 (round 1) down to 0.005 (round 8; 0.025 on the evaluation), its action error from 0.076 to 0.193
              dagger_iterations: 1, dagger_episodes: 200, dagger_epochs: 15,
              # half the episodes in each profile: a clone of ideal episodes alone stopped 0.778 of noisy ones with 4
              # constraint points, one of noisy episodes alone only 0.678 of ideal ones (docs/training.md)
