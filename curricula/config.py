@@ -116,7 +116,10 @@ class WarmStartConfig:
     the replay buffer). Last, ``critic_steps`` gradient steps of the critics alone on the replay buffer (the actor
     held), so that SAC's first actor updates follow a critic of the clone. ``realisms``: the episodes (the
     demonstrations' and each round's) are split evenly over these realism profiles, in turn (empty: the run's
-    ``env.realism``), so that one clone learns what it sees in each."""
+    ``env.realism``), so that one clone learns what it sees in each. ``keep``: which actor SAC starts from, the
+    ``last`` one fitted or the ``best`` of the clone and the rounds' actors on episodes none was fitted on (each
+    round's own episodes measure the actor before it, one more ``dagger_episodes`` the last; success, then the
+    lower |action error| on those episodes' labels)."""
 
     agent: str = "baseline"
     episodes: int = 200
@@ -129,8 +132,11 @@ class WarmStartConfig:
     dagger_epochs: int = 15
     critic_steps: int = 0
     realisms: tuple[str, ...] = ()
+    keep: str = "last"
 
 
+#: which warm-start actor SAC starts from (WarmStartConfig.keep)
+WARM_START_KEEP = ("last", "best")
 #: how a teacher's coefficients reach the env copies: one proposal per copy per episode, or one for all copies at
 #: every SB3 rollout start (the seed's way)
 TEACHER_ASSIGNMENTS = ("episode", "rollout")
@@ -298,6 +304,8 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if raw.get("warm_start") is not None:
         # with init_from too, the cloning starts from those weights (counter-attack from a defend policy)
         warm_start = _section("warm_start", raw["warm_start"], WarmStartConfig)
+        if warm_start.keep not in WARM_START_KEEP:
+            raise ConfigError(f"warm_start.keep must be one of {', '.join(WARM_START_KEEP)}, got {warm_start.keep!r}")
     # 0 SAC steps: the warm start (or init_from, or a residual's zero start: the script) alone, evaluated at step 0
     total_steps = _non_negative_int("total_steps", raw["total_steps"])
     if total_steps == 0 and warm_start is None and init_from is None and raw.get("residual") is None:

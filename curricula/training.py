@@ -24,6 +24,7 @@ unbroken run makes.
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
 import functools
@@ -302,7 +303,12 @@ class WarmStartProgress:
         (self.directory / f"actor_{stage}.tmp.pt").replace(self.directory / f"actor_{stage}.pt")
         write_json_atomic(self.state_path, {"stage": stage, "config": self.config, "seed": self.seed,
                                             "figures": figures, "rounds": rounds, "wall_s": wall_s})
-        (self.directory / f"actor_{stage - 1}.pt").unlink(missing_ok=True)
+        if self.config["keep"] == "last":  # keep: best chooses among every stage's actor at the end
+            (self.directory / f"actor_{stage - 1}.pt").unlink(missing_ok=True)
+
+    def actor(self, stage: int) -> dict[str, torch.Tensor]:
+        """The actor's weights as recorded after ``stage`` (every stage's are kept with ``keep: best``)."""
+        return torch.load(self.directory / f"actor_{stage}.pt", weights_only=True)
 
     def check(self) -> dict[str, Any]:
         """The record's state; RunError if it is another warm start's (config or seed)."""
@@ -322,7 +328,7 @@ class WarmStartProgress:
             with np.load(self.directory / f"labels_{k}.npz") as data:
                 labelled.append(Demonstrations(**{name: data[name] for name in _DEMONSTRATION_ARRAYS},
                                                episodes=int(data["episodes"]), successes=int(data["successes"])))
-        model.actor.load_state_dict(torch.load(self.directory / f"actor_{stage}.pt", weights_only=True))
+        model.actor.load_state_dict(self.actor(stage))
         return stage, labelled, state["figures"], state["rounds"], float(state["wall_s"])
 
 
@@ -364,6 +370,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
         return concatenate(parts)
 
     def record(stage: int) -> None:
+        if ws.keep == "best":
+            actors.append(copy.deepcopy(model.actor.state_dict()))
         wall = earlier_wall + time.perf_counter() - t0
         if progress is not None:
             progress.save(model, stage, labelled[-1], figures, rounds, wall)
@@ -374,9 +382,12 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
                    f"{last['mean_abs_error']:.3f}")
 
     earlier_wall = 0.0
+    actors: list[dict[str, torch.Tensor]] = []  # each finished stage's actor, for keep: best
     try:
         if progress is not None and progress.exists():
             done, labelled, figures, rounds, earlier_wall = progress.load(model)
+            if ws.keep == "best":
+                actors = [progress.actor(k) for k in range(done + 1)]
             if report is not None:
                 report(f"warm start: resumed after {'the cloning' if done == 0 else f'DAgger round {done}'}")
         else:
@@ -393,14 +404,27 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
             # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
             round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
             visited = collect(ws.dagger_episodes, round_seed, deterministic_policy(model))
+            # the actor that played, on labels it was not fitted on (keep: best compares these)
+            visited_error = mean_absolute_error(model, visited)
             labelled.append(visited)
             everything = concatenate(labelled)
             round_losses = behaviour_clone(model, everything, ws.dagger_epochs, ws.batch_size, ws.learning_rate,
                                            seed + 1 + k)
             rounds.append({"round": k + 1, "steps": visited.steps, "clone_success_rate": visited.success_rate,
-                           "labels": everything.steps, "epoch_loss": round_losses,
-                           "mean_abs_error": mean_absolute_error(model, everything)})
+                           "visited_abs_error": visited_error, "labels": everything.steps,
+                           "epoch_loss": round_losses, "mean_abs_error": mean_absolute_error(model, everything)})
             record(k + 1)
+        if ws.keep == "best" and ws.dagger_iterations:
+            # the last actor on new episodes too (after every round's seeds); they train nothing
+            check = collect(ws.dagger_episodes, ws.seed + ws.episodes + ws.dagger_iterations * ws.dagger_episodes,
+                            deterministic_policy(model))
+            scores = [(r["clone_success_rate"], -r["visited_abs_error"]) for r in rounds]
+            scores.append((check.success_rate, -mean_absolute_error(model, check)))
+            kept = max(range(len(scores)), key=lambda stage: scores[stage])  # the earliest of equal scores
+            model.actor.load_state_dict(actors[kept])
+            figures["kept"] = {"stage": kept, "success_rate": scores[kept][0], "abs_error": -scores[kept][1],
+                               "last_check": {"steps": check.steps, "success_rate": scores[-1][0],
+                                              "abs_error": -scores[-1][1]}}
     finally:
         for env in envs:
             env.close()

@@ -66,6 +66,7 @@ def test_atacom_defaults_to_the_agents_controller_and_overrides_update_it():
     ({"warm_start": {"agent": "baseline", "epoch": 3}}, "unknown key warm_start.epoch"),
     ({"warm_start": {"learning_rate": 0}}, "warm_start.learning_rate must be a number > 0"),
     ({"warm_start": {"dagger_iterations": -1}}, r"warm_start\.dagger_iterations must be an integer >= 0"),
+    ({"warm_start": {"keep": "first"}}, r"warm_start\.keep must be one of last, best, got 'first'"),
     ({"observe_command": "yes"}, "observe_command must be true or false"),
     ({"warm_start": {"realisms": ["ideal", "stormy"]}}, r"warm_start\.realisms must be a list of realism profiles"),
     ({"machine_state": "attack"}, "machine_state must be null or one of"),

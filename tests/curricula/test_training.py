@@ -188,6 +188,57 @@ def test_warm_start_clones_before_training_and_evaluates_the_clone(tmp_path):
     assert [e["num_timesteps"] for e in evaluations] == [0]
 
 
+def test_keep_best_starts_from_the_best_measured_actor_and_records_the_choice(tmp_path, monkeypatch):
+    """keep: best scores each actor on episodes it was not fitted on (the next round's, and one more batch for the
+    last), takes the highest success, then the lowest |action error| there, and starts SAC from exactly that actor:
+    the actor an unbroken run with that many rounds ends with (a warm start is deterministic for a seed). A run
+    stopped in its second round resumes with every earlier actor to choose from."""
+    import torch
+    from stable_baselines3 import SAC
+
+    import curricula.training as training
+
+    def warm(rounds: int, keep: str) -> dict:
+        return {**SMOKE, "total_steps": 0, "observe_command": True, "evaluation": {"episodes": 1, "seed": 5},
+                "warm_start": {"episodes": 1, "seed": 20003, "epochs": 1, "batch_size": 64,
+                               "dagger_iterations": rounds,
+                               "dagger_episodes": 1, "dagger_epochs": 1, "keep": keep}}
+
+    train(config_from_mapping(warm(2, "best")), seed=5, out_dir=tmp_path / "best", progress=False)
+    figures = json.loads((tmp_path / "best" / "run.json").read_text())["warm_start"]
+    rounds, kept = figures["dagger"], figures["kept"]
+    scores = [(r["clone_success_rate"], -r["visited_abs_error"]) for r in rounds]
+    scores.append((kept["last_check"]["success_rate"], -kept["last_check"]["abs_error"]))
+    assert len(scores) == 3 and kept["stage"] == scores.index(max(scores))
+    assert kept["stage"] == 0  # for this seed the clone: an earlier actor than the last wins
+    assert (kept["success_rate"], -kept["abs_error"]) == max(scores)
+    # the same rounds as keep: last plays (the choice comes after them)
+    train(config_from_mapping(warm(2, "last")), seed=5, out_dir=tmp_path / "last", progress=False)
+    last = json.loads((tmp_path / "last" / "run.json").read_text())["warm_start"]
+    assert [r["visited_abs_error"] for r in last["dagger"]] == [r["visited_abs_error"] for r in rounds]
+    assert "kept" not in last
+    train(config_from_mapping(warm(kept["stage"], "last")), seed=5, out_dir=tmp_path / "same", progress=False)
+    original, calls = training.behaviour_clone, []
+
+    def clone_until_the_third_fit(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:  # the cloning, round 1, then round 2 is stopped
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(training, "behaviour_clone", clone_until_the_third_fit)
+    with pytest.raises(KeyboardInterrupt):
+        train(config_from_mapping(warm(2, "best")), seed=5, out_dir=tmp_path / "broken", progress=False)
+    assert sorted(p.name for p in (tmp_path / "broken" / "warm_start").glob("actor_*.pt")) == ["actor_0.pt",
+                                                                                           "actor_1.pt"]
+    train(config_from_mapping(warm(2, "best")), seed=5, out_dir=tmp_path / "broken", progress=False, resume=True)
+    resumed = json.loads((tmp_path / "broken" / "run.json").read_text())["warm_start"]["kept"]
+    assert resumed == kept
+    actors = [SAC.load(tmp_path / name / "checkpoints" / "model_0_steps.zip", device="cpu").actor.state_dict()
+              for name in ("best", "same", "broken")]
+    assert all(torch.equal(actors[0][k], other[k]) for other in actors[1:] for k in actors[0])
+
+
 def test_a_warm_start_stopped_between_dagger_rounds_resumes_after_its_last_round(tmp_path, monkeypatch):
     """A run killed in its second DAgger round (here: interrupted in that round's cloning) keeps the cloning and
     the first round; --resume plays only the second round and makes the clone an unbroken run makes."""
