@@ -87,11 +87,7 @@ def launch_directions(shots: int, seed: int, bank_share: float) -> list[tuple[tu
 def play_shot(guard: AgentVersion, statue: AgentVersion, start: tuple[float, float], velocity: np.ndarray,
               spin: float = 0.0) -> str:
     """One shot in a fresh world: 'goal', 'own_goal', 'blocked' (the puck comes back or stops) or 'miss'."""
-    world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
-    me, them = build_agent(statue, world.env_info(1)), build_agent(guard, world.env_info(2))
-    world.reset(puck_position=start)
-    me.reset()
-    them.reset()
+    world, me, them = _fresh_game(guard, statue, start)
     for _ in range(SETTLE_STEPS):
         world.step([me.draw_action(world.observe(1)), them.draw_action(world.observe(2))])
     world.set_puck(start, (float(velocity[0]), float(velocity[1]), spin))
@@ -103,11 +99,7 @@ def play_volley(guard: AgentVersion, statue: AgentVersion, serve: tuple[float, f
     """The defender strikes a puck served at rest at ``serve``; at world x = ``x_return`` the puck is sent back at
     ``speed`` toward (goal line, ``aim_y``), mirrored in the nearer side rim if ``bank``. 'no_strike' if the
     defender's shot never crosses x_return, else as :func:`play_shot`."""
-    world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
-    me, them = build_agent(statue, world.env_info(1)), build_agent(guard, world.env_info(2))
-    world.reset(puck_position=serve)
-    me.reset()
-    them.reset()
+    world, me, them = _fresh_game(guard, statue, serve)
     goal_x = float(GOAL[0] - BASE_X)
     for _ in range(VOLLEY_MAX_STEPS):
         world.step([me.draw_action(world.observe(1)), them.draw_action(world.observe(2))])
@@ -120,6 +112,17 @@ def play_volley(guard: AgentVersion, statue: AgentVersion, serve: tuple[float, f
             world.set_puck((float(pos[0]), float(pos[1])), (float(v[0]), float(v[1]), spin))
             return _follow_shot(world, me, them)
     return "no_strike"
+
+
+def _fresh_game(guard: AgentVersion, statue: AgentVersion, puck: tuple[float, float]
+                ) -> tuple[AirHockeyWorld, object, object]:
+    """A two-robot world with the puck at rest at ``puck``, the statue as agent 1 and ``guard`` as agent 2."""
+    world = AirHockeyWorld("iiwa14", 2, interpolation_orders=(3, 3), seed=1)
+    me, them = build_agent(statue, world.env_info(1)), build_agent(guard, world.env_info(2))
+    world.reset(puck_position=puck)
+    me.reset()
+    them.reset()
+    return world, me, them
 
 
 def _follow_shot(world: AirHockeyWorld, me: object, them: object) -> str:
