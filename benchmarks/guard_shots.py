@@ -3,7 +3,7 @@
     python benchmarks/guard_shots.py [--speeds 1.0 1.5 2.0 3.0 4.0] [--shots 100] [--seed 0] [--json PATH]
     python benchmarks/guard_shots.py --sweep 2 [--speeds 2.0 3.0 4.0] [--guard guard]
     python benchmarks/guard_shots.py --volley -0.6 [--guard baseline] [--speeds 1.1 2.0 3.0 4.0] [--shots 100]
-    python benchmarks/guard_shots.py --spin 100 [...]
+    python benchmarks/guard_shots.py --bank 1.0 --spin 50 [--speeds 2.0 3.0] [--guard guard]
 
 Each shot starts with the puck at rest at a point of our hit zone (world x uniform in [-0.75, -0.2], |y| <= 0.3)
 while the guard (agent 2, the ``guard`` version) settles for ``SETTLE_STEPS`` control steps: a puck at rest has no
