@@ -400,10 +400,12 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
                        "mean_abs_error": mean_absolute_error(model, demos)}
             labelled, rounds, done = [demos], [], 0
             record(0)
-        for k in range(done, ws.dagger_iterations):
+        def round_seed(k: int) -> int:
             # each round's episodes are new ones (after the demonstrations' seeds and the earlier rounds')
-            round_seed = ws.seed + ws.episodes + k * ws.dagger_episodes
-            visited = collect(ws.dagger_episodes, round_seed, deterministic_policy(model))
+            return ws.seed + ws.episodes + k * ws.dagger_episodes
+
+        for k in range(done, ws.dagger_iterations):
+            visited = collect(ws.dagger_episodes, round_seed(k), deterministic_policy(model))
             # the actor that played, on labels it was not fitted on (keep: best compares these)
             visited_error = mean_absolute_error(model, visited)
             labelled.append(visited)
@@ -415,9 +417,8 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
                            "epoch_loss": round_losses, "mean_abs_error": mean_absolute_error(model, everything)})
             record(k + 1)
         if ws.keep == "best" and ws.dagger_iterations:
-            # the last actor on new episodes too (after every round's seeds); they train nothing
-            check = collect(ws.dagger_episodes, ws.seed + ws.episodes + ws.dagger_iterations * ws.dagger_episodes,
-                            deterministic_policy(model))
+            # the last actor on new episodes too (the seeds a next round would play); they train nothing
+            check = collect(ws.dagger_episodes, round_seed(ws.dagger_iterations), deterministic_policy(model))
             scores = [(r["clone_success_rate"], -r["visited_abs_error"]) for r in rounds]
             scores.append((check.success_rate, -mean_absolute_error(model, check)))
             kept = max(range(len(scores)), key=lambda stage: scores[stage])  # the earliest of equal scores
