@@ -9,6 +9,11 @@ Players are anything with ``reset()`` and ``act(obs) -> (action, seconds)``; an 
 challenge-style agent is wrapped by :class:`LocalPlayer`, a process-isolated one comes from
 ``tournament.isolation``.
 
+:class:`MatchStatistics` says how the game went, per side (touches, shots, shots on target, saves, goals by cause,
+possession, stuck pucks, shot speeds, step times, a heat map of the puck): a pure class fed the same per-step state
+as the referee (the puck state, the two mallets' contact flags, the agents' step times and the referee's event), so
+that its rules can be tested on scripted sequences without physics (docs/tournament.md, "Match statistics").
+
 An agent that raises, hangs past its hard timeout, dies, or returns a non-finite or wrongly shaped command ends
 the game at once: ``forfeit`` names it (1 or 2; 0 if both failed in the same step), the result goes to the
 opponent (a draw if both failed), and the score stays as it was; how a league scores a forfeit is
@@ -17,9 +22,11 @@ opponent (a draw if both failed), and the score stays as it was; how a league sc
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -156,6 +163,217 @@ class Referee:
         return [self.score[0] - self.faults[1] // FAULTS_PER_POINT, self.score[1] - self.faults[0] // FAULTS_PER_POINT]
 
 
+#: puck speed decay of free sliding (1/s): the puck's slide damping over its mass (0.005 / 0.01)
+PUCK_DECAY = PUCK.linear_damping / PUCK.mass
+#: rim bounce of the long (side) rims as measured in the arena: normal and tangential velocity kept (the same
+#: figures as control.puck_filter.PuckModel, which this floor cannot import)
+RIM_RESTITUTION_NORMAL = 0.76
+RIM_RESTITUTION_TANGENT = 0.84
+#: the puck centre's reach in y (side rims minus the puck radius)
+PUCK_Y_LIMIT = TABLE.half_width - PUCK.radius
+#: side-rim bounces the on-target prediction follows before it gives up (a path with more is not a shot on target)
+ON_TARGET_MAX_BOUNCES = 4
+#: the puck "moves" (for the possession while moving) at or above this speed (m/s)
+MOVING_SPEED = 0.1
+#: the heat map's cells along x and y (about 10 cm squares on the 1.948 x 1.038 m table)
+HEATMAP_BINS = (20, 10)
+
+
+def shot_on_target(position: tuple[float, float], velocity: tuple[float, float], toward: int) -> bool:
+    """Whether a puck at ``position`` (world x, y) moving with ``velocity`` reaches the goal mouth of side
+    ``toward`` (1: the goal at -x, 2: at +x) if nothing touches it: free sliding with the arena's exponential speed
+    decay, bouncing off the side rims with the measured restitution (at most :data:`ON_TARGET_MAX_BOUNCES`), until
+    its centre reaches the goal line |x| = 0.974; on target if it gets there with |y| <= 0.125 before it stops."""
+    x, y = float(position[0]), float(position[1])
+    vx, vy = float(velocity[0]), float(velocity[1])
+    goal_x = TABLE.half_length if toward == 2 else -TABLE.half_length
+    if (goal_x - x) * vx <= 0.0:
+        return False  # moving away from that goal (or not at all along x)
+    c = PUCK_DECAY
+    for _ in range(ON_TARGET_MAX_BOUNCES + 1):
+        # distance travelled along an axis in time t: v (1 - e^-ct) / c, so reaching a gap g takes
+        # t = -ln(1 - c g / v) / c, and is impossible when c g / v >= 1 (the puck stops first)
+        reach_x = 1.0 - c * (goal_x - x) / vx
+        if reach_x <= 0.0:
+            return False
+        t_goal = -math.log(reach_x) / c
+        t_rim = math.inf
+        if vy != 0.0:
+            reach_y = 1.0 - c * (math.copysign(PUCK_Y_LIMIT, vy) - y) / vy
+            if reach_y > 0.0:
+                t_rim = -math.log(reach_y) / c
+        if t_goal <= t_rim:
+            decay = (1.0 - math.exp(-c * t_goal)) / c
+            return abs(y + vy * decay) <= TABLE.goal_half_width
+        decay = (1.0 - math.exp(-c * t_rim)) / c
+        x, y = x + vx * decay, math.copysign(PUCK_Y_LIMIT, vy)
+        kept = math.exp(-c * t_rim)
+        vx, vy = RIM_RESTITUTION_TANGENT * vx * kept, -RIM_RESTITUTION_NORMAL * vy * kept
+    return False
+
+
+@dataclass
+class SideStatistics:
+    """One side's counts in a game (side 1 plays at -x, side 2 at +x); see :class:`MatchStatistics`."""
+
+    touches: int = 0
+    shots: int = 0
+    shots_on_target: int = 0
+    #: the opponent's shots on target this side had to face, and how many of them it touched (saves)
+    shots_on_target_faced: int = 0
+    saves: int = 0
+    goals_from_shots: int = 0
+    #: goals this side put into its own goal (its touch was the last before the goal)
+    own_goals: int = 0
+    #: goals it scored that were neither from a shot nor an own goal of the opponent (e.g. a touch in the opponent's
+    #: half, or a puck nobody touched since the serve)
+    other_goals: int = 0
+    #: points it got from the opponent's faults (every third fault)
+    fault_points: int = 0
+    faults: int = 0
+    #: stuck-puck resets with the puck on this side's half
+    stuck_resets: int = 0
+    shot_speeds: list[float] = field(default_factory=list)
+    own_half_steps: int = 0
+    moving_steps_in_opponent_half: int = 0
+    step_seconds: list[float] = field(default_factory=list)
+
+
+class MatchStatistics:
+    """What happened in a game, per side, from the state the referee sees after every control step.
+
+    Feed :meth:`serve` at every serve and :meth:`observe` after every control step (with the referee's event of
+    that step, if any); :meth:`summary` gives the JSON-ready figures. The rules (docs/tournament.md):
+
+    - a **touch** is a step where a side's mallet touches the puck and did not in the step before;
+    - a **shot** of side s: the puck crosses the centre line from s's half into the opponent's half, s having
+      touched it last, the first crossing since that touch; its speed is the puck's speed at the crossing;
+    - **on target**: :func:`shot_on_target` from the puck state at the crossing;
+    - a **save**: the defender touches the puck while a shot on target is on its way (no touch since the shot);
+    - a goal is **from a shot** when the scorer touched last and shot since; an **own goal** of the conceding side
+      when its touch was the last before the goal; otherwise an **other goal** of the scorer;
+    - **possession**: the steps with the puck on each half, and of the steps it moves (>= 0.1 m/s) those on the
+      opponent's half; a step with x = 0 is on side 2's half.
+    """
+
+    def __init__(self, bins: tuple[int, int] = HEATMAP_BINS) -> None:
+        self.sides = (SideStatistics(), SideStatistics())
+        self.steps = 0
+        self.moving_steps = 0
+        self.off_table = 0
+        self.bins = bins
+        self.heatmap = [0] * (bins[0] * bins[1])
+        self._touching = [False, False]
+        self._last_touch = 0  # the side that touched last in this rally (0: nobody since the serve)
+        self._unshot_touch = False  # the last touch has not yet sent the puck across the centre line
+        self._shot_by = 0  # the side whose shot is on its way (no touch since); 0 when none
+        self._shot_on_target = False
+        self._half = 0
+
+    def serve(self) -> None:
+        """A new rally: nobody has touched the served puck."""
+        self._touching = [False, False]
+        self._last_touch = 0
+        self._unshot_touch = False
+        self._shot_by = 0
+        self._half = 0
+
+    def observe(self, position: np.ndarray, velocity: np.ndarray, touched: tuple[bool, bool],
+                step_seconds: tuple[float, float], event: RefereeEvent | None = None) -> None:
+        """One control step: the world-frame puck state after it, each mallet's contact during it, each agent's
+        ``draw_action`` time, and the referee's event of the step (None if the rally goes on)."""
+        x, y = float(position[0]), float(position[1])
+        vx, vy = float(velocity[0]), float(velocity[1])
+        self.steps += 1
+        for i in (0, 1):
+            self.sides[i].step_seconds.append(float(step_seconds[i]))
+            if touched[i] and not self._touching[i]:
+                self._touch(i + 1)
+            self._touching[i] = bool(touched[i])
+        half = 1 if x < 0.0 else 2
+        if self._half and half != self._half:
+            self._crossed(self._half, (x, y), (vx, vy))
+        self._half = half
+        self.sides[half - 1].own_half_steps += 1
+        if math.hypot(vx, vy) >= MOVING_SPEED:
+            self.moving_steps += 1
+            self.sides[2 - half].moving_steps_in_opponent_half += 1
+        nx, ny = self.bins
+        cx = min(nx - 1, max(0, int((x + TABLE.half_length) / TABLE.length * nx)))
+        cy = min(ny - 1, max(0, int((y + TABLE.half_width) / TABLE.width * ny)))
+        self.heatmap[cy * nx + cx] += 1
+        if event is not None:
+            self._rally_end(event, half)
+
+    def _touch(self, side: int) -> None:
+        if self._shot_by and self._shot_by != side and self._shot_on_target:
+            self.sides[side - 1].saves += 1
+        self._shot_by = 0
+        self._last_touch = side
+        self._unshot_touch = True
+        self.sides[side - 1].touches += 1
+
+    def _crossed(self, from_half: int, position: tuple[float, float], velocity: tuple[float, float]) -> None:
+        if self._last_touch != from_half or not self._unshot_touch:
+            return
+        shooter, target = self.sides[from_half - 1], 3 - from_half
+        self._unshot_touch = False
+        self._shot_by = from_half
+        self._shot_on_target = shot_on_target(position, velocity, target)
+        shooter.shots += 1
+        shooter.shot_speeds.append(math.hypot(*velocity))
+        if self._shot_on_target:
+            shooter.shots_on_target += 1
+            self.sides[target - 1].shots_on_target_faced += 1
+
+    def _rally_end(self, event: RefereeEvent, half: int) -> None:
+        if event.kind == "goal":
+            scorer, conceding = event.side, 3 - event.side
+            if self._last_touch == conceding:
+                self.sides[conceding - 1].own_goals += 1
+            elif self._last_touch == scorer and self._shot_by == scorer:
+                self.sides[scorer - 1].goals_from_shots += 1
+            else:
+                self.sides[scorer - 1].other_goals += 1
+        elif event.kind in ("fault", "fault_point"):
+            self.sides[event.side - 1].faults += 1
+            if event.kind == "fault_point":
+                self.sides[2 - event.side].fault_points += 1
+        elif event.kind == "stuck":
+            self.sides[half - 1].stuck_resets += 1
+        elif event.kind == "out":
+            self.off_table += 1
+
+    def summary(self, penalty_points_by_kind: Sequence[dict[str, float]] = ({}, {})) -> dict[str, Any]:
+        """The JSON-ready statistics: ``sides`` (side 1, side 2) with every count, the shot speeds (m/s, rounded to
+        mm/s), the shares, the step times in ms and the penalty points by kind; the game's ``steps``,
+        ``moving_steps``, ``off_table`` pucks and ``heatmap`` (``bins`` = [nx, ny]; ``counts`` row by row from
+        y = -0.519, each row from x = -0.974: the steps the puck centre spent in each cell)."""
+        sides = []
+        for i, s in enumerate(self.sides):
+            speeds = [round(v, 3) for v in s.shot_speeds]
+            ms = np.asarray(s.step_seconds) * 1e3
+            sides.append({
+                "touches": s.touches, "shots": s.shots, "shots_on_target": s.shots_on_target,
+                "shots_on_target_faced": s.shots_on_target_faced, "saves": s.saves,
+                "goals_from_shots": s.goals_from_shots, "own_goals": s.own_goals, "other_goals": s.other_goals,
+                "fault_points": s.fault_points, "faults": s.faults, "stuck_resets": s.stuck_resets,
+                "shot_speeds": speeds, "fastest_shot": max(speeds, default=0.0),
+                "median_shot_speed": round(float(np.median(speeds)), 3) if speeds else 0.0,
+                "own_half_steps": s.own_half_steps,
+                "moving_steps_in_opponent_half": s.moving_steps_in_opponent_half,
+                "own_half_share": s.own_half_steps / self.steps if self.steps else 0.0,
+                "opponent_half_share_moving": (s.moving_steps_in_opponent_half / self.moving_steps
+                                               if self.moving_steps else 0.0),
+                "step_ms_median": float(np.median(ms)) if ms.size else 0.0,
+                "step_ms_p99": float(np.percentile(ms, 99)) if ms.size else 0.0,
+                "step_ms_max": float(ms.max()) if ms.size else 0.0,
+                "penalty_points_by_kind": dict(penalty_points_by_kind[i]),
+            })
+        return {"steps": self.steps, "moving_steps": self.moving_steps, "off_table": self.off_table,
+                "sides": sides, "heatmap": {"bins": list(self.bins), "counts": list(self.heatmap)}}
+
+
 def decide_result(score: list[int], penalties: list[float]) -> str:
     """'home' (agent 1), 'away' (agent 2) or 'draw': a win needs the higher score and penalty <= 135."""
     if score[0] > score[1] and penalties[0] <= MATCH_PENALTY_LIMIT:
@@ -181,6 +399,8 @@ class MatchResult:
     events: list[dict] = field(default_factory=list)
     wall_s: float = 0.0
     recording: np.ndarray | None = None
+    #: :meth:`MatchStatistics.summary` of the game (up to a forfeit, if one ended it)
+    statistics: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready form without the recording."""
@@ -197,6 +417,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     world = AirHockeyWorld("iiwa14", 2, interpolation_orders=interpolation_orders, realism=realism,
                            seed=int(rng.integers(2**31)))
     referee = Referee()
+    statistics = MatchStatistics()
     accounts = [PenaltyAccount(), PenaltyAccount()]
     events: list[dict] = []
     overruns = [0, 0]
@@ -209,6 +430,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
     def restart(side: int, step: int) -> None:
         x, y = referee.serve(side, rng)
         world.reset(puck_position=(x, y))
+        statistics.serve()
         for i, player in enumerate(players):
             try:
                 player.reset()
@@ -252,6 +474,8 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
                 recorder.capture(world.data)
             pos, vel = world.puck_state()
             event = referee.observe(pos, vel)
+            statistics.observe(pos, vel, (world.puck_mallet_contact(1), world.puck_mallet_contact(2)),
+                               (step_seconds[0], step_seconds[1]), event)
             if event is not None:
                 events.append({"step": step, "kind": event.kind, "side": event.side, "detail": event.detail,
                                "score": list(referee.score)})
@@ -276,6 +500,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
         violations=[a.report()["kinds"] for a in accounts], events=events,
         wall_s=time.perf_counter() - started,
         recording=recorder.as_array() if recorder is not None else None,
+        statistics=statistics.summary([a.points_by_kind() for a in accounts]),
     )
 
 
