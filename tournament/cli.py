@@ -1,7 +1,7 @@
 """The ``airhockey`` command line (``airhockey COMMAND --help`` lists every option with its default).
 
     airhockey agents                               list the shipped agent versions
-    airhockey match A B [--steps] [--seed] [--realism] [--timeout] [--record DIR]
+    airhockey match A B [--steps] [--seed] [--realism] [--timeout] [--record DIR] [--json PATH]
     airhockey tournament [VERSIONS...] [--steps] [--seed] [--realism] [--timeout] [--workers] [--ray ADDRESS]
                          [--db PATH] [--resume] [--tournament ID] [--json PATH] [--quiet]
     airhockey sprt A B [--elo0] [--elo1] [--alpha] [--beta] [--model] [--steps] [--seed] [--realism] [--timeout]
@@ -111,6 +111,7 @@ def _validate_participants(names: list[str]) -> list[str]:
 
 def cmd_match(args: argparse.Namespace) -> int:
     from tournament.game import save_recording
+    from tournament.statistics import game_statistics, statistics_table
 
     _validate_participants([args.home, args.away])
     load_realism(args.realism)  # a bad profile is one line here, not a failed game
@@ -127,14 +128,17 @@ def cmd_match(args: argparse.Namespace) -> int:
         table.add_row(name, str(match.score[i]), str(match.goals[i]), str(match.faults[i]),
                       f"{match.penalty_points[i]:g}", str(match.overruns[i]))
     console.print(table)
+    home, away = game_statistics(match.statistics)
+    console.print(statistics_table([(args.home, home), (args.away, away)], title="Statistics"))
     verdict = {"home": f"{args.home} wins", "away": f"{args.away} wins", "draw": "draw"}[match.result]
     if match.forfeit:
         verdict += f" (forfeit: {reason.splitlines()[0]})"
     console.print(f"{verdict}; {match.steps} steps in {match.wall_s:.1f} s")
+    meta = {"home": args.home, "away": args.away, "seed": args.seed, "realism": args.realism}
     if args.record:
-        path = save_recording(match, args.record, {"home": args.home, "away": args.away, "seed": args.seed,
-                                                   "realism": args.realism})
+        path = save_recording(match, args.record, meta)
         console.print(f"recorded to {path}/ (replay: airhockey replay {path} --video out.mp4)")
+    _write_json(args.json, {**meta, **match.summary()})
     return 0
 
 
@@ -145,8 +149,19 @@ def _standings_payload(results: list, participants: list[str], steps: int) -> tu
     payload = standings_json(rows)
     payload["games"] = [{"index": r.index, "home": r.home, "away": r.away, "score": [r.home_goals, r.away_goals],
                          "result": r.result, "penalties": [r.home_penalty, r.away_penalty], "forfeit": r.forfeit,
-                         "forfeit_reason": r.forfeit_reason, "seed": r.seed} for r in results]
+                         "forfeit_reason": r.forfeit_reason, "seed": r.seed, "stats": r.stats} for r in results]
     return rows, payload
+
+
+def _print_standings(rows: Sequence[Any], results: Sequence[Any], title: str) -> None:
+    """The 3/1/0 table, then the statistics per game of each agent in the same order."""
+    from tournament.standings import standings_table
+    from tournament.statistics import participant_statistics, statistics_table
+
+    console.print(standings_table(rows, title=title))
+    counted = sum(1 for r in results if r.stats)
+    console.print(statistics_table([(row.agent, participant_statistics(results, row.agent)) for row in rows],
+                                   title=f"Statistics per game ({counted} of {len(results)} games with statistics)"))
 
 
 def _stored_settings(config: dict[str, Any]) -> dict[str, Any]:
@@ -190,8 +205,6 @@ def _new_settings(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_tournament(args: argparse.Namespace) -> int:
-    from tournament.standings import standings_table
-
     if args.resume:
         tournament_id, settings, options = _resume_settings(args)
     else:
@@ -208,14 +221,13 @@ def cmd_tournament(args: argparse.Namespace) -> int:
                                   workers=args.workers, resume=args.resume, tournament_id=tournament_id,
                                   options=options, progress=not args.quiet, ray_address=args.ray)
     rows, payload = _standings_payload(results, participants, settings["steps"])
-    title = f"Tournament {tid} ({len(results)} games, {settings['steps']} steps each)"
-    console.print(standings_table(rows, title=title))
+    _print_standings(rows, results, f"Tournament {tid} ({len(results)} games, {settings['steps']} steps each)")
     _write_json(args.json, payload)
     return 0
 
 
 def cmd_sprt(args: argparse.Namespace) -> int:
-    from tournament.standings import blocks_for_steps, compute_standings, standings_table
+    from tournament.standings import blocks_for_steps, compute_standings
 
     hypotheses = SprtHypotheses(args.elo0, args.elo1, args.alpha, args.beta)  # bad bounds: one line, nothing played
     _validate_participants([args.a, args.b])
@@ -243,7 +255,7 @@ def cmd_sprt(args: argparse.Namespace) -> int:
                   highlight=False, markup=False)
     results, names = _by_role(outcome.results, args.a, args.b)
     rows = compute_standings(results, names, blocks_per_game=blocks_for_steps(args.steps))
-    console.print(standings_table(rows, title=f"SPRT test {outcome.test_id}: {state.games} games"))
+    _print_standings(rows, results, f"SPRT test {outcome.test_id}: {state.games} games")
     return 0
 
 
@@ -271,8 +283,6 @@ def _open_db(path: str) -> Any:
 
 
 def cmd_leaderboard(args: argparse.Namespace) -> int:
-    from tournament.standings import standings_table
-
     with _open_db(args.db) as db:
         tid = args.tournament if args.tournament is not None else db.latest_tournament()
         if tid is None:
@@ -280,7 +290,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
         info = db.tournament(tid)
         results = db.results(tid)
     rows, payload = _standings_payload(results, list(info.participants), int(info.config["steps"]))
-    console.print(standings_table(rows, title=f"Tournament {tid}: {len(results)} games"))
+    _print_standings(rows, results, f"Tournament {tid}: {len(results)} games")
     _write_json(args.json, payload)
     return 0
 
@@ -447,6 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
     out = p.add_argument_group("output")
     out.add_argument("--record", metavar="DIR", default=None,
                      help="save the states and the match log to DIR, for 'airhockey replay DIR' (default: not saved)")
+    out.add_argument("--json", default=None, metavar="PATH",
+                     help="also write the result, its statistics and its event log as JSON to PATH (default: not "
+                          "written)")
     p.set_defaults(fn=cmd_match)
 
     p = sub.add_parser("tournament", help="double round-robin of agent versions (default: all shipped)",

@@ -56,6 +56,9 @@ class GameResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     wall_s: float = 0.0
     seed: int | None = None
+    #: the game's match statistics (``arena.match.MatchStatistics.summary``: side 1 = home); None for a game that
+    #: ended before it began (an agent failed to build) or one stored before statistics were kept
+    stats: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.result not in RESULTS:
@@ -80,7 +83,8 @@ class GameResult:
 
 def forfeit_result(index: int, home: str, away: str, failed: str | list[str], reason: str,
                    home_goals: int = 0, away_goals: int = 0, home_penalty: float = 0.0, away_penalty: float = 0.0,
-                   events: list[dict[str, Any]] | None = None, wall_s: float = 0.0) -> GameResult:
+                   events: list[dict[str, Any]] | None = None, wall_s: float = 0.0,
+                   stats: dict[str, Any] | None = None) -> GameResult:
     """The result of a game that ended because ``failed`` (one agent name, or both) faulted.
 
     ``home_goals``/``away_goals`` and the penalties are the game's state at the moment of the fault.
@@ -99,7 +103,7 @@ def forfeit_result(index: int, home: str, away: str, failed: str | list[str], re
         events.append({"kind": "forfeit", "agent": who, "reason": reason})
     return GameResult(index=index, home=home, away=away, home_goals=hg, away_goals=ag, home_penalty=home_penalty,
                       away_penalty=away_penalty, result=result, forfeit=who, forfeit_reason=reason, events=events,
-                      wall_s=wall_s)
+                      wall_s=wall_s, stats=stats)
 
 
 def result_from_match(index: int, home: str, away: str, match: Any) -> GameResult:
@@ -113,9 +117,8 @@ def result_from_match(index: int, home: str, away: str, match: Any) -> GameResul
         return forfeit_result(index, home, away, failed, match.forfeit_reason, home_goals=int(match.score[0]),
                               away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
                               away_penalty=float(match.penalty_points[1]), events=list(match.events),
-                              wall_s=float(match.wall_s))
+                              wall_s=float(match.wall_s), stats=match.statistics or None)
     return GameResult(index=index, home=home, away=away, home_goals=int(match.score[0]),
                       away_goals=int(match.score[1]), home_penalty=float(match.penalty_points[0]),
                       away_penalty=float(match.penalty_points[1]), result=match.result, forfeit=None,
-                      events=list(match.events),
-                      wall_s=float(match.wall_s))
+                      events=list(match.events), wall_s=float(match.wall_s), stats=match.statistics or None)

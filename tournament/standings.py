@@ -17,6 +17,8 @@ So an agent's class is :func:`arena.penalties.deployability_class` of its mean p
 1000 episodes: ``penalty_points / (played * blocks_per_game) * 1000``. Its improvable/non-deployable boundary is then
 135 points per full game, the same threshold the result rule uses to cancel a win.
 
+Statistics: each row also carries the agent's match statistics summed over its games (``tournament.statistics``).
+
 Rating: a Bradley-Terry model, P(i beats j) = 1 / (1 + exp(theta_j - theta_i)), with a draw counted as half a win
 for each side, fitted by maximum likelihood (Newton's method). Every agent also plays one virtual draw against a fixed
 agent of strength 0: a weak prior that makes the maximum exist when an agent is undefeated or winless, and shrinks
@@ -36,6 +38,7 @@ from rich.table import Table
 
 from arena.penalties import MATCH_BLOCK_STEPS, deployability_class
 from tournament.results import GameResult
+from tournament.statistics import participant_statistics
 
 POINTS = {"win": 3, "draw": 1, "loss": 0}
 ELO_SCALE = 400.0 / math.log(10.0)
@@ -68,6 +71,8 @@ class StandingRow:
     rating: float = ELO_MEAN
     rating_ci95: list[float] = field(default_factory=lambda: [ELO_MEAN, ELO_MEAN])
     rank: int = 0
+    #: the match statistics summed over its games (``tournament.statistics.ParticipantStatistics.to_dict``)
+    statistics: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -218,6 +223,7 @@ def compute_standings(results: Iterable[GameResult], participants: Sequence[str]
             row.table_goals += table_goals_of(r, a)
             row.faults += faults_of(r, a)
     for row in rows.values():
+        row.statistics = participant_statistics(results, row.agent).to_dict()
         row.goal_difference = row.goals_for - row.goals_against
         if row.played:
             row.goals_per_game = row.table_goals / row.played

@@ -5,6 +5,11 @@ failed game, primary key (tournament_id, idx)). Each :meth:`ResultsDB.record` is
 tournament loses at most the games that were still being played. The journal is in WAL mode; only the tournament's
 parent process writes (workers send their results back to it), so there is one writer at a time.
 
+Schema version 2 added ``games.stats``: the game's match statistics (``arena.match.MatchStatistics.summary``) as
+JSON, NULL for a game played before it (or one that ended before it began). A version-1 file opened for writing is
+migrated in one transaction (the column added, nothing else touched); opened read-only it is read as it is, its
+games without statistics.
+
 A game row with ``status = 'error'`` is a game whose game function itself failed (not an agent fault, which is a
 forfeit and a normal result): it is kept for the record but is not a finished game, so a resume plays it again.
 """
@@ -20,7 +25,9 @@ from typing import Any
 
 from tournament.results import GameResult
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: the schema versions this module reads; older ones are migrated when opened for writing
+READABLE_VERSIONS = (1, 2)
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -48,10 +55,13 @@ CREATE TABLE IF NOT EXISTS games (
     wall_s REAL,
     error TEXT,
     finished TEXT NOT NULL,
+    stats TEXT,
     PRIMARY KEY (tournament_id, idx)
 );
 """
 _TABLES = {"meta", "tournaments", "games"}
+_GAME_COLUMNS = ("tournament_id, idx, home, away, seed, status, home_goals, away_goals, home_penalty, away_penalty, "
+                 "result, forfeit, forfeit_reason, events, wall_s, error, finished, stats")
 
 
 class ResultsDBError(RuntimeError):
@@ -84,6 +94,8 @@ class ResultsDB:
 
     def __init__(self, path: str | Path, create: bool = True) -> None:
         self.path = Path(path)
+        self._writable = create
+        self._has_stats = True
         self._check_file()
         if not create and (not self.path.exists() or self.path.stat().st_size == 0):
             raise ResultsDBError(f"{self.path} holds no results")
@@ -128,8 +140,15 @@ class ResultsDB:
             # One script, one transaction: a new file gets the whole schema and its version, or nothing.
             c.executescript(f"BEGIN; {_SCHEMA} INSERT INTO meta VALUES ('schema_version', '{SCHEMA_VERSION}'); COMMIT;")
         (version,) = c.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-        if int(version) != SCHEMA_VERSION:
+        if int(version) not in READABLE_VERSIONS:
             raise ResultsDBError(f"{self.path} has results schema version {version}, expected {SCHEMA_VERSION}")
+        if int(version) == 1:
+            if self._writable:
+                # version 1 -> 2: the statistics column, added in one transaction with the new version number
+                c.executescript("BEGIN; ALTER TABLE games ADD COLUMN stats TEXT; "
+                                f"UPDATE meta SET value = '{SCHEMA_VERSION}' WHERE key = 'schema_version'; COMMIT;")
+            else:
+                self._has_stats = False
 
     # ------------------------------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -193,12 +212,13 @@ class ResultsDB:
         """Store a finished game (replacing an earlier error row for it) in one transaction."""
         values = (tournament_id, result.index, result.home, result.away, result.seed, "done", result.home_goals,
                   result.away_goals, result.home_penalty, result.away_penalty, result.result, result.forfeit,
-                  result.forfeit_reason, json.dumps(result.events), result.wall_s, None, _now())
+                  result.forfeit_reason, json.dumps(result.events), result.wall_s, None, _now(),
+                  None if result.stats is None else json.dumps(result.stats))
 
         def go() -> None:
             with self.conn:
-                self.conn.execute("INSERT OR REPLACE INTO games VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
-                                  "?, ?)", values)
+                self.conn.execute(f"INSERT OR REPLACE INTO games ({_GAME_COLUMNS}) VALUES "
+                                  f"({', '.join('?' * len(values))})", values)
 
         self._run(f"recording game {result.index}", go)
 
@@ -229,14 +249,16 @@ class ResultsDB:
 
     def results(self, tournament_id: int) -> list[GameResult]:
         """The stored results of a tournament, by game index."""
+        stats = "stats" if self._has_stats else "NULL"
         rows = self._run("reading games", lambda: self.conn.execute(
             "SELECT idx, home, away, home_goals, away_goals, home_penalty, away_penalty, result, forfeit, "
-            "forfeit_reason, events, wall_s, seed FROM games WHERE tournament_id = ? AND status = 'done' "
+            f"forfeit_reason, events, wall_s, seed, {stats} FROM games WHERE tournament_id = ? AND status = 'done' "
             "ORDER BY idx", (tournament_id,)).fetchall())
         try:
             return [GameResult(index=r[0], home=r[1], away=r[2], home_goals=r[3], away_goals=r[4],
                                home_penalty=r[5], away_penalty=r[6], result=r[7], forfeit=r[8],
-                               forfeit_reason=r[9], events=json.loads(r[10]), wall_s=r[11], seed=r[12])
+                               forfeit_reason=r[9], events=json.loads(r[10]), wall_s=r[11], seed=r[12],
+                               stats=None if r[13] is None else json.loads(r[13]))
                     for r in rows]
         except (ValueError, TypeError) as exc:
             raise ResultsDBError(f"results database {self.path} holds an invalid game row: {_one_line(exc)}") from None

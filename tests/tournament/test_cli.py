@@ -10,6 +10,15 @@ import pytest
 from tournament.cli import TRAINING_COMMANDS, build_parser, main
 
 
+def _without_timing(payload):
+    """A JSON payload without the measured step times (``step_ms_*``), the one part of a game that is not seeded."""
+    if isinstance(payload, dict):
+        return {k: _without_timing(v) for k, v in payload.items() if not k.startswith("step_ms")}
+    if isinstance(payload, list):
+        return [_without_timing(v) for v in payload]
+    return payload
+
+
 def _error_line(capsys) -> str:
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
@@ -44,14 +53,31 @@ def test_quick_tournament_writes_standings_and_games(tmp_path, capsys):
         assert key in row
     assert len(payload["games"]) == 2
     assert {(g["home"], g["away"]) for g in payload["games"]} == {("guard", "statue"), ("statue", "guard")}
+    for row in payload["standings"]:  # each agent's statistics: its two sides of the two games, summed
+        sides = [g["stats"]["sides"][0 if g["home"] == row["agent"] else 1] for g in payload["games"]]
+        stats = row["statistics"]
+        assert stats["games"] == 2 and stats["steps"] == 600
+        for key in ("touches", "shots", "shots_on_target", "saves", "own_goals", "faults", "stuck_resets"):
+            assert stats[key] == sum(side[key] for side in sides)
+        for key in ("shots_per_game", "on_target_share", "save_share", "own_half_share", "opponent_half_share_moving",
+                    "fastest_shot", "median_shot_speed", "step_ms_median", "step_ms_p99", "step_ms_max",
+                    "penalty_points_by_kind"):
+            assert key in stats
+    capsys.readouterr()
     assert main(["leaderboard", "--db", str(db)]) == 0
-    assert "guard" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "guard" in out and "Statistics per game (2 of 2 games with statistics)" in out and "on target %" in out
 
 
 def test_match_records_and_replays_to_video(tmp_path, capsys):
-    rec = tmp_path / "game"
-    assert main(["match", "guard", "statue", "--steps", "60", "--record", str(rec)]) == 0
+    rec, out = tmp_path / "game", tmp_path / "m.json"
+    assert main(["match", "guard", "statue", "--steps", "60", "--record", str(rec), "--json", str(out)]) == 0
     assert (rec / "states.npy").exists() and json.loads((rec / "match.json").read_text())["steps"] == 60
+    written = json.loads(out.read_text())
+    assert (written["home"], written["away"], written["steps"]) == ("guard", "statue", 60)
+    assert written["statistics"]["steps"] == 60 and len(written["statistics"]["sides"]) == 2
+    printed = capsys.readouterr().out
+    assert "Statistics" in printed and "fastest shot m/s" in printed
     video = tmp_path / "game.gif"
     assert main(["replay", str(rec), "--video", str(video), "--every", "6", "--width", "96", "--height", "64"]) == 0
     assert video.stat().st_size > 0
@@ -112,7 +138,7 @@ def test_resume_takes_the_settings_from_the_database(tmp_path, capsys):
         con.execute("DELETE FROM games WHERE idx = 1")
     assert main(["tournament", "--resume", "--db", str(db), "--json", str(resumed), "--quiet"]) == 0
     assert _games_in(db) == 2
-    assert json.loads(resumed.read_text()) == json.loads(full.read_text())
+    assert _without_timing(json.loads(resumed.read_text())) == _without_timing(json.loads(full.read_text()))
     assert "Tournament 1 (2 games, 100 steps each)" in capsys.readouterr().out
     # the stored settings given again agree, so the resume goes ahead (nothing is left to play)
     assert main(["tournament", *settings, "--resume", "--db", str(db), "--quiet"]) == 0
