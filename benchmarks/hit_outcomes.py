@@ -4,18 +4,19 @@
                                       [--seed 0] [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--params '{...}']
                                       [--json PATH]
 
-Each episode is one of: scored; blocked (the opponent's mallet touched the puck after our hit); wide (the puck
-reached the far end rim beside the goal); timeout (hit, but neither by the end of the episode); no_hit; other
-(the puck came back into our half). Also prints the median puck speed 3 steps after our first contact, and for
-the first strike of each episode (recorded by a subclass of the hit skill) the share scored by what started it (aligned,
-a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by shot kind. Last, for the direct
-shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck speed 3 steps after the contact fitted
-as a + b * (the puck's velocity along the shot line just before it), and the direction error (degrees, from the shot
-line at the aimed goal point) fitted as a + b * (its velocity across the line), with the residual spread.
-``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any
-section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified) instead of the
-factory's defaults; the overrides apply on top of the version's params. For a residual hit the launches recorded
-are those of the script under it (the residual corrects its actions, not when it strikes).
+Each episode is one of the evaluation's hit outcomes (``arena.tasks.evaluation.episode_outcome``, the same rules as
+``airhockey evaluate``): scored; no_contact; blocked (the opponent's mallet touched the puck after our hit); wide (the
+puck reached the far end rim beside the goal); timed_out (hit, but none of these by the end of the episode); other (it
+left the table elsewhere, or turned back without reaching the far end rim). Also prints the median puck speed 3 steps
+after our first contact, and for the first strike of each episode (recorded by a subclass of the hit skill) the share
+scored by what started it (aligned, a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by
+shot kind. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck speed 3
+steps after the contact fitted as a + b * (the puck's velocity along the shot line just before it), and the direction
+error (degrees, from the shot line at the aimed goal point) fitted as a + b * (its velocity across the line), with the
+residual spread. ``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds;
+``--params`` any section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified)
+instead of the factory's defaults; the overrides apply on top of the version's params. For a residual hit the launches
+recorded are those of the script under it (the residual corrects its actions, not when it strikes).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ import arena.tasks  # noqa: E402,F401  (registers the task ids)
 from agent.versions import resolve_participant  # noqa: E402
 from arena.agents import load_factory  # noqa: E402
 from arena.specs import BASE_X  # noqa: E402
-from arena.tasks.evaluation import TASK_NAMES, draw_initial_states  # noqa: E402
+from arena.tasks.evaluation import TASK_NAMES, OutcomeTracker, draw_initial_states, episode_outcome  # noqa: E402
 from policies.geometry import GOAL  # noqa: E402
 from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 
@@ -133,11 +134,13 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
     contacts: list[dict] = []
+    tracker = OutcomeTracker(env)
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
-        hit_step, blocked, steps, first_strike, contact = None, False, 0, None, None
+        tracker.reset()
+        hit_step, steps, first_strike, contact = None, 0, None, None
         if recording is not None:
             recording.launch = None
         while True:
@@ -147,6 +150,7 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
             v_before = env.world.puck_state()[1][:2].copy()
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
             obs = env.last_raw_observation
+            tracker.step(info)
             steps += 1
             if info["hit"] and hit_step is None:
                 hit_step = steps
@@ -157,21 +161,9 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
                 speeds.append(float(np.linalg.norm(v_after)))
                 if contact is not None:
                     contacts.append({**contact, "v_after": v_after})
-            blocked |= hit_step is not None and env.world.puck_mallet_contact(2)
             if terminated or truncated:
                 break
-        if info["success"]:
-            kind = "scored"
-        elif hit_step is None:
-            kind = "no_hit"
-        elif blocked:
-            kind = "blocked"
-        elif env._far_end_miss is not None:
-            kind = "wide"
-        elif truncated:
-            kind = "timeout"
-        else:
-            kind = "other"
+        kind = episode_outcome("hit", tracker.end(info, truncated))
         outcomes[kind] += 1
         for group in first_strike or ():
             strikes[group][0] += 1

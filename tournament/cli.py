@@ -373,6 +373,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     table.add_column("value")
     lo, hi = report["success_ci95"]
     table.add_row("success rate", f"{report['success_rate']:.3f}  [{lo:.3f}, {hi:.3f}]")
+    for outcome, count in report["outcomes"].items():
+        table.add_row(f"ended: {outcome.replace('_', ' ')}", f"{count}  ({count / report['episodes']:.3f})")
     for kind, points in report["penalty_points"].items():
         table.add_row(f"penalty: {kind}", f"{points:g}")
     table.add_row("deployability", report["deployability"])
@@ -579,8 +581,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_fsm)
 
     p = sub.add_parser("evaluate", help="success and deployability of an agent on a task",
-                       description="Success rate (with a 95 % Wilson interval), penalty points and step times of an "
-                                   "agent on seeded episodes of a task.")
+                       description="Success rate (with a 95 % Wilson interval), how every episode ended, penalty "
+                                   "points and step times of an agent on seeded episodes of a task.")
     who = p.add_argument_group("participants")
     who.add_argument("agent", help="a version name, a version YAML file or module:function")
     games = p.add_argument_group("episodes")

@@ -404,3 +404,15 @@ def test_evaluate_against_an_opponent(tmp_path, capsys):
     assert json.loads(out.read_text())["opponents"] == ["guard"]
     assert main(["evaluate", "statue", "--task", "hit", "--episodes", "1", "--opponent", "nosuch"]) == 2
     assert "--opponent: opponent 'nosuch': unknown agent version" in _error_line(capsys)
+
+
+def test_evaluate_reports_how_every_episode_ended(tmp_path, capsys):
+    out = tmp_path / "defend.json"
+    assert main(["evaluate", "baseline", "--task", "defend", "--episodes", "4", "--quiet", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert list(report["outcomes"]) == ["stopped", "conceded", "returned", "stopped_outside_zone", "still_moving",
+                                        "other"]
+    assert sum(report["outcomes"].values()) == 4
+    printed = capsys.readouterr().out
+    for outcome, count in report["outcomes"].items():
+        assert f"ended: {outcome.replace('_', ' ')}" in printed and f"{count}  ({count / 4:.3f})" in printed
