@@ -104,8 +104,14 @@ def cmd_agents(args: argparse.Namespace) -> int:
 
 
 def _validate_participants(names: list[str]) -> list[str]:
-    for name in names:
-        resolve_participant(name).verify_checkpoints()
+    """Every participant resolved and built once before the first game (``tournament.game.check_participants``):
+    one that cannot be is one line naming it, and nothing is played."""
+    from tournament.game import ParticipantError, check_participants
+
+    try:
+        check_participants(names)
+    except ParticipantError as exc:
+        raise UsageError(str(exc)) from None
     return names
 
 

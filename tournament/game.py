@@ -8,6 +8,7 @@ invalid command) ends the game as a forfeit scored by :func:`tournament.results.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,8 @@ BUILD_TIMEOUT_S = 120.0
 MATCH_OPTIONS = ("realism", "timeout_s")
 
 
-def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TIMEOUT_S) -> AgentProcess:
+def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TIMEOUT_S,
+                build_timeout_s: float = BUILD_TIMEOUT_S) -> AgentProcess:
     """Verify the version's checkpoints and spawn its agent process without waiting for the build
     (``wait_ready()`` raises AgentFault('build') if it fails); a bad checkpoint raises AgentFault('build') here."""
     try:
@@ -34,8 +36,43 @@ def start_agent(version: AgentVersion, robot_id: int, timeout_s: float = HARD_TI
     except AgentVersionError as exc:
         raise AgentFault("build", str(exc)) from None
     process = AgentProcess(version.factory, version.isolation_request(robot_id), timeout_s=timeout_s,
-                           build_timeout_s=BUILD_TIMEOUT_S)
+                           build_timeout_s=build_timeout_s)
     return process.start(wait=False)
+
+
+class ParticipantError(ValueError):
+    """A participant cannot play: it cannot be resolved, imported or built from an ``env_info`` (one line)."""
+
+
+def check_participants(names: Sequence[str], timeout_s: float = BUILD_TIMEOUT_S) -> None:
+    """Build each distinct participant once, the way a game does (resolved, checkpoints verified, built from robot
+    1's ``env_info`` in its own process; all at the same time), before any game is played. Raises
+    :class:`ParticipantError` naming the first that fails, with the last line of its error."""
+    processes: list[tuple[str, AgentProcess]] = []
+    try:
+        for name in dict.fromkeys(names):
+            try:
+                version = resolve_participant(name)
+            except AgentVersionError as exc:
+                raise ParticipantError(str(exc).splitlines()[0]) from None
+            try:
+                processes.append((name, start_agent(version, 1, build_timeout_s=timeout_s)))
+            except AgentFault as exc:
+                raise ParticipantError(f"participant {name!r} cannot be built: {_last_line(exc.message)}") from None
+        for name, process in processes:
+            try:
+                process.wait_ready()
+            except AgentFault as exc:
+                raise ParticipantError(f"participant {name!r} cannot be built: {_last_line(exc.message)}") from None
+    finally:
+        for _, process in processes:
+            process.close()
+
+
+def _last_line(message: str) -> str:
+    """The line that says what went wrong (a traceback's last), for a one-line error."""
+    lines = [line.strip() for line in message.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else message
 
 
 def run_match(home: str, away: str, steps: int, seed: int, realism: str = "ideal", record: bool = False,

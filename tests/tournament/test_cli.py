@@ -416,3 +416,23 @@ def test_evaluate_reports_how_every_episode_ended(tmp_path, capsys):
     printed = capsys.readouterr().out
     for outcome, count in report["outcomes"].items():
         assert f"ended: {outcome.replace('_', ' ')}" in printed and f"{count}  ({count / 4:.3f})" in printed
+
+
+@pytest.mark.parametrize("command", [
+    ["tournament", "baseline", "nosuchmodule:make_agent", "--steps", "300", "--quiet"],
+    ["match", "baseline", "nosuchmodule:make_agent", "--steps", "300"],
+    ["sprt", "nosuchmodule:make_agent", "baseline", "--steps", "300"],
+])
+def test_a_participant_that_cannot_be_imported_is_refused_before_any_game(tmp_path, capsys, command):
+    db = tmp_path / "league.sqlite"
+    assert main([*command, *(["--db", str(db)] if command[0] != "match" else [])]) == 2
+    line = _error_line(capsys)
+    assert "participant 'nosuchmodule:make_agent' cannot be built" in line and "No module named 'nosuchmodule'" in line
+    assert not db.exists()
+
+
+def test_a_participant_whose_factory_raises_is_refused_naming_it(tmp_path, capsys):
+    db = tmp_path / "league.sqlite"
+    broken = "tests.tournament.faulty_agents:fails_to_build"
+    assert main(["tournament", "guard", broken, "--steps", "300", "--quiet", "--db", str(db)]) == 2
+    assert f"participant {broken!r} cannot be built" in _error_line(capsys) and not db.exists()
