@@ -7,6 +7,7 @@
     airhockey sprt A B [--elo0] [--elo1] [--alpha] [--beta] [--model] [--steps] [--seed] [--realism] [--timeout]
                    [--workers] [--max-games N] [--db PATH] [--resume]
     airhockey leaderboard [--db PATH] [--tournament ID] [--json PATH]
+    airhockey report --out report.html [--db PATH] [--tournament ID]   one self-contained HTML page of a tournament
     airhockey replay GAME --video out.mp4 [--db PATH] [--tournament ID]
     airhockey fsm VERSION [--mermaid]              the strategy's states, transitions and guards
     airhockey evaluate AGENT --task defend [--episodes] [--robot] [--realism] [--workers] [--seed] [--json]
@@ -301,6 +302,15 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from tournament.report import write_report
+
+    if not Path(args.db).exists():
+        raise UsageError(f"no results database at {args.db}")
+    console.print(f"wrote {write_report(args.db, args.out, args.tournament)}")
+    return 0
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a recorded match directory, or re-simulate a stored tournament game from its seed."""
     import numpy as np
@@ -554,6 +564,19 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--json", default=None, metavar="PATH",
                      help="also write the standings and the games as JSON to PATH (default: not written)")
     p.set_defaults(fn=cmd_leaderboard)
+
+    p = sub.add_parser("report", help="a stored tournament as one self-contained HTML page",
+                       description="Write one self-contained HTML page of a stored tournament (no network needed to "
+                                   "view it): the standings, the ratings with their 95 % intervals as a chart, the "
+                                   "statistics per participant and a heat map of the puck per game.")
+    keep = p.add_argument_group("persistence")
+    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                      help=f"SQLite results database (default: {DEFAULT_DB})")
+    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
+                      help="the stored tournament (default: the latest in --db)")
+    out = p.add_argument_group("output")
+    out.add_argument("--out", required=True, metavar="PATH", help="the HTML page to write; required")
+    p.set_defaults(fn=cmd_report)
 
     p = sub.add_parser("replay", help="render a recorded match or a stored tournament game to video",
                        description="Render a recorded match, or re-simulate a stored tournament game from its seed, "

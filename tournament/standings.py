@@ -30,7 +30,7 @@ strengths). Home advantage is not modelled: in a double round-robin every pair p
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -261,19 +261,33 @@ def standings_json(rows: Sequence[StandingRow]) -> dict:
     return {"standings": [row.to_dict() for row in rows]}
 
 
+#: the table's columns: (heading, justification, the cell of a row); the CLI's table and the HTML report use them
+STANDINGS_COLUMNS: tuple[tuple[str, str, Callable[[StandingRow], str]], ...] = (
+    ("#", "right", lambda r: str(r.rank)),
+    ("agent", "left", lambda r: r.agent),
+    ("P", "right", lambda r: str(r.played)),
+    ("W", "right", lambda r: str(r.won)),
+    ("D", "right", lambda r: str(r.drawn)),
+    ("L", "right", lambda r: str(r.lost)),
+    ("GF", "right", lambda r: str(r.goals_for)),
+    ("GA", "right", lambda r: str(r.goals_against)),
+    ("GD", "right", lambda r: f"{r.goal_difference:+d}"),
+    ("Pts", "right", lambda r: str(r.points)),
+    ("penalty", "right", lambda r: f"{r.penalty_points:.1f}"),
+    ("class", "left", lambda r: r.deployability),
+    ("forfeits", "right", lambda r: str(r.forfeits)),
+    ("goals/game", "right", lambda r: f"{r.goals_per_game:.2f}"),
+    ("faults/game", "right", lambda r: f"{r.faults_per_game:.2f}"),
+    ("rating", "right", lambda r: f"{r.rating:.0f}"),
+    ("95% CI", "right", lambda r: f"{r.rating_ci95[0]:.0f}-{r.rating_ci95[1]:.0f}"),
+)
+
+
 def standings_table(rows: Sequence[StandingRow], title: str = "Standings") -> Table:
     """A rich table of the standings, one line per agent in rank order."""
     table = Table(title=title)
-    for name, justify in (("#", "right"), ("agent", "left"), ("P", "right"), ("W", "right"), ("D", "right"),
-                          ("L", "right"), ("GF", "right"), ("GA", "right"), ("GD", "right"), ("Pts", "right"),
-                          ("penalty", "right"), ("class", "left"), ("forfeits", "right"), ("goals/game", "right"),
-                          ("faults/game", "right"), ("rating", "right"),
-                          ("95% CI", "right")):
+    for name, justify, _ in STANDINGS_COLUMNS:
         table.add_column(name, justify=justify)
     for row in rows:
-        table.add_row(str(row.rank), row.agent, str(row.played), str(row.won), str(row.drawn), str(row.lost),
-                      str(row.goals_for), str(row.goals_against), f"{row.goal_difference:+d}", str(row.points),
-                      f"{row.penalty_points:.1f}", row.deployability, str(row.forfeits), f"{row.goals_per_game:.2f}",
-                      f"{row.faults_per_game:.2f}", f"{row.rating:.0f}",
-                      f"{row.rating_ci95[0]:.0f}-{row.rating_ci95[1]:.0f}")
+        table.add_row(*[cell(row) for _, _, cell in STANDINGS_COLUMNS])
     return table

@@ -10,7 +10,7 @@ were counted, and the per-game figures divide by it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -145,33 +145,42 @@ def _penalties(by_kind: dict[str, float]) -> str:
     return ", ".join(shown) or "-"
 
 
+#: the statistics shown per agent: (label, the figure of a ParticipantStatistics with games); the CLI's table and
+#: the HTML report use them
+FIGURES: tuple[tuple[str, Callable[[ParticipantStatistics], str]], ...] = (
+    ("games with statistics", lambda s: str(s.games)),
+    ("touches", lambda s: f"{s.per_game(s.touches):.1f}"),
+    ("shots", lambda s: f"{s.per_game(s.shots):.1f}"),
+    ("on target %", lambda s: _percent(s.on_target_share) if s.shots else "-"),
+    ("saves % (of on-target faced)", lambda s: _percent(s.save_share) if s.shots_on_target_faced else "-"),
+    ("goals from shots", lambda s: f"{s.per_game(s.goals_from_shots):.2f}"),
+    ("own goals", lambda s: f"{s.per_game(s.own_goals):.2f}"),
+    ("other goals", lambda s: f"{s.per_game(s.other_goals):.2f}"),
+    ("points from opponent's faults", lambda s: f"{s.per_game(s.fault_points):.2f}"),
+    ("faults", lambda s: f"{s.per_game(s.faults):.2f}"),
+    ("stuck resets on own half", lambda s: f"{s.per_game(s.stuck_resets):.1f}"),
+    ("puck on own half %", lambda s: _percent(s.own_half_share)),
+    ("puck on opponent's half while moving %", lambda s: _percent(s.opponent_half_share_moving)),
+    ("fastest shot m/s", lambda s: f"{s.fastest_shot:.2f}" if s.shots else "-"),
+    ("median shot m/s", lambda s: f"{s.median_shot_speed:.2f}" if s.shots else "-"),
+    ("step ms median / p99 / max", lambda s: f"{s.step_ms_median:.2f} / {s.step_ms_p99:.2f} / {s.step_ms_max:.1f}"),
+    ("penalty points by kind", lambda s: _penalties(s.penalty_points_by_kind)),
+)
+
+
+def figure_cells(stats: ParticipantStatistics) -> list[str]:
+    """The :data:`FIGURES` of one agent, "-" throughout when it has no game with statistics."""
+    return [shown(stats) if stats.games else "-" for _, shown in FIGURES]
+
+
 def statistics_table(rows: Sequence[tuple[str, ParticipantStatistics]], title: str = "Statistics per game") -> Table:
-    """A rich table with one column per (name, statistics) and one line per figure: per-game counts, shares in %,
-    shot speeds, step times, penalty points by kind ("-" where an agent has no game with statistics)."""
+    """A rich table with one column per (name, statistics) and one line per figure (:data:`FIGURES`): per-game
+    counts, shares in %, shot speeds, step times, penalty points by kind."""
     table = Table(title=title)
     table.add_column("per game", justify="left")
     for name, _ in rows:
         table.add_column(name, justify="right")
-    figures: list[tuple[str, Any]] = [
-        ("games with statistics", lambda s: str(s.games)),
-        ("touches", lambda s: f"{s.per_game(s.touches):.1f}"),
-        ("shots", lambda s: f"{s.per_game(s.shots):.1f}"),
-        ("on target %", lambda s: _percent(s.on_target_share) if s.shots else "-"),
-        ("saves % (of on-target faced)", lambda s: _percent(s.save_share) if s.shots_on_target_faced else "-"),
-        ("goals from shots", lambda s: f"{s.per_game(s.goals_from_shots):.2f}"),
-        ("own goals", lambda s: f"{s.per_game(s.own_goals):.2f}"),
-        ("other goals", lambda s: f"{s.per_game(s.other_goals):.2f}"),
-        ("points from opponent's faults", lambda s: f"{s.per_game(s.fault_points):.2f}"),
-        ("faults", lambda s: f"{s.per_game(s.faults):.2f}"),
-        ("stuck resets on own half", lambda s: f"{s.per_game(s.stuck_resets):.1f}"),
-        ("puck on own half %", lambda s: _percent(s.own_half_share)),
-        ("puck on opponent's half while moving %", lambda s: _percent(s.opponent_half_share_moving)),
-        ("fastest shot m/s", lambda s: f"{s.fastest_shot:.2f}" if s.shots else "-"),
-        ("median shot m/s", lambda s: f"{s.median_shot_speed:.2f}" if s.shots else "-"),
-        ("step ms median / p99 / max", lambda s: f"{s.step_ms_median:.2f} / {s.step_ms_p99:.2f} / "
-                                                 f"{s.step_ms_max:.1f}"),
-        ("penalty points by kind", lambda s: _penalties(s.penalty_points_by_kind)),
-    ]
-    for label, shown in figures:
-        table.add_row(label, *[shown(stats) if stats.games else "-" for _, stats in rows])
+    columns = [figure_cells(stats) for _, stats in rows]
+    for k, (label, _) in enumerate(FIGURES):
+        table.add_row(label, *[cells[k] for cells in columns])
     return table

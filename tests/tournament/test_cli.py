@@ -191,7 +191,8 @@ def _subcommands() -> dict[str, argparse.ArgumentParser]:
 
 def test_every_option_has_help_with_its_default_in_a_named_group():
     commands = _subcommands()
-    assert set(commands) == {"agents", "match", "tournament", "sprt", "leaderboard", "replay", "fsm", "evaluate",
+    assert set(commands) == {"agents", "match", "tournament", "sprt", "leaderboard", "report", "replay", "fsm",
+                             "evaluate",
                              *TRAINING_COMMANDS}
     # the training commands are listed here only; their parsers are curricula.cli's (checked below)
     commands = {name: parser for name, parser in commands.items() if name not in TRAINING_COMMANDS}
