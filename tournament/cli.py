@@ -118,7 +118,7 @@ def _validate_participants(names: list[str]) -> list[str]:
 
 def cmd_match(args: argparse.Namespace) -> int:
     from tournament.game import save_recording
-    from tournament.statistics import game_statistics, statistics_table
+    from tournament.statistics import game_statistics, statistics_tables
 
     _validate_participants([args.home, args.away])
     load_realism(args.realism)  # a bad profile is one line here, not a failed game
@@ -136,7 +136,8 @@ def cmd_match(args: argparse.Namespace) -> int:
                       f"{match.penalty_points[i]:g}", str(match.overruns[i]))
     console.print(table)
     home, away = game_statistics(match.statistics)
-    console.print(statistics_table([(args.home, home), (args.away, away)], title="Statistics"))
+    for stats_table in statistics_tables([(args.home, home), (args.away, away)], "Statistics", console.width):
+        console.print(stats_table)
     verdict = {"home": f"{args.home} wins", "away": f"{args.away} wins", "draw": "draw"}[match.result]
     if match.forfeit:
         verdict += f" (forfeit: {reason.splitlines()[0]})"
@@ -163,12 +164,14 @@ def _standings_payload(results: list, participants: list[str], steps: int) -> tu
 def _print_standings(rows: Sequence[Any], results: Sequence[Any], title: str) -> None:
     """The 3/1/0 table, then the statistics per game of each agent in the same order."""
     from tournament.standings import standings_table
-    from tournament.statistics import participant_statistics, statistics_table
+    from tournament.statistics import participant_statistics, statistics_tables
 
     console.print(standings_table(rows, title=title))
     counted = sum(1 for r in results if r.stats)
-    console.print(statistics_table([(row.agent, participant_statistics(results, row.agent)) for row in rows],
-                                   title=f"Statistics per game ({counted} of {len(results)} games with statistics)"))
+    named = [(row.agent, participant_statistics(results, row.agent)) for row in rows]
+    for table in statistics_tables(named, f"Statistics per game ({counted} of {len(results)} games with statistics)",
+                                   console.width):
+        console.print(table)
 
 
 def _stored_settings(config: dict[str, Any]) -> dict[str, Any]:

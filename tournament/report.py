@@ -34,7 +34,7 @@ h2 { font-size: 18px; margin: 28px 0 8px; }
 h3 { font-size: 13px; margin: 0 0 4px; }
 p.meta { color: #555; margin: 0; font-size: 13px; }
 table { border-collapse: collapse; font-size: 13px; }
-th, td { padding: 3px 8px; border-bottom: 1px solid #ddd; }
+th, td { padding: 3px 8px; border-bottom: 1px solid #ddd; white-space: nowrap; }
 th { background: #f3f3f3; text-align: left; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 .games { display: flex; flex-wrap: wrap; gap: 14px; }
 .game { border: 1px solid #ddd; padding: 8px; border-radius: 4px; width: 368px; }

@@ -148,23 +148,23 @@ def _penalties(by_kind: dict[str, float]) -> str:
 #: the statistics shown per agent: (label, the figure of a ParticipantStatistics with games); the CLI's table and
 #: the HTML report use them
 FIGURES: tuple[tuple[str, Callable[[ParticipantStatistics], str]], ...] = (
-    ("games with statistics", lambda s: str(s.games)),
+    ("games", lambda s: str(s.games)),
     ("touches", lambda s: f"{s.per_game(s.touches):.1f}"),
     ("shots", lambda s: f"{s.per_game(s.shots):.1f}"),
     ("on target %", lambda s: _percent(s.on_target_share) if s.shots else "-"),
-    ("saves % (of on-target faced)", lambda s: _percent(s.save_share) if s.shots_on_target_faced else "-"),
+    ("saves % (on target)", lambda s: _percent(s.save_share) if s.shots_on_target_faced else "-"),
     ("goals from shots", lambda s: f"{s.per_game(s.goals_from_shots):.2f}"),
     ("own goals", lambda s: f"{s.per_game(s.own_goals):.2f}"),
     ("other goals", lambda s: f"{s.per_game(s.other_goals):.2f}"),
-    ("points from opponent's faults", lambda s: f"{s.per_game(s.fault_points):.2f}"),
+    ("fault points won", lambda s: f"{s.per_game(s.fault_points):.2f}"),
     ("faults", lambda s: f"{s.per_game(s.faults):.2f}"),
-    ("stuck resets on own half", lambda s: f"{s.per_game(s.stuck_resets):.1f}"),
+    ("stuck (own half)", lambda s: f"{s.per_game(s.stuck_resets):.1f}"),
     ("puck on own half %", lambda s: _percent(s.own_half_share)),
-    ("puck on opponent's half while moving %", lambda s: _percent(s.opponent_half_share_moving)),
+    ("opp. half, moving %", lambda s: _percent(s.opponent_half_share_moving)),
     ("fastest shot m/s", lambda s: f"{s.fastest_shot:.2f}" if s.shots else "-"),
     ("median shot m/s", lambda s: f"{s.median_shot_speed:.2f}" if s.shots else "-"),
-    ("step ms median / p99 / max", lambda s: f"{s.step_ms_median:.2f} / {s.step_ms_p99:.2f} / {s.step_ms_max:.1f}"),
-    ("penalty points by kind", lambda s: _penalties(s.penalty_points_by_kind)),
+    ("step ms med/p99/max", lambda s: f"{s.step_ms_median:.2f}/{s.step_ms_p99:.2f}/{s.step_ms_max:.1f}"),
+    ("penalty by kind", lambda s: _penalties(s.penalty_points_by_kind)),
 )
 
 
@@ -174,13 +174,32 @@ def figure_cells(stats: ParticipantStatistics) -> list[str]:
 
 
 def statistics_table(rows: Sequence[tuple[str, ParticipantStatistics]], title: str = "Statistics per game") -> Table:
-    """A rich table with one column per (name, statistics) and one line per figure (:data:`FIGURES`): per-game
+    """A rich table with one column per (name, statistics) and one line per figure (:data:`FIGURES`, per game):
     counts, shares in %, shot speeds, step times, penalty points by kind."""
     table = Table(title=title)
-    table.add_column("per game", justify="left")
+    table.add_column("per game", justify="left", no_wrap=True)
     for name, _ in rows:
         table.add_column(name, justify="right")
     columns = [figure_cells(stats) for _, stats in rows]
     for k, (label, _) in enumerate(FIGURES):
         table.add_row(label, *[cells[k] for cells in columns])
     return table
+
+
+def statistics_tables(rows: Sequence[tuple[str, ParticipantStatistics]], title: str, width: int) -> list[Table]:
+    """:func:`statistics_table` split into as few tables as keep every column within ``width`` characters (a
+    league of many agents gets several tables of the same lines, agents in the given order)."""
+    label = max(len(name) for name, _ in FIGURES) + 3
+    tables: list[Table] = []
+    chunk: list[tuple[str, ParticipantStatistics]] = []
+    used = label + 1
+    for name, stats in rows:
+        column = max(len(name), *(len(cell) for cell in figure_cells(stats))) + 3
+        if chunk and used + column > width:
+            tables.append(statistics_table(chunk, title))
+            chunk, used = [], label + 1
+        chunk.append((name, stats))
+        used += column
+    if chunk or not tables:
+        tables.append(statistics_table(chunk, title))
+    return tables
