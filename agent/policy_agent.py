@@ -20,7 +20,7 @@ from arena.specs import robot_spec
 from control.atacom import AtacomConfig, AtacomController
 from policies.learned import PLAIN, CheckpointError, LearnedActor, LearningObserver, read_checkpoint
 
-#: a policy: learning observation -> ATACOM action in [-1, 1]^m
+#: a policy: learning observation -> ATACOM action in [-1, 1]^m (or a planar EE velocity in [-1, 1]^2)
 PolicyFunction = Callable[[np.ndarray], np.ndarray]
 
 
@@ -35,12 +35,16 @@ class PolicyAgent:
             ``observe_weights`` (None otherwise).
         observe_command: the policy was trained with ``observe_command``: its observation ends with this agent's
             controller's command observation, as the training env's ``CommandObservation`` appends its own.
+        ee_speed_max: the policy's action is a planar EE velocity up to this speed (m/s), mapped by the controller
+            as the training env's ``EeVelocityAction`` maps it; None: the policy's action is the ATACOM action.
     """
 
     def __init__(self, policy: PolicyFunction, robot: str, atacom_config: AtacomConfig,
-                 weights: np.ndarray | None = None, observe_command: bool = False) -> None:
+                 weights: np.ndarray | None = None, observe_command: bool = False,
+                 ee_speed_max: float | None = None) -> None:
         self.policy = policy
         self.observe_command = observe_command
+        self.ee_speed_max = ee_speed_max
         self.observer = LearningObserver(robot, None if weights is None else list(weights))
         self.controller = AtacomController(robot, atacom_config)
         self.n = self.controller.n
@@ -64,6 +68,8 @@ class PolicyAgent:
             self.controller.reset(q, dq)
             self._started = True
         action = np.asarray(self.policy(self.observation(obs)), dtype=float).reshape(-1)
+        if self.ee_speed_max is not None:
+            action = self.controller.ee_velocity_action(action, self.ee_speed_max)
         return self.controller.step(action, q, dq)
 
 
@@ -85,4 +91,4 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     observation = manifest.observation
     return PolicyAgent(LearnedActor(manifest, tensors), manifest.robot, manifest.atacom_config,
                        np.array(observation.weight_values) if observation.observe_weights else None,
-                       observe_command=observation.command_size > 0)
+                       observe_command=observation.command_size > 0, ee_speed_max=manifest.ee_speed_max)

@@ -8,6 +8,11 @@ Keys (docs/training.md has the full table)::
     algorithm_kwargs: {batch_size: 256, policy_kwargs: {net_arch: [256, 256]}, ...}   # SAC's keyword arguments
     env: {realism: ideal, observe_weights: false}   # task env kwargs; opponents: [versions] plays robot 2 (a pool)
     observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
+    action: {interface: atacom}    # atacom: the tangent-space action; ee_velocity: a planar EE velocity up to
+                                   # speed_max m/s, mapped through the same controller (control.atacom.envs)
+    episode: {end_at_hit: false}   # true: a training episode ends at the first hit, judged by playing on for up
+                                   # to judge_steps steps with the arm braking (curricula.wrappers.JudgedHit)
+    reward_weights: null           # raw weights the reward stages start from (default: the task's defaults)
     machine_state: null            # the skill plays this state of the warm-start agent's machine (e.g. defend)
     atacom: {}                     # overrides of the agent's ATACOM settings (agent.hierarchical.ATACOM_OVERRIDES)
     reward_scale: 0.001            # training reward = task reward x reward_scale
@@ -61,11 +66,14 @@ from agent.strategy import STATES
 from agent.versions import HIERARCHICAL_FACTORY, AgentVersionError, resolve_participant
 from arena.realism import PROFILES
 from arena.tasks import TASK_NAMES
+from arena.tasks.rewards import normalise_weights
 from arena.yaml_files import read_yaml
 from control.atacom import AtacomConfig, load_atacom_config
+from control.atacom.envs import DEFAULT_EE_SPEED_MAX
 from curricula.opponents import version_opponents
 from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
 from curricula.schedule import Schedule, ScheduleError
+from curricula.wrappers import DEFAULT_JUDGE_STEPS
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
 #: SB3's SAC, and SAC with a delayed, anchored actor (curricula.anchored_sac; for residuals)
@@ -84,6 +92,31 @@ DEFAULT_CURRICULUM_UPDATE_STEPS = 1000
 
 class ConfigError(ValueError):
     """A training config that cannot be used (the message names the key)."""
+
+
+#: the learner's action interfaces (ActionConfig.interface)
+ACTION_INTERFACES = ("atacom", "ee_velocity")
+
+
+@dataclass(frozen=True)
+class ActionConfig:
+    """What the learner's action is: ``atacom``, the controller's tangent-space action in [-1, 1]^m
+    (control.atacom.envs.AtacomAction); ``ee_velocity``, a planar EE velocity in [-1, 1]^2 times ``speed_max`` m/s
+    (control.atacom.envs.EeVelocityAction), which the same controller makes safe. The exported checkpoint records
+    it and every player maps the actor's action the same way."""
+
+    interface: str = "atacom"
+    speed_max: float = DEFAULT_EE_SPEED_MAX
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """How a training episode ends: the task's own rules (``end_at_hit`` false), or at the learner's first hit,
+    judged by up to ``judge_steps`` more steps played with the arm braking (curricula.wrappers.JudgedHit; the
+    thesis's episode design, §5.3.1). The evaluation always plays the task's whole episodes."""
+
+    end_at_hit: bool = False
+    judge_steps: int = DEFAULT_JUDGE_STEPS
 
 
 @dataclass(frozen=True)
@@ -194,6 +227,10 @@ class TrainConfig:
     algorithm_kwargs: dict[str, Any] = field(default_factory=dict)
     env: dict[str, Any] = field(default_factory=dict)
     observe_command: bool = False
+    action: ActionConfig = field(default_factory=ActionConfig)
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+    #: raw reward weights the reward stages start from in place of the task's defaults (None: the defaults)
+    reward_weights: dict[str, float] | None = None
     #: the state of the warm-start agent's machine the skill plays (cloned, evaluated); None: whole episodes
     machine_state: str | None = None
     #: the agent's ATACOM settings (agent.hierarchical.ATACOM_OVERRIDES) updated by the config's ``atacom``: what
@@ -222,8 +259,27 @@ class TrainConfig:
         defaults with :attr:`atacom_overrides`, so a skill trained under it plays in the default agent."""
         return load_atacom_config(None, **self.atacom_overrides)
 
+    @property
+    def base_weights(self) -> dict[str, float]:
+        """The raw weights the reward stages start from (curricula.rewards.stage_weights): ``reward_weights``, or
+        the task's default weights."""
+        if self.reward_weights is not None:
+            return dict(self.reward_weights)
+        return dict(task_class(self.skill).default_weights)
 
-_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "machine_state", "atacom",
+    @property
+    def ee_speed_max(self) -> float | None:
+        """The EE speed of an ``ee_velocity`` action (None for the ATACOM action): what the env and players map."""
+        return self.action.speed_max if self.action.interface == "ee_velocity" else None
+
+    @property
+    def judge_steps(self) -> int | None:
+        """The judged-hit steps of a run whose episodes end at the hit (None: the task's own episode ends)."""
+        return self.episode.judge_steps if self.episode.end_at_hit else None
+
+
+_TOP_KEYS = ("skill", "robot", "algorithm", "algorithm_kwargs", "env", "observe_command", "action", "episode",
+             "reward_weights", "machine_state", "atacom",
              "reward_scale", "constraint_weight", "n_envs", "vec_env", "total_steps", "torch_threads", "schedule",
              "curriculum_update_steps", "evaluation", "checkpoint", "init_from", "warm_start", "teacher",
              "residual")
@@ -316,9 +372,30 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     residual = None
     if raw.get("residual") is not None:
         residual = _residual_section(raw["residual"], machine_state, warm_start, algorithm_kwargs)
+    action = _section("action", raw.get("action") or {}, ActionConfig)
+    if action.interface not in ACTION_INTERFACES:
+        raise ConfigError(f"action.interface must be one of {ACTION_INTERFACES}, got {action.interface!r}")
+    if action.interface != "atacom" and (warm_start is not None or residual is not None):
+        raise ConfigError(f"action.interface {action.interface!r} with {'warm_start' if warm_start else 'residual'}: "
+                          "the scripted agent acts in the ATACOM action space; use interface atacom")
+    if action.interface == "ee_velocity" and observe_command:
+        raise ConfigError("action.interface ee_velocity with observe_command: the command observation describes "
+                          "the ATACOM action, which an EE-velocity learner does not choose; drop observe_command")
+    episode = _section("episode", raw.get("episode") or {}, EpisodeConfig)
+    reward_weights = None
+    if raw.get("reward_weights") is not None:
+        if teacher is not None:
+            raise ConfigError("reward_weights with teacher: the teacher sets the reward weights; drop one of them")
+        reward_weights = dict(_mapping("reward_weights", raw["reward_weights"]))
+        try:
+            normalise_weights(reward_weights, tuple(task_class(skill).features))
+        except ValueError as exc:
+            raise ConfigError(f"reward_weights: {exc}") from None
+        reward_weights = {k: float(v) for k, v in reward_weights.items()}
     config = TrainConfig(
         skill=skill, schedule=schedule, robot=robot, algorithm=algorithm, algorithm_kwargs=algorithm_kwargs,
-        env=env, observe_command=observe_command, machine_state=machine_state,
+        env=env, observe_command=observe_command, action=action, episode=episode, reward_weights=reward_weights,
+        machine_state=machine_state,
         atacom_overrides=atacom_overrides, total_steps=total_steps,
         reward_scale=_positive_float("reward_scale", raw.get("reward_scale", _default("reward_scale"))),
         constraint_weight=_non_negative_float("constraint_weight",

@@ -75,7 +75,7 @@ def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarra
 def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, atacom_config: AtacomConfig,
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
-                     residual_scale: float | None = None) -> Path:
+                     residual_scale: float | None = None, ee_speed_max: float | None = None) -> Path:
     """Write the deterministic actor of a trained SAC ``model`` as a skill checkpoint directory ``out_dir``.
 
     ``skill`` is the agent state it plays (``defend``, ...), ``robot`` and ``atacom_config`` the task env's robot and
@@ -84,8 +84,9 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     observes (a model trained with ``observe_weights``), in the env's feature order, ``observe_command`` whether it
     observes the controller's command observation (a model trained with ``observe_command``), ``residual_scale``
     None for a plain skill, the scale of a residual one (a model trained in ``ResidualAction`` with that scale: it
-    observes the scripted action last). Refuses (CheckpointError) a model whose spaces do not match the learning
-    layout (with those blocks) and the controller's action dimension.
+    observes the scripted action last), ``ee_speed_max`` None for an actor of ATACOM actions, the speed of a model
+    trained with the EE-velocity action (``EeVelocityAction``: 2 actions). Refuses (CheckpointError) a model whose
+    spaces do not match the learning layout (with those blocks) and the action dimension.
     """
     if not isinstance(atacom_config, AtacomConfig):
         raise CheckpointError(f"atacom_config must be the AtacomConfig the model was trained with, got "
@@ -99,12 +100,14 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
         what = " with the scripted action" if scripted_size else ""
         raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot}{what} "
                               f"has shape ({expected_obs},)")
-    action_dim = controller.action_dim
+    action_dim = controller.action_dim if ee_speed_max is None else 2
     space = model.action_space
     if (not isinstance(space, spaces.Box) or space.shape != (action_dim,) or not np.all(space.low == -1.0)
             or not np.all(space.high == 1.0)):
-        raise CheckpointError(f"the model acts in {space}, the ATACOM action space is Box(-1, 1, ({action_dim},))")
+        interface = "ATACOM" if ee_speed_max is None else "EE-velocity"
+        raise CheckpointError(f"the model acts in {space}, the {interface} action space is Box(-1, 1, "
+                              f"({action_dim},))")
     return write_checkpoint(out_dir, skill=skill, robot=robot, atacom_config=atacom_config, hidden_sizes=hidden,
                             activation=activation, tensors=tensors, training=training, evaluation=evaluation,
                             observed_weights=observed_weights, observe_command=observe_command,
-                            residual_scale=residual_scale)
+                            residual_scale=residual_scale, ee_speed_max=ee_speed_max)

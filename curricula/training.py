@@ -110,7 +110,8 @@ def build_vec_env(config: TrainConfig) -> VecEnv:
     env_kwargs = {**config.env, "robot": config.robot}
     if config.residual is None:
         make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
-                                 config.reward_scale, observe_command=config.observe_command)
+                                 config.reward_scale, observe_command=config.observe_command,
+                                 ee_speed_max=config.ee_speed_max, judge_steps=config.judge_steps)
     else:
         make = functools.partial(make_residual_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
                                  config.reward_scale, config.observe_command, config.residual.agent,
@@ -127,7 +128,7 @@ def observed_coefficients(config: TrainConfig) -> dict[str, float] | None:
         return None
     cls = task_class(config.skill)
     final_stage = config.schedule.at(config.schedule.total_steps).reward_stage
-    raw = stage_weights(cls.features, cls.default_weights, final_stage, config.constraint_weight)
+    raw = stage_weights(cls.features, config.base_weights, final_stage, config.constraint_weight)
     if config.teacher is not None:
         raw = {**config.teacher.target, **_untaught(raw, config.teacher.features)}
     coefficients = normalise_weights(raw, cls.features)
@@ -160,7 +161,7 @@ def build_teacher_callback(config: TrainConfig, seed: int, out_dir: Path) -> Tea
 
     def schedule_weights(step: int) -> dict[str, float]:
         stage = config.schedule.at(step).reward_stage
-        return _untaught(stage_weights(cls.features, cls.default_weights, stage, config.constraint_weight),
+        return _untaught(stage_weights(cls.features, config.base_weights, stage, config.constraint_weight),
                          spec.features)
 
     return TeacherCallback(teacher, space, cls.features, out_dir / TEACHER_LOG, spec.assign, schedule_weights,
@@ -174,7 +175,8 @@ def return_evaluation(config: TrainConfig) -> ReturnEvaluation | None:
         return None
     make = functools.partial(make_training_env, config.skill,
                              {**config.env, "robot": config.robot, "realism": config.evaluation.realism},
-                             dict(config.atacom_overrides), 1.0, observe_command=config.observe_command)
+                             dict(config.atacom_overrides), 1.0, observe_command=config.observe_command,
+                             ee_speed_max=config.ee_speed_max)
     return ReturnEvaluation(make, coefficients)
 
 
@@ -354,7 +356,7 @@ def warm_start(model: SAC, config: TrainConfig, seed: int, progress_dir: Path | 
                                 dict(config.atacom_overrides), config.reward_scale,
                                 observe_command=config.observe_command)
         env.get_wrapper_attr("set_curriculum")(start.ranges.as_dict(), stage_weights(
-            cls.features, cls.default_weights, start.reward_stage, config.constraint_weight))
+            cls.features, config.base_weights, start.reward_stage, config.constraint_weight))
         envs.append(env)
 
     def collect(episodes: int, first_seed: int, policy: Callable[[np.ndarray], np.ndarray] | None = None
@@ -520,7 +522,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
             cut_teacher_log(out / TEACHER_LOG, latest["num_timesteps"])
         start_steps = model.num_timesteps
         cls = task_class(config.skill)
-        curriculum = CurriculumCallback(config.schedule, cls.features, dict(cls.default_weights),
+        curriculum = CurriculumCallback(config.schedule, cls.features, config.base_weights,
                                         config.constraint_weight, config.curriculum_update_steps,
                                         send_weights=config.teacher is None)
         teacher = None
@@ -533,7 +535,7 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                         ev.every_steps, ev.realism, observed_weights(config),
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
                                         machine=machine, returns=return_evaluation(config),
-                                        residual_scale=residual_scale(config))
+                                        residual_scale=residual_scale(config), ee_speed_max=config.ee_speed_max)
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
                                            None if teacher is None else lambda: teacher.save_state(checkpoint_dir))
@@ -603,4 +605,5 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     # a skill of the machine is named after its state (counter-attack trained in its task plays counter_attack)
     skill = config.machine_state or config.skill
     return export_sac_actor(model, out_dir, skill, config.robot, config.atacom, training, evaluation,
-                            observed_coefficients(config), config.observe_command, residual_scale(config))
+                            observed_coefficients(config), config.observe_command, residual_scale(config),
+                            config.ee_speed_max)

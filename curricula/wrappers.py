@@ -1,4 +1,5 @@
-"""The training env of a skill: a task env in the ATACOM action space under a :class:`CurriculumWrapper`.
+"""The training env of a skill: a task env in the ATACOM action space (or a planar EE velocity mapped through it)
+under a :class:`CurriculumWrapper`, with training episodes that may end at the first hit (:class:`JudgedHit`).
 
 The task envs apply ``set_reward_weights`` at once and ``set_task_ranges`` at the next reset. A curriculum must
 change neither in the middle of an episode (the episode's return would mix two rewards), so the wrapper holds the
@@ -13,12 +14,13 @@ from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3.common.monitor import Monitor
 
 from arena.tasks.base import TaskEnv
 from arena.tasks.ranges import TaskRanges
 from arena.tasks.rewards import normalise_weights
-from control.atacom.envs import make_atacom_env
+from control.atacom.envs import EeVelocityAction, make_atacom_env
 from curricula.opponents import version_opponents
 
 
@@ -76,10 +78,12 @@ class ScaleReward(gym.RewardWrapper):
 
 def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
                       atacom_config: Mapping[str, Any] | str | None = None, reward_scale: float = 1.0,
-                      monitor_file: str | None = None, observe_command: bool = False) -> gym.Env:
+                      monitor_file: str | None = None, observe_command: bool = False,
+                      ee_speed_max: float | None = None, judge_steps: int | None = None) -> gym.Env:
     """``ScaleReward(Monitor(CurriculumWrapper(AtacomAction(task env))))``: the env of one training copy (without
     ScaleReward when ``reward_scale`` is 1; with ``observe_command`` a ``CommandObservation`` around the
-    ``AtacomAction``).
+    ``AtacomAction``; with ``judge_steps`` a :class:`JudgedHit` above them, episodes ending at the first hit; with
+    ``ee_speed_max`` the learner's action is a planar EE velocity up to that speed, an ``EeVelocityAction`` on top).
 
     ``env_kwargs`` go to the task env (robot, observation, realism, observe_weights, ...; ``opponents``: version
     names or files, a pool of frozen agents for robot 2, see :mod:`curricula.opponents`); the Monitor records the
@@ -89,6 +93,52 @@ def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
     kwargs.setdefault("observation", "learning")
     if kwargs.get("opponents") is not None:
         kwargs["opponents"] = version_opponents(kwargs["opponents"])
-    env: gym.Env = CurriculumWrapper(make_atacom_env(task, atacom_config, observe_command, **kwargs))
-    monitor = Monitor(env, filename=monitor_file, info_keywords=("is_success",))
+    env = make_atacom_env(task, atacom_config, observe_command, **kwargs)
+    if judge_steps is not None:
+        env = JudgedHit(env, judge_steps)
+    if ee_speed_max is not None:
+        env = EeVelocityAction(env, ee_speed_max)
+    monitor = Monitor(CurriculumWrapper(env), filename=monitor_file, info_keywords=("is_success",))
     return ScaleReward(monitor, reward_scale) if reward_scale != 1.0 else monitor
+
+
+#: control steps a judged hit plays on after the hit at most (3 s: a shot at 0.8 m/s crosses the table)
+DEFAULT_JUDGE_STEPS = 150
+
+
+class JudgedHit(gym.Wrapper):
+    """The thesis's episode design (§5.3.1): the learner's episode ends at its first hit, judged by what the hit does.
+
+    On the step of the first hit the wrapped env plays on, the arm braking (the controller's action toward zero EE
+    velocity), until the task ends or ``judge_steps`` steps have passed; that step returns the sum of the rewards of
+    those steps (the puck's progress, a goal, a stop) and ends the learner's episode (terminated: what follows the
+    hit no longer depends on the learner). ``is_success`` is the task's test at that point. The learner so meets only
+    states before its hit, where its actions matter, and the hit's outcome reaches it at once instead of after a
+    rollout of its own actions. It wraps an :class:`~control.atacom.envs.AtacomAction` env (possibly wrapped by a
+    ``CommandObservation``), whose controller brakes the arm.
+    """
+
+    def __init__(self, env: gym.Env, judge_steps: int = DEFAULT_JUDGE_STEPS) -> None:
+        super().__init__(env)
+        if not isinstance(judge_steps, int) or judge_steps < 0:
+            raise ValueError(f"judge_steps must be an integer >= 0, got {judge_steps!r}")
+        self.judge_steps = judge_steps
+        self.controller = env.get_wrapper_attr("controller")
+        self.task = env.unwrapped
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if not info.get("hit") or terminated or truncated:
+            return obs, reward, terminated, truncated, info
+        total, judged = float(reward), 0
+        while not (terminated or truncated) and judged < self.judge_steps:
+            brake = self.controller.ee_velocity_action(np.zeros(2), 1.0)
+            obs, reward, terminated, truncated, info = self.env.step(brake)
+            total += float(reward)
+            judged += 1
+        info = dict(info)
+        info["hit"] = True  # the learner's step was the hit
+        info["judged_steps"] = judged
+        if "is_success" not in info:
+            info["is_success"] = info["success"] = self.task.success_now()
+        return obs, total, True, False, info

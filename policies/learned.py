@@ -75,8 +75,13 @@ _MANIFEST_KEYS = ("format", "format_version", "skill", "robot", "observation", "
                   "network", "weights", "training", "evaluation")
 _OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values",
                      "command_size")
-#: keys a manifest written before residual skills lacks (their defaults: plain, no scripted action observed)
-_OPTIONAL_MANIFEST_KEYS = ("kind", "residual_scale")
+#: keys a manifest written before residual skills lacks (their defaults: plain, no scripted action observed), and
+#: the action interface, written for an EE-velocity actor only (without it the actor's action is the ATACOM action)
+_OPTIONAL_MANIFEST_KEYS = ("kind", "residual_scale", "action")
+#: the actor's action interfaces: the ATACOM action itself, or a planar EE velocity the controller maps
+#: (AtacomController.ee_velocity_action), whose fastest speed (m/s) is bounded by this
+ACTION_INTERFACES = ("atacom", "ee_velocity")
+MAX_EE_SPEED = 5.0
 _OPTIONAL_OBSERVATION_KEYS = ("scripted_action_size",)
 _NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
 _WEIGHTS_KEYS = ("file", "sha256")
@@ -156,6 +161,16 @@ class SkillManifest:
     kind: str = PLAIN
     #: the factor of the residual's action (residual checkpoints only)
     residual_scale: float | None = None
+    #: the actor's action is a planar EE velocity up to this speed (m/s), mapped by the controller; None: the
+    #: actor's action is the ATACOM action
+    ee_speed_max: float | None = None
+
+    def atacom_action(self, action: np.ndarray, controller: AtacomController) -> np.ndarray:
+        """The ATACOM action of the actor's ``action``: itself, or for an EE-velocity actor the controller's
+        mapping of that EE velocity at its command state (:meth:`AtacomController.ee_velocity_action`)."""
+        if self.ee_speed_max is None:
+            return action
+        return controller.ee_velocity_action(action, self.ee_speed_max)
 
     def tensor_shapes(self) -> dict[str, tuple[int, ...]]:
         """Name and shape of every tensor the weights file must hold: ``latent.<i>.weight`` / ``.bias`` of each
@@ -170,8 +185,11 @@ class SkillManifest:
 
     def to_json(self) -> dict[str, Any]:
         residual = {"residual_scale": self.residual_scale} if self.kind == RESIDUAL else {}
+        action = ({} if self.ee_speed_max is None
+                  else {"action": {"interface": "ee_velocity", "speed_max": self.ee_speed_max}})
         return {"format": FORMAT, "format_version": FORMAT_VERSION, "skill": self.skill, "robot": self.robot,
-                "kind": self.kind, **residual, "observation": self.observation.to_json(), "action_dim": self.action_dim,
+                "kind": self.kind, **residual, **action, "observation": self.observation.to_json(),
+                "action_dim": self.action_dim,
                 "atacom_config": asdict(self.atacom_config),
                 "network": {"hidden_sizes": list(self.hidden_sizes), "activation": self.activation,
                             "squashing": SQUASHING},
@@ -207,6 +225,7 @@ class SkillManifest:
             residual_scale = float(residual_scale)
         elif "residual_scale" in raw:
             raise bad(f"residual_scale belongs to residual checkpoints; this one is {kind!r}")
+        ee_speed_max = _ee_speed_max(raw.get("action"), kind, action_dim, bad)
 
         obs = raw["observation"]
         _exact_keys(obs, _OBSERVATION_KEYS, "observation", bad, _OPTIONAL_OBSERVATION_KEYS)
@@ -221,8 +240,11 @@ class SkillManifest:
         values = _numbers(obs["weight_values"], len(names), "observation.weight_values", bad)
         size = _positive_int(obs["size"], "observation.size", bad)
         command_size = obs["command_size"]
-        # the command observation is q, dq and the action (AtacomController.command_observation)
+        # the command observation is q, dq and the action (AtacomController.command_observation); an EE-velocity
+        # actor observes none (its action is not the controller's)
         full = 2 * robot_spec(robot).n_joints + action_dim
+        if ee_speed_max is not None and command_size != 0:
+            raise bad(f"observation.command_size of an EE-velocity actor must be 0, got {command_size!r}")
         if isinstance(command_size, bool) or command_size not in (0, full):
             raise bad(f"observation.command_size must be 0 or {full} (2 x joints + action dimension), got "
                       f"{command_size!r}")
@@ -273,7 +295,7 @@ class SkillManifest:
                                                scripted_action_size=scripted_size),
                    action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
                    activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
-                   evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale)
+                   evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale, ee_speed_max=ee_speed_max)
 
     def check_use(self, skill: str, controller: AtacomController, source: str, kind: str = PLAIN) -> None:
         """Refuse to play this checkpoint as a ``kind`` skill ``skill`` through ``controller``: another kind, skill
@@ -289,7 +311,7 @@ class SkillManifest:
             raise bad(f"trained for the skill {self.skill!r}, asked to play {skill!r}")
         if self.robot != controller.robot:
             raise bad(f"trained for the robot {self.robot!r}, the agent's robot is {controller.robot!r}")
-        if self.action_dim != controller.action_dim:
+        if self.ee_speed_max is None and self.action_dim != controller.action_dim:
             raise bad(f"action dimension {self.action_dim}, the controller's is {controller.action_dim}")
         theirs, ours = asdict(self.atacom_config), asdict(controller.cfg)
         differing = [f"{key}: {theirs[key]!r} (checkpoint) vs {ours[key]!r} (agent)" for key in theirs
@@ -305,6 +327,25 @@ class SkillManifest:
         if (self.observation.low, self.observation.high) != (expected.low, expected.high):
             raise bad("observation scaling (low/high) differs from the learning layout's constants "
                       "(arena.tasks.observations)")
+
+
+def _ee_speed_max(action: Any, kind: str, action_dim: int, bad: Any) -> float | None:
+    """The EE speed of a manifest's ``action`` entry (None: the ATACOM action, also when the entry is absent)."""
+    if action is None:
+        return None
+    _exact_keys(action, ("interface",), "action", bad, ("speed_max",))
+    if action["interface"] not in ACTION_INTERFACES:
+        raise bad(f"action.interface must be one of {list(ACTION_INTERFACES)}, got {action['interface']!r}")
+    if action["interface"] == "atacom":
+        if "speed_max" in action:
+            raise bad("action.speed_max belongs to the ee_velocity interface")
+        return None
+    speed = action.get("speed_max")
+    if isinstance(speed, bool) or not isinstance(speed, int | float) or not 0.0 < speed <= MAX_EE_SPEED:
+        raise bad(f"action.speed_max must be a number in (0, {MAX_EE_SPEED}], got {speed!r}")
+    if kind != PLAIN or action_dim != 2:
+        raise bad(f"an ee_velocity actor is plain with action_dim 2, got {kind} with action_dim {action_dim}")
+    return float(speed)
 
 
 def _exact_keys(value: Any, keys: tuple[str, ...], where: str, bad: Any, optional: tuple[str, ...] = ()) -> None:
@@ -345,15 +386,16 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
                      hidden_sizes: tuple[int, ...], activation: str, tensors: Mapping[str, np.ndarray],
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
-                     residual_scale: float | None = None) -> Path:
+                     residual_scale: float | None = None, ee_speed_max: float | None = None) -> Path:
     """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
 
     ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
     are the importance coefficients the actor observes (training with ``observe_weights``), in the env's feature
     order, fed at play time; ``observe_command``: the actor observes the controller's command observation (2 n +
     action dimension entries); ``residual_scale``: None for a plain checkpoint, a number for a residual one (the
-    actor observes the scripted action last and its action is added with this factor). The manifest is validated
-    before anything is written, then read back.
+    actor observes the scripted action last and its action is added with this factor); ``ee_speed_max``: None for
+    an actor of ATACOM actions, the speed of an EE-velocity actor (action_dim 2). The manifest is validated before
+    anything is written, then read back.
     """
     from safetensors.numpy import save
 
@@ -375,7 +417,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
                              action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=tuple(hidden_sizes),
                              activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
                              training=record["training"], evaluation=record["evaluation"], kind=kind,
-                             residual_scale=residual_scale)
+                             residual_scale=residual_scale,
+                             ee_speed_max=None if ee_speed_max is None else float(ee_speed_max))
     raw = manifest.to_json()
     SkillManifest.from_json(raw, "the manifest to write")
     _check_tensors(manifest, arrays, "the tensors to write")
@@ -614,4 +657,4 @@ class LearnedSkill(Skill):
             self._done = self.scripted.done
         elif self.elapsed >= self.done_after:
             self._done = True
-        return self.actor(observation)
+        return self.manifest.atacom_action(self.actor(observation), ctx.ctrl)

@@ -316,6 +316,11 @@ class TaskEnv(gym.Env):
         """The step of the episode's first hit (None before it)."""
         return self._hit_step
 
+    def success_now(self) -> bool:
+        """The task's success test on the current puck state, as if the episode ended now (a training wrapper that
+        cuts an episode short judges it with this)."""
+        return bool(self._success(self._puck, self._puck_velocity))
+
     def _task_end(self, puck: np.ndarray, v: np.ndarray) -> bool:
         raise NotImplementedError
 

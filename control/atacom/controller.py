@@ -563,6 +563,21 @@ class AtacomController:
                                    checked=True)
         return self._project_u(q, dq, dq_desired / self.vel_bar, checked=True)
 
+    def ee_velocity_action(self, action: np.ndarray, speed_max: float) -> np.ndarray:
+        """A learner's planar EE velocity action as an ATACOM action: ``action`` in [-1, 1]^2 (clipped) asks for the
+        robot-frame EE velocity ``speed_max * action``, its norm capped at ``speed_max`` (m/s), projected
+        (:meth:`project_ee_velocity`) at the command state; a non-finite action asks for rest. The training env's
+        wrapper (``control.atacom.envs.EeVelocityAction``) and every agent that plays such a policy map it here."""
+        a = np.asarray(action, dtype=float).reshape(2)
+        if not np.isfinite(a).all():
+            self.warnings["nonfinite_action"] += 1
+            a = np.zeros(2)
+        v = _clip(a, -1.0, 1.0) * speed_max
+        speed = float(np.hypot(v[0], v[1]))
+        if speed > speed_max:
+            v *= speed_max / speed
+        return self.project_ee_velocity(self._q, self._dq, v)
+
     def _project_u(self, q: np.ndarray, dq: np.ndarray, u_desired: np.ndarray, checked: bool = False) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)

@@ -93,3 +93,32 @@ def make_atacom_env(task: str, atacom_config: AtacomConfig | str | Mapping[str, 
         raise ValueError(f"unknown task {task!r}; valid: {sorted(TASK_NAMES)}")
     env: gym.Env = AtacomAction(gym.make(TASK_NAMES[task], **task_kwargs), atacom_config)
     return CommandObservation(env) if observe_command else env
+
+
+#: the fastest planar EE velocity an :class:`EeVelocityAction` asks for by default (m/s)
+DEFAULT_EE_SPEED_MAX = 1.5
+
+
+class EeVelocityAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
+    """A planar end-effector velocity action, mapped through the ATACOM controller of an :class:`AtacomAction` env.
+
+    The action a in [-1, 1]^2 asks for the EE velocity ``speed_max * a`` (robot frame, m/s; its norm capped at
+    ``speed_max``) at the table height; :meth:`AtacomController.project_ee_velocity` at the controller's command state
+    turns it into the ATACOM action nearest to it, which the controller makes safe as every other action. The
+    learner then controls two numbers with a direct meaning instead of a tangent-space coordinate whose meaning
+    changes with the arm's posture (thesis §5.1.1, the end-effector-centric action, here inside the constraints).
+    """
+
+    def __init__(self, env: gym.Env, speed_max: float = DEFAULT_EE_SPEED_MAX) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, speed_max=speed_max)
+        gym.ActionWrapper.__init__(self, env)
+        if not speed_max > 0.0:
+            raise ValueError(f"speed_max must be > 0, got {speed_max!r}")
+        self.speed_max = float(speed_max)
+        self.controller: AtacomController = env.get_wrapper_attr("controller")
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+    def action(self, action: np.ndarray) -> np.ndarray:
+        """The ATACOM action of the desired EE velocity ``speed_max * action``."""
+        return self.controller.ee_velocity_action(action, self.speed_max)
+

@@ -11,9 +11,9 @@ from stable_baselines3 import SAC
 import arena.tasks  # noqa: F401  (registers the task ids)
 from agent.policy_agent import PolicyAgent, build_skill_agent
 from control.atacom import load_atacom_config
-from control.atacom.envs import make_atacom_env
+from control.atacom.envs import EeVelocityAction, make_atacom_env
 from curricula.export import export_sac_actor
-from policies.learned import CheckpointError
+from policies.learned import CheckpointError, read_manifest
 from tests.policies.test_residual import write_residual
 
 STEPS = 40
@@ -108,3 +108,28 @@ def test_skill_agent_refuses_a_residual_checkpoint(tmp_path):
     with pytest.raises(CheckpointError, match=r"checkpoint .*hit is a residual skill, which corrects a state's "
                                               r"scripted skill: a skill agent plays plain checkpoints only"):
         build_skill_agent(env_info, str(path))
+
+
+def test_skill_agent_plays_an_ee_velocity_checkpoint_as_the_training_env_plays_its_model(tmp_path):
+    """An actor of planar EE velocities (EeVelocityAction) is exported with its interface in the manifest, and the
+    skill agent maps its action through its own controller the way the training env does: the same states."""
+    cfg = load_atacom_config(None)
+    env = EeVelocityAction(make_atacom_env("hit", atacom_config=cfg, robot="planar3", observation="learning"), 1.2)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, seed=1, device="cpu", buffer_size=10)
+    with pytest.raises(CheckpointError, match=r"the ATACOM action space is Box\(-1, 1, \(3,\)\)"):
+        export_sac_actor(model, tmp_path / "wrong", "hit", "planar3", cfg, {}, {})
+    path = export_sac_actor(model, tmp_path / "c", "hit", "planar3", cfg, {}, {}, ee_speed_max=1.2)
+    manifest = read_manifest(path)
+    assert (manifest.ee_speed_max, manifest.action_dim) == (1.2, 2)
+    raw = gym.make("AirHockey/Hit-v0", robot="planar3", observation="challenge").unwrapped
+    agent = build_skill_agent(raw.env_info(), str(path))
+    obs, _ = env.reset(seed=4)
+    raw.reset(seed=4)
+    agent.reset()
+    q_start = raw.last_raw_observation[6:9].copy()
+    for _ in range(STEPS):
+        command = agent.draw_action(raw.last_raw_observation)
+        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
+        raw.step(command.reshape(-1))
+        np.testing.assert_allclose(raw.last_raw_observation, env.unwrapped.last_raw_observation, atol=1e-4)
+    assert np.abs(raw.last_raw_observation[6:9] - q_start).max() > 0.01  # the actor moved the arm

@@ -10,7 +10,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import arena.tasks  # noqa: F401  (registers the ids)
 from control.atacom import AtacomController, load_atacom_config
-from control.atacom.envs import AtacomAction, make_atacom_env
+from control.atacom.envs import AtacomAction, EeVelocityAction, make_atacom_env
 
 TASKS = ["hit", "defend", "prepare", "counter_attack"]
 
@@ -79,3 +79,53 @@ def test_command_observation_ends_the_observation():
     np.testing.assert_allclose(obs[len(inner):len(inner) + n], 2 * (command[0] - low) / (high - low) - 1, atol=1e-6)
     env.close()
     plain.close()
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version:UserWarning")
+@pytest.mark.parametrize("robot", ["iiwa14", "planar3"])
+def test_check_env_ee_velocity(robot):
+    env = EeVelocityAction(make_atacom_env("hit", robot=robot), speed_max=1.5)
+    gym_check_env(env, skip_render_check=True)
+    sb3_check_env(env, warn=False)
+    assert env.action_space.shape == (2,)
+    env.close()
+
+
+@pytest.mark.parametrize("robot", ["iiwa14", "planar3"])
+def test_ee_velocity_action_moves_the_mallet_the_way_it_asks(robot):
+    """Asking for +x (toward the opponent) then +y moves the EE that way at about the asked speed, inside the
+    constraints; the action is the controller's projection of that velocity at its command state."""
+    env = EeVelocityAction(make_atacom_env("hit", robot=robot), speed_max=1.0)
+    task = env.unwrapped
+    env.reset(seed=1)
+    start = task.world.ee_position(1, "world")[:2].copy()
+    for _ in range(15):
+        *_, info = env.step(np.array([0.5, 0.0]))
+        assert info["penalty"]["points"] == 0.0
+    moved = task.world.ee_position(1, "world")[:2] - start
+    assert 0.1 < moved[0] < 0.5 * 15 * 0.02 + 0.01 and abs(moved[1]) < 0.3 * moved[0]
+    middle = task.world.ee_position(1, "world")[:2].copy()
+    for _ in range(15):
+        env.step(np.array([0.0, 0.5]))
+    assert task.world.ee_position(1, "world")[1] - middle[1] > 0.1
+    reference = AtacomController(robot, env.controller.cfg)
+    reference.copy_state_from(env.controller)
+    q, dq = reference.command_state
+    np.testing.assert_array_equal(env.action(np.array([0.3, -0.2])),
+                                  reference.project_ee_velocity(q, dq, np.array([0.3, -0.2])))
+
+
+def test_ee_velocity_caps_the_speed_and_takes_non_finite_actions_as_rest():
+    env = EeVelocityAction(make_atacom_env("hit", robot="planar3"), speed_max=1.0)
+    env.reset(seed=0)
+    controller = env.controller
+    q, dq = controller.command_state
+    # the corner (1, 1) asks for |v| = 1, along the diagonal
+    diagonal = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    np.testing.assert_array_equal(env.action(np.array([1.0, 1.0])), controller.project_ee_velocity(q, dq, diagonal))
+    np.testing.assert_array_equal(env.action(np.array([3.0, 3.0])), controller.project_ee_velocity(q, dq, diagonal))
+    rest = controller.project_ee_velocity(q, dq, np.zeros(2))
+    np.testing.assert_array_equal(env.action(np.array([np.nan, 0.0])), rest)
+    assert controller.warnings["nonfinite_action"] == 1
+    with pytest.raises(ValueError, match="speed_max must be > 0"):
+        EeVelocityAction(make_atacom_env("hit", robot="planar3"), speed_max=0.0)

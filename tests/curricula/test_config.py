@@ -70,6 +70,15 @@ def test_atacom_defaults_to_the_agents_controller_and_overrides_update_it():
     ({"observe_command": "yes"}, "observe_command must be true or false"),
     ({"warm_start": {"realisms": ["ideal", "stormy"]}}, r"warm_start\.realisms must be a list of realism profiles"),
     ({"machine_state": "attack"}, "machine_state must be null or one of"),
+    ({"action": {"interface": "joint_torque"}}, r"action\.interface must be one of \('atacom', 'ee_velocity'\)"),
+    ({"action": {"speed_max": 0}}, r"action\.speed_max must be a number > 0"),
+    ({"action": {"interface": "ee_velocity"}, "warm_start": {}}, "ee_velocity' with warm_start: the scripted agent"),
+    ({"action": {"interface": "ee_velocity"}, "observe_command": True}, "ee_velocity with observe_command"),
+    ({"episode": {"end_at": True}}, "unknown key episode.end_at"),
+    ({"episode": {"judge_steps": 0}}, r"episode\.judge_steps must be a positive integer"),
+    ({"reward_weights": {"goal": 1.0}}, r"reward_weights: unknown reward feature\(s\) \['goal'\]"),
+    ({"reward_weights": {"defend_hit": -1.0}}, "reward_weights: weight of 'defend_hit' must be finite and >= 0"),
+    ({"reward_weights": [1, 2]}, "reward_weights must be a mapping"),
 ])
 def test_bad_values_are_refused_with_the_key_named(change, message):
     with pytest.raises(ConfigError, match=message):
@@ -92,6 +101,20 @@ def test_not_a_mapping_and_bad_yaml(tmp_path):
         load_config(bad)
     with pytest.raises(ConfigError, match="cannot read config"):
         load_config(tmp_path / "missing.yaml")
+
+
+def test_the_learner_interface_episode_end_and_reward_weights_take_their_defaults_and_values():
+    config = config_from_mapping(MINIMAL)
+    assert (config.action.interface, config.ee_speed_max, config.judge_steps) == ("atacom", None, None)
+    assert config.base_weights == {"ee_puck_distance": 1.0, "defend_hit": 1.0, "defend_stop": 1.0,
+                                   "defend_conceded": 1.0}
+    chosen = config_from_mapping({**MINIMAL, "action": {"interface": "ee_velocity", "speed_max": 2.0},
+                                  "episode": {"end_at_hit": True, "judge_steps": 80},
+                                  "reward_weights": {"ee_puck_distance": 2, "defend_stop": 1}})
+    assert (chosen.ee_speed_max, chosen.judge_steps) == (2.0, 80)
+    assert chosen.base_weights == {"ee_puck_distance": 2.0, "defend_stop": 1.0}
+    # judge_steps alone does not end episodes at the hit
+    assert config_from_mapping({**MINIMAL, "episode": {"judge_steps": 80}}).judge_steps is None
 
 
 def test_train_freq_list_becomes_the_tuple_sb3_takes():

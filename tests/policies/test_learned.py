@@ -23,7 +23,7 @@ from torch import nn
 
 from arena.specs import CONTROL_DT
 from control.atacom import AtacomController, load_atacom_config
-from control.atacom.envs import make_atacom_env
+from control.atacom.envs import EeVelocityAction, make_atacom_env
 from control.puck_filter import PuckFilter
 from curricula.export import export_sac_actor
 from policies.defend import DefendParams, DefendSkill
@@ -174,12 +174,46 @@ def _spoil_weights(path: Path) -> None:
     (_spoil_weights, r"actor\.safetensors has sha256 [0-9a-f]{12}\.\.\., the manifest expects"),
     (lambda p: (p / WEIGHTS_FILE).unlink(), r"lacks actor\.safetensors"),
     (lambda p: shutil.rmtree(p), r"not found"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "joint_torque"})),
+     r"action\.interface must be one of \['atacom', 'ee_velocity'\]"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity", "speed_max": 9.0})),
+     r"action\.speed_max must be a number in \(0, 5\.0\]"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity", "speed_max": 1.5})),
+     r"an ee_velocity actor is plain with action_dim 2, got plain with action_dim 7"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "atacom", "speed_max": 1.5})),
+     r"action\.speed_max belongs to the ee_velocity interface"),
 ])
 def test_malformed_or_altered_checkpoints_are_refused(exported, controller, tmp_path, spoil, message):
     path = _copy(exported[1], tmp_path)
     spoil(path)
     with pytest.raises(CheckpointError, match=message):
         LearnedSkill("defend", LearnedSkillParams(str(path)), controller, ROOT)
+
+
+def test_an_ee_velocity_skill_plays_its_actor_through_the_agents_controller(tmp_path):
+    """A learned skill of EE velocities hands the agent's controller the projection of its actor's velocity; the
+    ATACOM interface named explicitly reads as the default one."""
+    env = EeVelocityAction(make_atacom_env("defend", atacom_config=agent_atacom_config(), robot="iiwa14",
+                                           observation="learning"), 1.5)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu", buffer_size=10)
+    path = export_sac_actor(model, tmp_path / "ee", "defend", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
+                            ee_speed_max=1.5)
+    ctrl = AtacomController("iiwa14", agent_atacom_config())
+    skill = LearnedSkill("defend", LearnedSkillParams(str(path)), ctrl, ROOT)
+    obs, _ = env.reset(seed=3)
+    q, dq = env.unwrapped.joint_state()
+    ctrl.reset(q, dq)
+    skill.start(_context(env.unwrapped.last_raw_observation, ctrl))
+    action = skill.act(_context(env.unwrapped.last_raw_observation, ctrl))
+    expected = model.predict(obs, deterministic=True)[0]
+    reference = AtacomController("iiwa14", agent_atacom_config())
+    reference.reset(q, dq)
+    np.testing.assert_allclose(action, reference.ee_velocity_action(expected, 1.5), atol=1e-5)
+    assert action.shape == (ctrl.action_dim,)
+    plain = _copy(path, tmp_path)
+    _edit_manifest(plain, lambda m: m.update(action={"interface": "atacom"}))
+    with pytest.raises(CheckpointError, match="action dimension 2, the controller's is 7"):
+        LearnedSkill("defend", LearnedSkillParams(str(plain)), ctrl, ROOT)
 
 
 def test_zip_and_pickle_files_are_refused_without_being_run(exported, controller, tmp_path):
