@@ -443,13 +443,15 @@ def _teacher_section(value: Any, skill: str, env: Mapping[str, Any], schedule: S
     if warm_start is not None:
         raise ConfigError("teacher with warm_start: the demonstrations would observe the schedule's weights, not "
                           "the teacher's; drop one of them")
-    own = tuple(task_class(skill).features)
-    teachable = tuple(f for f in own if f != STAGE_FEATURE)
+    # the features the task weighs by default, but the stage's (a feature off by default is not the teacher's)
+    task = task_class(skill)
+    teachable = tuple(f for f in task.features if f != STAGE_FEATURE and task.default_weights.get(f, 0.0) > 0.0)
     features = value["features"]
     if not isinstance(features, list) or not all(isinstance(f, str) for f in features) \
             or len(set(features)) != len(features) or set(features) != set(teachable):
-        raise ConfigError(f"teacher.features must list the {skill} task's features but {STAGE_FEATURE!r} (the "
-                          f"schedule's reward stage sets it) once each: {list(teachable)}, got {features!r}")
+        raise ConfigError(f"teacher.features must list the {skill} task's default-weighted features but "
+                          f"{STAGE_FEATURE!r} (the schedule's reward stage sets it) once each: {list(teachable)}, got "
+                          f"{features!r}")
     target = dict(_mapping("teacher.target", value["target"]))
     stray = sorted(set(target) - set(features))
     if stray:

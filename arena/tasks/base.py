@@ -316,6 +316,11 @@ class TaskEnv(gym.Env):
         """The step of the episode's first hit (None before it)."""
         return self._hit_step
 
+    @property
+    def far_end_miss(self) -> bool:
+        """Whether the puck, after our hit, has reached the opponent's end rim outside the goal mouth."""
+        return self._far_end_miss is not None
+
     def success_now(self) -> bool:
         """The task's success test on the current puck state, as if the episode ended now (a training wrapper that
         cuts an episode short judges it with this)."""

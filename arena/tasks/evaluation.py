@@ -153,7 +153,7 @@ class OutcomeTracker:
                           velocity=(float(velocity[0]), float(velocity[1])), truncated=bool(truncated),
                           contact=self.contact, opponent_touch_after_contact=self.opponent_touch,
                           # set by the task env when the puck, after our hit, reaches the far end rim beside the goal
-                          far_end_miss=self.env._far_end_miss is not None)
+                          far_end_miss=self.env.far_end_miss)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
