@@ -37,15 +37,16 @@ class PolicyAgent:
             controller's command observation, as the training env's ``CommandObservation`` appends its own.
         ee_speed_max: the policy's action is a planar EE velocity up to this speed (m/s), mapped by the controller
             as the training env's ``EeVelocityAction`` maps it; None: the policy's action is the ATACOM action.
+        puck_relative: the policy observes the puck relative to the EE (the task env's ``observe_puck_relative``).
     """
 
     def __init__(self, policy: PolicyFunction, robot: str, atacom_config: AtacomConfig,
                  weights: np.ndarray | None = None, observe_command: bool = False,
-                 ee_speed_max: float | None = None) -> None:
+                 ee_speed_max: float | None = None, puck_relative: bool = False) -> None:
         self.policy = policy
         self.observe_command = observe_command
         self.ee_speed_max = ee_speed_max
-        self.observer = LearningObserver(robot, None if weights is None else list(weights))
+        self.observer = LearningObserver(robot, None if weights is None else list(weights), puck_relative)
         self.controller = AtacomController(robot, atacom_config)
         self.n = self.controller.n
         self._started = False
@@ -91,4 +92,18 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     observation = manifest.observation
     return PolicyAgent(LearnedActor(manifest, tensors), manifest.robot, manifest.atacom_config,
                        np.array(observation.weight_values) if observation.observe_weights else None,
-                       observe_command=observation.command_size > 0, ee_speed_max=manifest.ee_speed_max)
+                       observe_command=observation.command_size > 0, ee_speed_max=manifest.ee_speed_max,
+                       puck_relative=observation.puck_relative)
+
+
+#: the planar 3-DoF warm-up hit trained from scratch (curricula/configs/scratch/hit_planar3.yaml)
+PLANAR3_HIT_CHECKPOINT = "policies/checkpoints/scratch/hit_planar3"
+
+
+def planar3_hit_agent(env_info: dict) -> PolicyAgent:
+    """Agent factory (``agent.policy_agent:planar3_hit_agent``): the planar 3-DoF hit skill trained from scratch,
+    playing whole episodes (the hierarchical agent is iiwa14-only)::
+
+        airhockey evaluate agent.policy_agent:planar3_hit_agent --robot planar3 --task hit --episodes 1000
+    """
+    return build_skill_agent(env_info, PLANAR3_HIT_CHECKPOINT)

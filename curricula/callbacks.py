@@ -168,7 +168,7 @@ class EvaluationCallback(BaseCallback):
                  evaluate_at_start: bool = False, observe_command: bool = False,
                  machine: tuple[str, str, Mapping[str, Any]] | None = None,
                  returns: ReturnEvaluation | None = None, residual_scale: float | None = None,
-                 ee_speed_max: float | None = None) -> None:
+                 ee_speed_max: float | None = None, puck_relative: bool = False) -> None:
         super().__init__()
         if residual_scale is not None and machine is None:
             raise ValueError("a residual policy is evaluated inside a machine, which plays its scripted skill: give "
@@ -184,8 +184,8 @@ class EvaluationCallback(BaseCallback):
         self.machine = machine
         #: the residual scale of a residual policy (exported as a residual checkpoint); None: a plain policy
         self.residual_scale = residual_scale
-        #: the EE speed of an EE-velocity policy (None: ATACOM actions)
-        self.ee_speed_max = ee_speed_max
+        #: the EE speed of an EE-velocity policy (None: ATACOM actions); whether it observes the puck relative to the EE
+        self.ee_speed_max, self.puck_relative = ee_speed_max, puck_relative
         #: evaluate the starting policy too (a warm-started or initialised one) before the first step
         self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
@@ -212,7 +212,7 @@ class EvaluationCallback(BaseCallback):
     def make_agent(self, env_info: dict, **_: Any) -> PolicyAgent:
         """An agent factory for :func:`arena.tasks.evaluation.evaluate` that plays the model's current policy."""
         return PolicyAgent(deterministic_policy(self.model), self.robot, self.atacom_config, self.weights,
-                           self.observe_command, self.ee_speed_max)
+                           self.observe_command, self.ee_speed_max, self.puck_relative)
 
     def machine_agent(self) -> tuple[str, dict[str, Any]]:
         """The factory and params of the machine agent playing the current policy as its learned skill (the
@@ -223,7 +223,8 @@ class EvaluationCallback(BaseCallback):
         checkpoint = self.out_dir / EVAL_CHECKPOINT
         export_sac_actor(self.model, checkpoint, state, self.robot, self.atacom_config,
                          {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command,
-                         residual_scale=self.residual_scale, ee_speed_max=self.ee_speed_max)
+                         residual_scale=self.residual_scale, ee_speed_max=self.ee_speed_max,
+                         puck_relative=self.puck_relative)
         # done when the script's skill would be: the clone learned only the steps the script's skill was running (a
         # residual plays on that skill and needs the rule)
         learned = {**dict(params.get("learned") or {}),

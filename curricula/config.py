@@ -273,6 +273,11 @@ class TrainConfig:
         return self.action.speed_max if self.action.interface == "ee_velocity" else None
 
     @property
+    def puck_relative(self) -> bool:
+        """Whether the policy observes the puck relative to the EE (``env.observe_puck_relative``)."""
+        return bool(self.env.get("observe_puck_relative", False))
+
+    @property
     def judge_steps(self) -> int | None:
         """The judged-hit steps of a run whose episodes end at the hit (None: the task's own episode ends)."""
         return self.episode.judge_steps if self.episode.end_at_hit else None
@@ -317,6 +322,8 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if reserved:
         raise ConfigError(f"env.{reserved[0]} is set by the trainer (robot: the top-level key; ranges and weights: "
                           "the schedule)")
+    if not isinstance(env.get("observe_puck_relative", False), bool):
+        raise ConfigError(f"env.observe_puck_relative must be true or false, got {env['observe_puck_relative']!r}")
     if env.get("opponents") is not None:
         try:
             version_opponents(env["opponents"])

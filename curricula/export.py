@@ -75,7 +75,8 @@ def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarra
 def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, atacom_config: AtacomConfig,
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
-                     residual_scale: float | None = None, ee_speed_max: float | None = None) -> Path:
+                     residual_scale: float | None = None, ee_speed_max: float | None = None,
+                     puck_relative: bool = False) -> Path:
     """Write the deterministic actor of a trained SAC ``model`` as a skill checkpoint directory ``out_dir``.
 
     ``skill`` is the agent state it plays (``defend``, ...), ``robot`` and ``atacom_config`` the task env's robot and
@@ -85,7 +86,8 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     observes the controller's command observation (a model trained with ``observe_command``), ``residual_scale``
     None for a plain skill, the scale of a residual one (a model trained in ``ResidualAction`` with that scale: it
     observes the scripted action last), ``ee_speed_max`` None for an actor of ATACOM actions, the speed of a model
-    trained with the EE-velocity action (``EeVelocityAction``: 2 actions). Refuses (CheckpointError) a model whose
+    trained with the EE-velocity action (``EeVelocityAction``: 2 actions), ``puck_relative`` whether it observes the
+    puck relative to the EE (the env's ``observe_puck_relative``). Refuses (CheckpointError) a model whose
     spaces do not match the learning layout (with those blocks) and the action dimension.
     """
     if not isinstance(atacom_config, AtacomConfig):
@@ -95,7 +97,7 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     controller = AtacomController(robot, atacom_config)
     command_size = controller.command_observation_size if observe_command else 0
     scripted_size = 0 if residual_scale is None else controller.action_dim
-    expected_obs = ObservationSpec.of_layout(robot, observed_weights, command_size, scripted_size).size
+    expected_obs = ObservationSpec.of_layout(robot, observed_weights, command_size, scripted_size, puck_relative).size
     if not isinstance(model.observation_space, spaces.Box) or model.observation_space.shape != (expected_obs,):
         what = " with the scripted action" if scripted_size else ""
         raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot}{what} "
@@ -110,4 +112,4 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     return write_checkpoint(out_dir, skill=skill, robot=robot, atacom_config=atacom_config, hidden_sizes=hidden,
                             activation=activation, tensors=tensors, training=training, evaluation=evaluation,
                             observed_weights=observed_weights, observe_command=observe_command,
-                            residual_scale=residual_scale, ee_speed_max=ee_speed_max)
+                            residual_scale=residual_scale, ee_speed_max=ee_speed_max, puck_relative=puck_relative)

@@ -535,7 +535,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                         ev.every_steps, ev.realism, observed_weights(config),
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
                                         machine=machine, returns=return_evaluation(config),
-                                        residual_scale=residual_scale(config), ee_speed_max=config.ee_speed_max)
+                                        residual_scale=residual_scale(config), ee_speed_max=config.ee_speed_max,
+                                        puck_relative=config.puck_relative)
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
                                            None if teacher is None else lambda: teacher.save_state(checkpoint_dir))
@@ -606,4 +607,4 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     skill = config.machine_state or config.skill
     return export_sac_actor(model, out_dir, skill, config.robot, config.atacom, training, evaluation,
                             observed_coefficients(config), config.observe_command, residual_scale(config),
-                            config.ee_speed_max)
+                            config.ee_speed_max, config.puck_relative)

@@ -82,7 +82,7 @@ _OPTIONAL_MANIFEST_KEYS = ("kind", "residual_scale", "action")
 #: (AtacomController.ee_velocity_action), whose fastest speed (m/s) is bounded by this
 ACTION_INTERFACES = ("atacom", "ee_velocity")
 MAX_EE_SPEED = 5.0
-_OPTIONAL_OBSERVATION_KEYS = ("scripted_action_size",)
+_OPTIONAL_OBSERVATION_KEYS = ("scripted_action_size", "puck_relative")
 _NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
 _WEIGHTS_KEYS = ("file", "sha256")
 
@@ -120,6 +120,8 @@ class ObservationSpec:
     layout: str = OBSERVATION_LAYOUT
     command_size: int = 0
     scripted_action_size: int = 0
+    #: the layout holds the puck's position relative to the EE (LearningLayout's ``puck_relative``)
+    puck_relative: bool = False
 
     @property
     def observe_weights(self) -> bool:
@@ -127,21 +129,24 @@ class ObservationSpec:
 
     @classmethod
     def of_layout(cls, robot: str, observed_weights: Mapping[str, float] | None = None,
-                  command_size: int = 0, scripted_action_size: int = 0) -> ObservationSpec:
-        """The spec of the task envs' learning layout for ``robot`` (with the given coefficients observed,
-        ``command_size`` command entries and then ``scripted_action_size`` scripted-action entries appended)."""
+                  command_size: int = 0, scripted_action_size: int = 0, puck_relative: bool = False
+                  ) -> ObservationSpec:
+        """The spec of the task envs' learning layout for ``robot`` (with the puck relative to the EE when
+        ``puck_relative``, the given coefficients observed, ``command_size`` command entries and then
+        ``scripted_action_size`` scripted-action entries appended)."""
         weights = dict(observed_weights or {})
-        layout = LearningLayout(robot_spec(robot), len(weights))
+        layout = LearningLayout(robot_spec(robot), len(weights), puck_relative)
         return cls(size=layout.size + command_size + scripted_action_size, low=tuple(float(v) for v in layout.low),
                    high=tuple(float(v) for v in layout.high), weight_names=tuple(weights),
                    weight_values=tuple(float(v) for v in weights.values()), command_size=command_size,
-                   scripted_action_size=scripted_action_size)
+                   scripted_action_size=scripted_action_size, puck_relative=bool(puck_relative))
 
     def to_json(self) -> dict[str, Any]:
         return {"layout": self.layout, "size": self.size, "low": list(self.low), "high": list(self.high),
                 "observe_weights": self.observe_weights, "weight_names": list(self.weight_names),
                 "weight_values": list(self.weight_values), "command_size": self.command_size,
-                "scripted_action_size": self.scripted_action_size}
+                "scripted_action_size": self.scripted_action_size,
+                **({"puck_relative": True} if self.puck_relative else {})}
 
 
 @dataclass(frozen=True)
@@ -238,6 +243,9 @@ class SkillManifest:
         if obs["observe_weights"] is not bool(names):
             raise bad(f"observation.observe_weights must be {bool(names)} with weight_names {names!r}")
         values = _numbers(obs["weight_values"], len(names), "observation.weight_values", bad)
+        puck_relative = obs.get("puck_relative", False)
+        if not isinstance(puck_relative, bool):
+            raise bad(f"observation.puck_relative must be true or false, got {puck_relative!r}")
         size = _positive_int(obs["size"], "observation.size", bad)
         command_size = obs["command_size"]
         # the command observation is q, dq and the action (AtacomController.command_observation); an EE-velocity
@@ -292,7 +300,7 @@ class SkillManifest:
         return cls(skill=skill, robot=robot,
                    observation=ObservationSpec(size=size, low=low, high=high, weight_names=tuple(names),
                                                weight_values=values, command_size=command_size,
-                                               scripted_action_size=scripted_size),
+                                               scripted_action_size=scripted_size, puck_relative=puck_relative),
                    action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
                    activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
                    evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale, ee_speed_max=ee_speed_max)
@@ -321,7 +329,8 @@ class SkillManifest:
                       "checkpoint's atacom_config")
         expected = ObservationSpec.of_layout(self.robot, dict(zip(self.observation.weight_names,
                                                                   self.observation.weight_values, strict=True)),
-                                             self.observation.command_size, self.observation.scripted_action_size)
+                                             self.observation.command_size, self.observation.scripted_action_size,
+                                             self.observation.puck_relative)
         if self.observation.size != expected.size:
             raise bad(f"observation size {self.observation.size}, the learning layout's is {expected.size}")
         if (self.observation.low, self.observation.high) != (expected.low, expected.high):
@@ -386,7 +395,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
                      hidden_sizes: tuple[int, ...], activation: str, tensors: Mapping[str, np.ndarray],
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
-                     residual_scale: float | None = None, ee_speed_max: float | None = None) -> Path:
+                     residual_scale: float | None = None, ee_speed_max: float | None = None,
+                     puck_relative: bool = False) -> Path:
     """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
 
     ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
@@ -394,8 +404,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
     order, fed at play time; ``observe_command``: the actor observes the controller's command observation (2 n +
     action dimension entries); ``residual_scale``: None for a plain checkpoint, a number for a residual one (the
     actor observes the scripted action last and its action is added with this factor); ``ee_speed_max``: None for
-    an actor of ATACOM actions, the speed of an EE-velocity actor (action_dim 2). The manifest is validated before
-    anything is written, then read back.
+    an actor of ATACOM actions, the speed of an EE-velocity actor (action_dim 2); ``puck_relative``: the actor
+    observes the puck relative to the EE. The manifest is validated before anything is written, then read back.
     """
     from safetensors.numpy import save
 
@@ -413,7 +423,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
     kind = PLAIN if residual_scale is None else RESIDUAL
     manifest = SkillManifest(skill=skill, robot=robot,
                              observation=ObservationSpec.of_layout(robot, observed_weights, command_size,
-                                                                   action_dim if kind == RESIDUAL else 0),
+                                                                   action_dim if kind == RESIDUAL else 0,
+                                                                   puck_relative),
                              action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=tuple(hidden_sizes),
                              activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
                              training=record["training"], evaluation=record["evaluation"], kind=kind,
@@ -558,10 +569,10 @@ class LearningObserver:
     when the policy observes them (None otherwise).
     """
 
-    def __init__(self, robot: str, weights: Sequence[float] | None = None) -> None:
+    def __init__(self, robot: str, weights: Sequence[float] | None = None, puck_relative: bool = False) -> None:
         spec = robot_spec(robot)
         self._weights = None if weights is None or len(weights) == 0 else np.array(weights, dtype=float)
-        self.layout = LearningLayout(spec, 0 if self._weights is None else len(self._weights))
+        self.layout = LearningLayout(spec, 0 if self._weights is None else len(self._weights), puck_relative)
         self._n = spec.n_joints
         self._kinematics = RobotModel(robot, gravity=False)
         self._previous_ee: np.ndarray | None = None
@@ -623,7 +634,8 @@ class LearnedSkill(Skill):
         self.name = name
         self.manifest = manifest
         self.done_after = params.done_after
-        self.observer = LearningObserver(controller.robot, manifest.observation.weight_values)
+        self.observer = LearningObserver(controller.robot, manifest.observation.weight_values,
+                                         manifest.observation.puck_relative)
         self.actor = LearnedActor(manifest, tensors)
 
     def start(self, ctx: SkillContext) -> None:

@@ -59,11 +59,13 @@ class TaskEnv(gym.Env):
                  task_ranges: TaskRanges | Mapping[str, Any] | None = None, horizon: int = HORIZON,
                  observe_weights: bool = False, controller_mode: str = "fast", render_mode: str | None = None,
                  render_camera: str = "side", opponents: Sequence[str | AgentFactory] | None = None,
-                 opponent_order: int = AGENT_INTERPOLATION_ORDER) -> None:
-        """``opponents``: challenge-style agent factories (``module:function`` or callables taking ``env_info``)
-        that play robot 2 instead of the task's own opponent; each episode one of them, drawn uniformly, plays
-        (a pool). Each is built once, with robot 2's ``env_info`` of a two-robot world (``tournament``, so a
-        hierarchical agent plays its full machine), and reset at every episode start. ``opponent_order``: the
+                 opponent_order: int = AGENT_INTERPOLATION_ORDER, observe_puck_relative: bool = False) -> None:
+        """``observe_puck_relative``: the learning observation also holds the puck's position relative to the EE
+        (arena.tasks.observations.LearningLayout). ``opponents``: challenge-style agent factories
+        (``module:function`` or callables taking ``env_info``) that play robot 2 instead of the task's own opponent;
+        each episode one of them, drawn uniformly, plays (a pool). Each is built once, with robot 2's ``env_info`` of
+        a two-robot world (``tournament``, so a hierarchical agent plays its full machine), and reset at every episode
+        start. ``opponent_order``: the
         interpolation order of their commands. None: the task's own opponent (the hit task's scripted one on the
         iiwa14, none otherwise)."""
         super().__init__()
@@ -102,7 +104,8 @@ class TaskEnv(gym.Env):
         high = np.concatenate([self.robot_spec.joint_pos_limit[1], self.robot_spec.joint_vel_limit[1]])
         self.action_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.observe_weights = bool(observe_weights)
-        self._layout = LearningLayout(self.robot_spec, len(self.features) if self.observe_weights else 0)
+        self._layout = LearningLayout(self.robot_spec, len(self.features) if self.observe_weights else 0,
+                                      bool(observe_puck_relative))
         if observation == "learning":
             self.observation_space = self._layout.space
         else:

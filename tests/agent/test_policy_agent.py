@@ -111,16 +111,21 @@ def test_skill_agent_refuses_a_residual_checkpoint(tmp_path):
 
 
 def test_skill_agent_plays_an_ee_velocity_checkpoint_as_the_training_env_plays_its_model(tmp_path):
-    """An actor of planar EE velocities (EeVelocityAction) is exported with its interface in the manifest, and the
-    skill agent maps its action through its own controller the way the training env does: the same states."""
+    """An actor of planar EE velocities (EeVelocityAction) that observes the puck relative to the EE is exported
+    with both in the manifest, and the skill agent observes and maps its action through its own controller the way
+    the training env does: the same states."""
     cfg = load_atacom_config(None)
-    env = EeVelocityAction(make_atacom_env("hit", atacom_config=cfg, robot="planar3", observation="learning"), 1.2)
+    env = EeVelocityAction(make_atacom_env("hit", atacom_config=cfg, robot="planar3", observation="learning",
+                                           observe_puck_relative=True), 1.2)
     model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, seed=1, device="cpu", buffer_size=10)
     with pytest.raises(CheckpointError, match=r"the ATACOM action space is Box\(-1, 1, \(3,\)\)"):
-        export_sac_actor(model, tmp_path / "wrong", "hit", "planar3", cfg, {}, {})
-    path = export_sac_actor(model, tmp_path / "c", "hit", "planar3", cfg, {}, {}, ee_speed_max=1.2)
+        export_sac_actor(model, tmp_path / "wrong", "hit", "planar3", cfg, {}, {}, puck_relative=True)
+    with pytest.raises(CheckpointError, match=r"the learning layout of planar3 has shape \(17,\)"):
+        export_sac_actor(model, tmp_path / "flat", "hit", "planar3", cfg, {}, {}, ee_speed_max=1.2)
+    path = export_sac_actor(model, tmp_path / "c", "hit", "planar3", cfg, {}, {}, ee_speed_max=1.2,
+                            puck_relative=True)
     manifest = read_manifest(path)
-    assert (manifest.ee_speed_max, manifest.action_dim) == (1.2, 2)
+    assert (manifest.ee_speed_max, manifest.action_dim, manifest.observation.puck_relative) == (1.2, 2, True)
     raw = gym.make("AirHockey/Hit-v0", robot="planar3", observation="challenge").unwrapped
     agent = build_skill_agent(raw.env_info(), str(path))
     obs, _ = env.reset(seed=4)

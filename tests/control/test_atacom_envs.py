@@ -129,3 +129,18 @@ def test_ee_velocity_caps_the_speed_and_takes_non_finite_actions_as_rest():
     assert controller.warnings["nonfinite_action"] == 1
     with pytest.raises(ValueError, match="speed_max must be > 0"):
         EeVelocityAction(make_atacom_env("hit", robot="planar3"), speed_max=0.0)
+
+
+def test_the_puck_relative_block_is_the_puck_minus_the_ee_scaled():
+    from arena.tasks.observations import RELATIVE_HALF
+
+    plain = make_atacom_env("hit", robot="planar3", observation="learning")
+    relative = make_atacom_env("hit", robot="planar3", observation="learning", observe_puck_relative=True)
+    a, _ = plain.reset(seed=3)
+    b, _ = relative.reset(seed=3)
+    assert b.shape == (a.shape[0] + 2,)
+    np.testing.assert_array_equal(b[:a.shape[0] - 1], a[:-1])  # the same entries before it, the flag last
+    task = relative.unwrapped
+    offset = task.last_raw_observation[0:2] - task.world.ee_position(1, "robot")[:2]
+    np.testing.assert_allclose(b[-3:-1], np.clip(offset / RELATIVE_HALF, -1.0, 1.0), atol=1e-6)
+    assert b[-1] == a[-1]
