@@ -16,6 +16,9 @@ Features (values as documented in docs/tasks.md):
 - ``counter_miss``: -100 ||P_puck - P_goal|| when the puck, after our hit, first reaches the opponent's end rim
   outside the goal mouth (Eq. 5.6); P_puck = (0.974, y) is the rim point it hit, P_goal = (0.974, 0).
 - ``counter_conceded``: -100 on the step the puck enters our goal.
+- ``strike_point_distance``: -||p_ee - p_strike|| (xy) on every step before the first hit, else 0, where p_strike
+  is the mallet centre that touches the puck on the line from the opponent's goal centre through the puck: from
+  there a hit sends the puck straight at the goal (the approach term of a hit that must aim).
 - ``ee_progress``: before the first hit, the EE displacement along the unit vector from the episode's initial EE
   position to the puck, over v_max * dt (thesis §5.4.4).
 - ``puck_progress``: after the first hit, the puck displacement along the unit vector from the puck's position at
@@ -35,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from arena.penalties import KIND_POINTS
-from arena.specs import CONTROL_DT, TABLE
+from arena.specs import CONTROL_DT, MALLET, PUCK, TABLE
 
 #: EE speed used to normalise the dense hit features (m/s); about the fastest the arms' joint limits allow
 EE_SPEED_MAX = 2.5
@@ -76,6 +79,13 @@ def ee_puck_distance(c: StepContext) -> float:
     if c.hit_before or c.first_hit:
         return 0.0
     return -float(np.linalg.norm(c.ee - c.puck))
+
+
+def strike_point_distance(c: StepContext) -> float:
+    if c.hit_before or c.first_hit:
+        return 0.0
+    strike = c.puck - (MALLET.radius + PUCK.radius) * _unit(OPPONENT_GOAL - c.puck)
+    return -float(np.linalg.norm(c.ee - strike))
 
 
 def defend_hit(c: StepContext) -> float:
@@ -139,9 +149,9 @@ def constraint(c: StepContext) -> float:
 
 
 FEATURES: dict[str, Callable[[StepContext], float]] = {
-    f.__name__: f for f in (ee_puck_distance, defend_hit, defend_stop, defend_conceded, counter_hit, counter_goal,
-                            counter_miss, counter_conceded, ee_progress, puck_progress, ee_speed, goal,
-                            prepare_outcome, constraint)
+    f.__name__: f for f in (ee_puck_distance, strike_point_distance, defend_hit, defend_stop, defend_conceded,
+                            counter_hit, counter_goal, counter_miss, counter_conceded, ee_progress, puck_progress,
+                            ee_speed, goal, prepare_outcome, constraint)
 }
 
 

@@ -27,9 +27,11 @@ class HitEnv(TaskEnv):
     (x > 0 and vx < 0 after crossing). The 7-DoF version has the scripted moving opponent (arena.tasks.opponent)."""
 
     task = "hit"
-    # ee_puck_distance (the approach reward, Eq. 5.1) and counter_miss (the miss distance at the far rim, Eq. 5.6) are
-    # off by default: the seed's hit weighs the other four
-    features = ("ee_progress", "puck_progress", "ee_speed", "goal", "ee_puck_distance", "counter_miss", "constraint")
+    # ee_puck_distance (the approach reward, Eq. 5.1), strike_point_distance (the approach to where a hit aims at the
+    # goal) and counter_miss (the miss distance at the far rim, Eq. 5.6) are off by default: the seed's hit weighs the
+    # other four
+    features = ("ee_progress", "puck_progress", "ee_speed", "goal", "ee_puck_distance", "strike_point_distance",
+                "counter_miss", "constraint")
     default_weights = {"ee_progress": 1.0, "puck_progress": 1.0, "ee_speed": 1.0, "goal": 1.0}
 
     @classmethod

@@ -157,9 +157,10 @@ def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_ta
     assert (teacher.name, teacher.features, teacher.target) == ("lp_ucb", tuple(HIT_FEATURES), {"goal": 1.0})
     assert (teacher.kwargs, teacher.assign, teacher.smoothing) == ({}, "episode", None)
     # the goal alone beside stage 3's constraint weight 1: both 1/sqrt(2)
-    # (ee_puck_distance and counter_miss, off by default in the hit task, are no teacher features: observed at 0)
+    # (the hit task's features that are off by default are no teacher features: observed at 0)
     assert observed_coefficients(config) == {"ee_progress": 0.0, "puck_progress": 0.0, "ee_speed": 0.0,
-                                             "goal": 1 / 2 ** 0.5, "ee_puck_distance": 0.0, "counter_miss": 0.0,
+                                             "goal": 1 / 2 ** 0.5, "ee_puck_distance": 0.0,
+                                             "strike_point_distance": 0.0, "counter_miss": 0.0,
                                              "constraint": 1 / 2 ** 0.5}
     smooth = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.25}}})
     assert smooth.teacher.smoothing.mix == 0.25 and smooth.teacher.smoothing.episodes is None

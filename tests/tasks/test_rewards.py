@@ -34,6 +34,20 @@ def test_hit_features():
     assert rewards.goal(ctx(scored=True)) == 2000.0 and rewards.goal(ctx()) == 0.0
 
 
+def test_strike_point_distance_measures_to_the_point_behind_the_puck_on_the_goal_line():
+    # the puck 0.6 m straight in front of the goal centre (0.974, 0): the strike point is 0.08 m behind it in x
+    reach = 0.04815 + 0.03165
+    puck = np.array([0.374, 0.0])
+    assert rewards.strike_point_distance(ctx(puck=puck, ee=np.array([0.374 - reach, 0.0]))) == pytest.approx(0.0)
+    assert rewards.strike_point_distance(ctx(puck=puck, ee=np.array([0.374 - reach, 0.3]))) == pytest.approx(-0.3)
+    # off-centre: the point lies on the line from the goal centre through the puck (a 3-4-5 triangle)
+    puck = np.array([0.974 - 0.4, 0.3])
+    strike = puck - reach * np.array([0.8, -0.6])
+    assert rewards.strike_point_distance(ctx(puck=puck, ee=strike + np.array([0.0, 0.1]))) == pytest.approx(-0.1)
+    assert rewards.strike_point_distance(ctx(puck=puck, ee=strike, hit_before=True)) == 0.0
+    assert rewards.strike_point_distance(ctx(puck=puck, ee=strike + 1.0, first_hit=True)) == 0.0
+
+
 def test_defend_and_counter_features():
     v = np.array([0.6, 0.8])  # |v| = 1
     assert rewards.defend_hit(ctx(first_hit=True, puck_velocity=v)) == pytest.approx(700.0)
