@@ -269,3 +269,12 @@ def test_a_residual_with_a_teacher_is_refused():
     with pytest.raises(ConfigError, match="residual with teacher: the shadow machine plays with the schedule's "
                                           "weights"):
         config_from_mapping({**HIT_TEACHER, "machine_state": "hit", "residual": {}})
+
+
+@pytest.mark.parametrize("path", sorted((CONFIGS / "scratch").rglob("*.yaml")), ids=lambda p: p.stem)
+def test_the_from_scratch_configs_load_and_start_from_nothing(path):
+    """Every config of curricula/configs/scratch trains from scratch: no warm start, residual, init_from or
+    teacher (the recipe of issue 30 and its lever runs)."""
+    config = load_config(path)
+    assert (config.warm_start, config.residual, config.init_from, config.teacher) == (None, None, None, None)
+    assert config.ee_speed_max == 1.5

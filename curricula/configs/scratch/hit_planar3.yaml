@@ -5,9 +5,13 @@
 #   coordinate;
 # - a training episode ends at the first hit, judged by playing on with the arm braking (the thesis's episode
 #   design): the shot's progress toward the goal and the goal reach the learner on its hit step;
-# - the reward is the shot alone (puck progress toward the goal and the goal), at a scale where it outweighs SAC's
-#   entropy bonus: with reward_scale 0.001 every shot was worth less than staying alive with a random policy;
-# - 3 s training episodes (150 steps): a learner that has not hit by then starts again from a new puck.
+# - the reward: the thesis's approach term (Eq. 5.1, minus the EE-puck distance each step before the hit), the
+#   puck's progress toward the goal after it, and the goal at a weight (0.05) that keeps its 2000 from drowning the
+#   dense terms in the critic; at reward_scale 1, where these outweigh SAC's entropy bonus (at 0.001 a shot was
+#   worth less than staying alive with a random policy);
+# - 3 s training episodes (150 steps): a learner that has not hit by then starts again from a new puck;
+# - the shipped ATACOM defaults (ee_x_upper 1.3, zeta_ee 4), not the iiwa14 agent's overrides (1.45, 20), under
+#   which the planar arm left the EE box in 1-23 of 100 evaluation episodes (levers/hit_planar3-agent_atacom.yaml).
 #   airhockey train hit --config curricula/configs/scratch/hit_planar3.yaml --seed 0 --out runs/scratch/hit_planar3-s0
 skill: hit
 robot: planar3
@@ -25,7 +29,8 @@ algorithm_kwargs:
 env: {realism: ideal, observe_weights: false, horizon: 150}
 action: {interface: ee_velocity, speed_max: 1.5}
 episode: {end_at_hit: true, judge_steps: 150}
-reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, counter_miss: 1.0, goal: 0.05}
+reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, goal: 0.05}
+atacom: {ee_x_upper: 1.3, zeta_ee: 4.0}
 reward_scale: 1.0
 n_envs: 1
 vec_env: dummy

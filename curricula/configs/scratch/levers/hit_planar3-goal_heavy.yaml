@@ -1,4 +1,4 @@
-# Lever run (docs/training.md, "Learning from scratch"): hit_planar3.yaml with a half-weight approach term and the
+# Lever run (docs/training.md, "Learning from scratch"): hit_planar3-agent_atacom.yaml with a half-weight approach term and the
 # goal at full weight (no miss term).
 #   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-goal_heavy.yaml --seed 0 --out runs/levers/goal_heavy-s0 --steps 40000
 skill: hit

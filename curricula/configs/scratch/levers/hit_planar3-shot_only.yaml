@@ -1,4 +1,4 @@
-# Lever run (docs/training.md, "Learning from scratch"): hit_planar3.yaml with the shot alone as reward (puck
+# Lever run (docs/training.md, "Learning from scratch"): hit_planar3-agent_atacom.yaml with the shot alone as reward (puck
 # progress and goal; no approach or miss term).
 #   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-shot_only.yaml --seed 0 --out runs/levers/shot_only-s0 --steps 80000
 skill: hit

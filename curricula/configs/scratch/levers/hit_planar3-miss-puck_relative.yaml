@@ -1,6 +1,5 @@
-# Lever run (docs/training.md, "Learning from scratch"): hit_planar3-no_miss.yaml under the shipped ATACOM
-# defaults (ee_x_upper 1.3, zeta_ee 4) instead of the agent's (1.45, 20).
-#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-shipped_atacom.yaml --seed 0 --out runs/levers/shipped_atacom-s0 --steps 60000
+# Lever run (docs/training.md, "Learning from scratch"): hit_planar3-miss.yaml observing the puck relative to the EE.
+#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-miss-puck_relative.yaml --seed 0 --out runs/levers/miss-puck_relative-s0 --steps 60000
 skill: hit
 robot: planar3
 algorithm: SAC
@@ -14,11 +13,10 @@ algorithm_kwargs:
   gradient_steps: 1
   ent_coef: auto_0.1
   policy_kwargs: {net_arch: [128, 128]}
-env: {realism: ideal, observe_weights: false, horizon: 150}
+env: {realism: ideal, observe_weights: false, horizon: 150, observe_puck_relative: true}
 action: {interface: ee_velocity, speed_max: 1.5}
 episode: {end_at_hit: true, judge_steps: 150}
-reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, goal: 0.05}
-atacom: {ee_x_upper: 1.3, zeta_ee: 4.0}
+reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, counter_miss: 1.0, goal: 0.05}
 reward_scale: 1.0
 n_envs: 1
 vec_env: dummy

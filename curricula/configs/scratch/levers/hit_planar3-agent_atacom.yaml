@@ -1,5 +1,6 @@
-# Lever run (docs/training.md, "Learning from scratch"): hit_planar3.yaml observing the puck relative to the EE.
-#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-puck_relative.yaml --seed 0 --out runs/levers/puck_relative-s0 --steps 60000
+# Lever run (docs/training.md, "Learning from scratch"): hit_planar3.yaml under the iiwa14 agent's ATACOM
+# overrides (ee_x_upper 1.45, zeta_ee 20) instead of the shipped defaults.
+#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-agent_atacom.yaml --seed 0 --out runs/levers/agent_atacom-s0 --steps 180000
 skill: hit
 robot: planar3
 algorithm: SAC
@@ -13,10 +14,10 @@ algorithm_kwargs:
   gradient_steps: 1
   ent_coef: auto_0.1
   policy_kwargs: {net_arch: [128, 128]}
-env: {realism: ideal, observe_weights: false, horizon: 150, observe_puck_relative: true}
+env: {realism: ideal, observe_weights: false, horizon: 150}
 action: {interface: ee_velocity, speed_max: 1.5}
 episode: {end_at_hit: true, judge_steps: 150}
-reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, counter_miss: 1.0, goal: 0.05}
+reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, goal: 0.05}
 reward_scale: 1.0
 n_envs: 1
 vec_env: dummy

@@ -1,5 +1,6 @@
-# Lever run (docs/training.md, "Learning from scratch"): hit_planar3.yaml without the far-rim miss term.
-#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-no_miss.yaml --seed 0 --out runs/levers/no_miss-s0 --steps 140000
+# Lever run (docs/training.md, "Learning from scratch"): hit_planar3-miss.yaml approaching the strike point (the
+# mallet position from which a hit goes straight at the goal: strike_point_distance) instead of the puck.
+#   airhockey train hit --config curricula/configs/scratch/levers/hit_planar3-miss-strike_point.yaml --seed 0 --out runs/levers/miss-strike_point-s0 --steps 60000
 skill: hit
 robot: planar3
 algorithm: SAC
@@ -16,7 +17,7 @@ algorithm_kwargs:
 env: {realism: ideal, observe_weights: false, horizon: 150}
 action: {interface: ee_velocity, speed_max: 1.5}
 episode: {end_at_hit: true, judge_steps: 150}
-reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, goal: 0.05}
+reward_weights: {strike_point_distance: 1.0, puck_progress: 1.0, counter_miss: 1.0, goal: 0.05}
 reward_scale: 1.0
 n_envs: 1
 vec_env: dummy
