@@ -18,8 +18,16 @@ from curricula.config import ConfigError, load_config
 from curricula.schedule import ScheduleError
 from curricula.training import DEVICES, EXPORT_MODELS, RunError, export_run, train
 
-#: where ``--config`` is looked up when not given: curricula/configs/SKILL.yaml
+#: where ``--config`` is looked up when not given: the from-scratch recipe curricula/configs/scratch/SKILL.yaml
+#: where the skill has one (docs/training.md, "Learning from scratch"), else curricula/configs/SKILL.yaml
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+SCRATCH_CONFIG_DIR = CONFIG_DIR / "scratch"
+
+
+def default_config(skill: str) -> Path:
+    """The config ``airhockey train SKILL`` reads without ``--config``."""
+    scratch = SCRATCH_CONFIG_DIR / f"{skill}.yaml"
+    return scratch if scratch.exists() else CONFIG_DIR / f"{skill}.yaml"
 DEFAULT_PLOT = "training.png"
 
 
@@ -30,7 +38,9 @@ def build_train_parser() -> argparse.ArgumentParser:
     parser.add_argument("skill", metavar="SKILL", help="the skill (task) to train: defend, counter_attack, ...; must "
                         "match the config's 'skill'")
     parser.add_argument("--config", type=Path, default=None,
-                        help="training config YAML (default: curricula/configs/SKILL.yaml)")
+                        help="training config YAML (default: the from-scratch recipe "
+                             "curricula/configs/scratch/SKILL.yaml where the skill has one, else "
+                             "curricula/configs/SKILL.yaml)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the networks, the replay and the env copies (default: %(default)s)")
     parser.add_argument("--out", type=Path, required=True, help="run folder (logs, checkpoints, evaluations); "
@@ -53,7 +63,7 @@ def train_main(argv: list[str]) -> int:
 
 def run_train(args: argparse.Namespace) -> int:
     """``airhockey train`` on parsed options (for a parent CLI that includes :func:`build_train_parser`)."""
-    config_path = args.config if args.config is not None else CONFIG_DIR / f"{args.skill}.yaml"
+    config_path = args.config if args.config is not None else default_config(args.skill)
     try:
         config = load_config(config_path)
         if config.skill != args.skill:

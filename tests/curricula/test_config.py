@@ -278,3 +278,11 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     config = load_config(path)
     assert (config.warm_start, config.residual, config.init_from, config.teacher) == (None, None, None, None)
     assert config.ee_speed_max == 1.5
+
+
+def test_train_without_a_config_reads_the_from_scratch_recipe_where_a_skill_has_one():
+    from curricula.cli import default_config
+
+    assert default_config("defend") == CONFIGS / "scratch" / "defend.yaml"
+    assert load_config(default_config("defend")).ee_speed_max == 1.5
+    assert default_config("counter_attack") == CONFIGS / "counter_attack.yaml"
