@@ -76,6 +76,21 @@ def test_command_observation_matches_the_training_env():
     assert np.ptp(command[:, :7], axis=0).max() > 0.05  # the command state moved
 
 
+def _plays_as_the_training_env(agent, raw, env, model, n_joints: int) -> None:
+    """The skill agent on the raw task env and the SB3 model in its training env reach the same states, and the
+    arm moves."""
+    obs, _ = env.reset(seed=4)
+    raw.reset(seed=4)
+    agent.reset()
+    q_start = raw.last_raw_observation[6:6 + n_joints].copy()
+    for _ in range(STEPS):
+        command = agent.draw_action(raw.last_raw_observation)
+        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
+        raw.step(command.reshape(-1))
+        np.testing.assert_allclose(raw.last_raw_observation, env.unwrapped.last_raw_observation, atol=1e-4)
+    assert np.abs(raw.last_raw_observation[6:6 + n_joints] - q_start).max() > 0.01  # the actor moved the arm
+
+
 def test_skill_agent_plays_a_checkpoint_as_the_training_env_plays_its_model(tmp_path):
     """build_skill_agent (a version's factory) plays an exported actor whole episodes: the same states as the SB3
     model acting in the training env; a checkpoint of another robot is refused."""
@@ -85,16 +100,7 @@ def test_skill_agent_plays_a_checkpoint_as_the_training_env_plays_its_model(tmp_
     path = export_sac_actor(model, tmp_path / "c", "defend", "iiwa14", cfg, {}, {}, observe_command=True)
     raw = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped
     agent = build_skill_agent(raw.env_info(), str(path))
-    obs, _ = env.reset(seed=4)
-    raw.reset(seed=4)
-    agent.reset()
-    q_start = raw.last_raw_observation[6:13].copy()
-    for _ in range(STEPS):
-        command = agent.draw_action(raw.last_raw_observation)
-        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
-        raw.step(command.reshape(-1))
-        np.testing.assert_allclose(raw.last_raw_observation, env.unwrapped.last_raw_observation, atol=1e-4)
-    assert np.abs(raw.last_raw_observation[6:13] - q_start).max() > 0.01  # the actor moved the arm
+    _plays_as_the_training_env(agent, raw, env, model, n_joints=7)
     planar = gym.make("AirHockey/Defend-v0", robot="planar3", observation="challenge").unwrapped
     with pytest.raises(ValueError, match="made for the iiwa14, the env's robot has 3 joints"):
         build_skill_agent(planar.env_info(), str(path))
@@ -128,16 +134,7 @@ def test_skill_agent_plays_an_ee_velocity_checkpoint_as_the_training_env_plays_i
     assert (manifest.ee_speed_max, manifest.action_dim, manifest.observation.puck_relative) == (1.2, 2, True)
     raw = gym.make("AirHockey/Hit-v0", robot="planar3", observation="challenge").unwrapped
     agent = build_skill_agent(raw.env_info(), str(path))
-    obs, _ = env.reset(seed=4)
-    raw.reset(seed=4)
-    agent.reset()
-    q_start = raw.last_raw_observation[6:9].copy()
-    for _ in range(STEPS):
-        command = agent.draw_action(raw.last_raw_observation)
-        obs, *_ = env.step(model.predict(obs, deterministic=True)[0])
-        raw.step(command.reshape(-1))
-        np.testing.assert_allclose(raw.last_raw_observation, env.unwrapped.last_raw_observation, atol=1e-4)
-    assert np.abs(raw.last_raw_observation[6:9] - q_start).max() > 0.01  # the actor moved the arm
+    _plays_as_the_training_env(agent, raw, env, model, n_joints=3)
 
 
 def test_the_shipped_scratch_defend_was_trained_from_scratch_and_plays():
