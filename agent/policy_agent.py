@@ -107,3 +107,16 @@ def scratch_defend_agent(env_info: dict) -> PolicyAgent:
         airhockey evaluate agent.policy_agent:scratch_defend_agent --task defend --episodes 1000 --workers 2
     """
     return build_skill_agent(env_info, SCRATCH_DEFEND_CHECKPOINT)
+
+
+#: the planar 3-DoF warm-up hit trained from scratch (curricula/configs/scratch/hit_planar3.yaml)
+PLANAR3_HIT_CHECKPOINT = "policies/checkpoints/scratch/hit_planar3"
+
+
+def planar3_hit_agent(env_info: dict) -> PolicyAgent:
+    """Agent factory (``agent.policy_agent:planar3_hit_agent``): the planar 3-DoF hit skill trained from scratch,
+    playing whole episodes (the hierarchical agent is iiwa14-only)::
+
+        airhockey evaluate agent.policy_agent:planar3_hit_agent --robot planar3 --task hit --episodes 1000
+    """
+    return build_skill_agent(env_info, PLANAR3_HIT_CHECKPOINT)

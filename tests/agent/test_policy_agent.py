@@ -137,25 +137,29 @@ def test_skill_agent_plays_an_ee_velocity_checkpoint_as_the_training_env_plays_i
     _plays_as_the_training_env(agent, raw, env, model, n_joints=3)
 
 
-def test_the_shipped_scratch_defend_was_trained_from_scratch_and_plays():
-    """The shipped defend of curricula/configs/scratch/defend.yaml: its manifest records a training config without
-    warm start, residual, init_from or teacher, and it plays defend steps through its EE-velocity interface inside
-    the constraints."""
-    from agent.policy_agent import SCRATCH_DEFEND_CHECKPOINT, scratch_defend_agent
+@pytest.mark.parametrize(("factory", "checkpoint", "task", "robot"), [
+    ("scratch_defend_agent", "SCRATCH_DEFEND_CHECKPOINT", "Defend", "iiwa14"),
+    ("planar3_hit_agent", "PLANAR3_HIT_CHECKPOINT", "Hit", "planar3")])
+def test_the_shipped_scratch_skills_were_trained_from_scratch_and_play(factory, checkpoint, task, robot):
+    """The shipped skills of curricula/configs/scratch: each manifest records a training config without warm start,
+    residual, init_from or teacher, and each plays its task through its EE-velocity interface inside the
+    constraints."""
+    import agent.policy_agent as policy_agent
     from agent.versions import resolve_path
 
-    manifest = read_manifest(resolve_path(SCRATCH_DEFEND_CHECKPOINT))
+    manifest = read_manifest(resolve_path(getattr(policy_agent, checkpoint)))
     config = manifest.training["config"]
     assert [config.get(key) for key in ("warm_start", "residual", "init_from", "teacher")] == [None] * 4
     assert manifest.ee_speed_max == config["action"]["speed_max"] and manifest.action_dim == 2
-    raw = gym.make("AirHockey/Defend-v0", robot="iiwa14", observation="challenge").unwrapped
-    agent = scratch_defend_agent(raw.env_info())
+    raw = gym.make(f"AirHockey/{task}-v0", robot=robot, observation="challenge").unwrapped
+    agent = getattr(policy_agent, factory)(raw.env_info())
+    n = raw.robot_spec.n_joints
     raw.reset(seed=3)
     agent.reset()
-    q_start = raw.last_raw_observation[6:13].copy()
+    q_start = raw.last_raw_observation[6:6 + n].copy()
     for _ in range(STEPS):
         command = agent.draw_action(raw.last_raw_observation)
-        assert command.shape == (2, 7) and np.isfinite(command).all()
+        assert command.shape == (2, n) and np.isfinite(command).all()
         *_, info = raw.step(command.reshape(-1))
         assert info["penalty"]["points"] == 0.0
-    assert np.abs(raw.last_raw_observation[6:13] - q_start).max() > 0.01
+    assert np.abs(raw.last_raw_observation[6:6 + n] - q_start).max() > 0.01
