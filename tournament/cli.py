@@ -452,6 +452,15 @@ def _add_game_options(group: argparse._ArgumentGroup, resumable: bool, steps: in
                        help=f"{_TIMEOUT_HELP} (default: {HARD_TIMEOUT_S:g} s{stored})")
 
 
+def _add_stored_tournament_options(p: argparse.ArgumentParser) -> None:
+    """--db and --tournament of the commands that read a stored tournament (leaderboard, report)."""
+    keep = p.add_argument_group("persistence")
+    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
+                      help=f"SQLite results database (default: {DEFAULT_DB})")
+    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
+                      help="the stored tournament (default: the latest in --db)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``airhockey`` parser. Options are grouped like a chess-engine tournament manager's (cutechess-cli,
     fastchess): participants, games, concurrency, persistence and resume, output."""
@@ -558,11 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("leaderboard", help="standings of a stored tournament",
                        description="The standings of a stored tournament.")
-    keep = p.add_argument_group("persistence")
-    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
-                      help=f"SQLite results database (default: {DEFAULT_DB})")
-    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
-                      help="the stored tournament (default: the latest in --db)")
+    _add_stored_tournament_options(p)
     out = p.add_argument_group("output")
     out.add_argument("--json", default=None, metavar="PATH",
                      help="also write the standings and the games as JSON to PATH (default: not written)")
@@ -572,11 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Write one self-contained HTML page of a stored tournament (no network needed to "
                                    "view it): the standings, the ratings with their 95 % intervals as a chart, the "
                                    "statistics per participant and a heat map of the puck per game.")
-    keep = p.add_argument_group("persistence")
-    keep.add_argument("--db", default=DEFAULT_DB, metavar="PATH",
-                      help=f"SQLite results database (default: {DEFAULT_DB})")
-    keep.add_argument("--tournament", type=int, default=None, metavar="ID",
-                      help="the stored tournament (default: the latest in --db)")
+    _add_stored_tournament_options(p)
     out = p.add_argument_group("output")
     out.add_argument("--out", required=True, metavar="PATH", help="the HTML page to write; required")
     p.set_defaults(fn=cmd_report)
