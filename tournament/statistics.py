@@ -11,17 +11,17 @@ were counted, and the per-game figures divide by it.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
 from rich.table import Table
 
+from arena.match import SideStatistics
 from tournament.results import GameResult
 
-#: the per-side counts that are summed over games
-COUNTS = ("touches", "shots", "shots_on_target", "shots_on_target_faced", "saves", "goals_from_shots", "own_goals",
-          "other_goals", "fault_points", "faults", "stuck_resets", "own_half_steps", "moving_steps_in_opponent_half")
+#: the per-side counts that are summed over games: the integer fields of the referee's per-side statistics
+COUNTS = tuple(f.name for f in fields(SideStatistics) if f.type == "int")
 
 
 @dataclass

@@ -56,3 +56,10 @@ def test_the_table_has_a_column_per_agent_and_dashes_without_statistics():
     assert "│ on target %" in text and "50 │" in text  # red: 2 of 4 on target
     shots = next(line for line in text.splitlines() if line.startswith("│ shots "))
     assert [cell.strip() for cell in shots.split("│")[2:5]] == ["4.0", "0.0", "-"]
+
+
+def test_a_participant_sums_every_count_the_referee_keeps_per_side():
+    from dataclasses import fields
+
+    assert len(COUNTS) == 13 and "shots_on_target" in COUNTS
+    assert set(COUNTS) <= {f.name for f in fields(participant_statistics([], "x"))}
