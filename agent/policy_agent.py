@@ -38,22 +38,30 @@ class PolicyAgent:
         ee_speed_max: the policy's action is a planar EE velocity up to this speed (m/s), mapped by the controller
             as the training env's ``EeVelocityAction`` maps it; None: the policy's action is the ATACOM action.
         puck_relative: the policy observes the puck relative to the EE (the task env's ``observe_puck_relative``).
+        brake_after_contact: from the first step whose observation shows the puck touching the mallet (the learning
+            observation's contact flag) to the episode's end, the arm brakes (the controller's action toward zero EE
+            velocity) instead of asking the policy: how a skill trained on episodes that end at the hit
+            (``episode.end_at_hit``) was judged, and a policy that never acted after a hit is not asked to.
     """
 
     def __init__(self, policy: PolicyFunction, robot: str, atacom_config: AtacomConfig,
                  weights: np.ndarray | None = None, observe_command: bool = False,
-                 ee_speed_max: float | None = None, puck_relative: bool = False) -> None:
+                 ee_speed_max: float | None = None, puck_relative: bool = False,
+                 brake_after_contact: bool = False) -> None:
         self.policy = policy
+        self.brake_after_contact = brake_after_contact
         self.observe_command = observe_command
         self.ee_speed_max = ee_speed_max
         self.observer = LearningObserver(robot, None if weights is None else list(weights), puck_relative)
         self.controller = AtacomController(robot, atacom_config)
         self.n = self.controller.n
         self._started = False
+        self._braking = False
 
     def reset(self) -> None:
         self.observer.reset()
         self._started = False
+        self._braking = False
 
     def observation(self, challenge_obs: np.ndarray) -> np.ndarray:
         """The policy's observation of this control step (call once per step: it advances the EE velocity)."""
@@ -68,7 +76,12 @@ class PolicyAgent:
         if not self._started:
             self.controller.reset(q, dq)
             self._started = True
-        action = np.asarray(self.policy(self.observation(obs)), dtype=float).reshape(-1)
+        observation = self.observation(obs)
+        if self.brake_after_contact and observation[self.observer.layout.contact_index] > 0.5:
+            self._braking = True
+        if self._braking:
+            return self.controller.step(self.controller.ee_velocity_action(np.zeros(2), 1.0), q, dq)
+        action = np.asarray(self.policy(observation), dtype=float).reshape(-1)
         if self.ee_speed_max is not None:
             action = self.controller.ee_velocity_action(action, self.ee_speed_max)
         return self.controller.step(action, q, dq)
@@ -93,7 +106,7 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     return PolicyAgent(LearnedActor(manifest, tensors), manifest.robot, manifest.atacom_config,
                        np.array(observation.weight_values) if observation.observe_weights else None,
                        observe_command=observation.command_size > 0, ee_speed_max=manifest.ee_speed_max,
-                       puck_relative=observation.puck_relative)
+                       puck_relative=observation.puck_relative, brake_after_contact=manifest.ends_at_hit)
 
 
 #: the defend skill trained from scratch (curricula/configs/scratch/defend.yaml; docs/training.md)

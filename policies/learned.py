@@ -59,7 +59,7 @@ SQUASHING = "tanh"
 CONTACT_MARGIN = 0.005
 #: when a learned skill is done: after ``done_after`` seconds, or when its state's scripted skill would be (a skill
 #: cloned inside the machine learned only the steps in which the script's skill was still running)
-DONE_RULES = ("time", "scripted")
+DONE_RULES = ("time", "scripted", "hit")
 #: what the actor's action is: the skill's action (plain) or a correction added to the scripted skill's (residual)
 PLAIN, RESIDUAL = "plain", "residual"
 KINDS = (PLAIN, RESIDUAL)
@@ -176,6 +176,15 @@ class SkillManifest:
         if self.ee_speed_max is None:
             return action
         return controller.ee_velocity_action(action, self.ee_speed_max)
+
+    @property
+    def ends_at_hit(self) -> bool:
+        """The skill was trained on episodes that end at its first hit (the training config's
+        ``episode.end_at_hit``, curricula.wrappers.JudgedHit): it never acted after a hit, where training braked the
+        arm for it."""
+        config = self.training.get("config")
+        episode = config.get("episode") if isinstance(config, Mapping) else None
+        return bool(isinstance(episode, Mapping) and episode.get("end_at_hit"))
 
     def tensor_shapes(self) -> dict[str, tuple[int, ...]]:
         """Name and shape of every tensor the weights file must hold: ``latent.<i>.weight`` / ``.bias`` of each
@@ -546,7 +555,10 @@ class LearnedSkillParams:
                                               "relative to the project root")
     done_after: float = param(2.0, number(0.02, 60.0), "[s] the skill reports done after this long")
     done_rule: str = param("time", choice(*DONE_RULES), "time: done after done_after; scripted: done (and mid-stroke) "
-                                                        "as the state's scripted skill says, run alongside")
+                                                        "as the state's scripted skill says, run alongside; hit: done "
+                                                        "at the first step that observes the puck on the mallet, or "
+                                                        "after done_after (a skill trained on episodes that end at "
+                                                        "the hit)")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -634,6 +646,7 @@ class LearnedSkill(Skill):
         self.name = name
         self.manifest = manifest
         self.done_after = params.done_after
+        self.done_at_hit = params.done_rule == "hit"
         self.observer = LearningObserver(controller.robot, manifest.observation.weight_values,
                                          manifest.observation.puck_relative)
         self.actor = LearnedActor(manifest, tensors)
@@ -667,6 +680,7 @@ class LearnedSkill(Skill):
             self.scripted.act(ctx)
             ctx.ctrl.discard_pending_projection()
             self._done = self.scripted.done
-        elif self.elapsed >= self.done_after:
+        elif self.elapsed >= self.done_after or (self.done_at_hit
+                                                 and observation[self.observer.layout.contact_index] > 0.5):
             self._done = True
         return self.manifest.atacom_action(self.actor(observation), ctx.ctrl)

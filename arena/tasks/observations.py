@@ -57,6 +57,8 @@ class LearningLayout:
         self.n_weights = n_weights
         self.size = len(lo) + n_weights + 1
         self.space = gym.spaces.Box(-1.0, 1.0, shape=(self.size,), dtype=np.float32)
+        #: where the contact flag (1: the puck touches the mallet) sits in the vector :meth:`build` returns
+        self.contact_index = self.size - 1
 
     def build(self, challenge_obs: np.ndarray, ee_robot: np.ndarray, ee_velocity_robot: np.ndarray,
               contact: bool, weights: np.ndarray | None = None) -> np.ndarray:

@@ -163,3 +163,40 @@ def test_the_shipped_scratch_skills_were_trained_from_scratch_and_play(factory, 
         *_, info = raw.step(command.reshape(-1))
         assert info["penalty"]["points"] == 0.0
     assert np.abs(raw.last_raw_observation[6:6 + n] - q_start).max() > 0.01
+
+
+def test_a_skill_trained_to_end_at_its_hit_brakes_after_the_contact():
+    """The shipped planar3 hit was trained on episodes that end at the hit (its manifest says so): its skill agent
+    asks the policy until an observation shows the puck on the mallet, then brakes the arm to rest, as the training
+    judged its hits; without braking the policy is asked every step."""
+    from agent.policy_agent import PLANAR3_HIT_CHECKPOINT
+    from agent.versions import resolve_path
+    from arena.specs import CONTROL_DT
+    from policies.learned import LearnedActor, read_checkpoint
+
+    manifest, tensors = read_checkpoint(resolve_path(PLANAR3_HIT_CHECKPOINT))
+    assert manifest.ends_at_hit and build_skill_agent(
+        gym.make("AirHockey/Hit-v0", robot="planar3", observation="challenge").unwrapped.env_info(),
+        PLANAR3_HIT_CHECKPOINT).brake_after_contact
+    actor = LearnedActor(manifest, tensors)
+    for brake in (True, False):
+        contacts: list[bool] = []
+
+        def policy(obs: np.ndarray) -> np.ndarray:
+            contacts.append(bool(obs[-1] > 0.5))
+            return actor(obs)
+
+        agent = PolicyAgent(policy, "planar3", manifest.atacom_config, ee_speed_max=manifest.ee_speed_max,
+                            brake_after_contact=brake)
+        raw = gym.make("AirHockey/Hit-v0", robot="planar3", observation="challenge").unwrapped
+        raw.reset(seed=6)
+        agent.reset()
+        ee = []
+        for _ in range(120):
+            raw.step(agent.draw_action(raw.last_raw_observation).reshape(-1))
+            ee.append(agent.observer.build(raw.last_raw_observation)[1][:2])
+        if brake:
+            assert not any(contacts) and len(contacts) < 100  # asked until the step that saw the contact, then not
+            assert np.linalg.norm(ee[-1] - ee[-2]) / CONTROL_DT < 0.05  # at rest
+        else:
+            assert len(contacts) == 120

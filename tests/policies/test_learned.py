@@ -347,6 +347,29 @@ def test_a_scripted_done_rule_ends_the_skill_with_its_script_and_leaves_the_comm
         LearnedSkill("defend", LearnedSkillParams(str(exported[1]), done_rule="scripted"), envs[0].controller, ROOT)
 
 
+def test_a_hit_done_rule_ends_the_skill_at_the_first_observed_contact():
+    """done_rule hit (a skill trained on episodes that end at its hit): the shipped planar3 hit, played as a
+    state's skill, is not done before its observation shows the puck on the mallet, and done from that step."""
+    path = "policies/checkpoints/scratch/hit_planar3"
+    cfg = read_checkpoint(ROOT / path)[0].atacom_config
+    env = make_atacom_env("hit", atacom_config=cfg, robot="planar3")
+    controller = env.get_wrapper_attr("controller")
+    skill = LearnedSkill("hit", LearnedSkillParams(path, done_after=10.0, done_rule="hit"), controller, ROOT)
+    env.reset(seed=6)
+    task = env.unwrapped
+    skill.start(_context(task.last_raw_observation, controller))
+    contact_seen = False
+    for _ in range(150):
+        ctx = _context(task.last_raw_observation, controller)
+        contact_seen |= bool(skill.observation(ctx)[-1] > 0.5)
+        action = skill.act(ctx)
+        assert skill.done == contact_seen
+        if skill.done:
+            break
+        env.step(action)
+    assert skill.done and skill.elapsed < 2.0
+
+
 def test_the_first_step_velocity_is_the_observed_joint_velocity_mapped_by_the_jacobian(exported, controller):
     skill = LearnedSkill("defend", LearnedSkillParams(str(exported[1])), controller, ROOT)
     obs = np.zeros(20)
