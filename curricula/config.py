@@ -77,7 +77,7 @@ from curricula.wrappers import DEFAULT_JUDGE_STEPS
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
 #: SB3's SAC, and SAC with a delayed, anchored actor (curricula.anchored_sac; for residuals)
-ALGORITHMS = ("SAC", "AnchoredSAC")
+ALGORITHMS = ("SAC", "AnchoredSAC", "TQC")
 ROBOTS = ("iiwa14", "planar3")
 VEC_ENVS = ("dummy", "subproc")
 #: SAC arguments the trainer sets itself
@@ -544,11 +544,18 @@ def _default(name: str) -> Any:
 
 
 def algorithm_class(name: str) -> type:
-    """The SB3 algorithm class of a config's ``algorithm`` name."""
+    """The SB3 algorithm class of a config's ``algorithm`` name (TQC: sb3-contrib's, a project dependency)."""
     from stable_baselines3 import SAC
 
     from curricula.anchored_sac import AnchoredSAC
 
+    if name == "TQC":
+        try:
+            from sb3_contrib import TQC
+        except ImportError:
+            raise ConfigError("algorithm TQC needs the sb3-contrib package (a project dependency): pip install "
+                              "sb3-contrib") from None
+        return TQC
     classes = {"SAC": SAC, "AnchoredSAC": AnchoredSAC}
     if name not in classes:
         raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {name!r}")

@@ -35,11 +35,21 @@ def _activation_name(module: nn.Module) -> str:
     return name
 
 
+def _squashed_gaussian_learners() -> tuple[type, ...]:
+    """The learners whose actor is SB3's squashed Gaussian (latent_pi, mu, log_std): SAC, and TQC where installed."""
+    try:
+        from sb3_contrib import TQC
+    except ImportError:
+        return (SAC,)
+    return (SAC, TQC)
+
+
 def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarray]]:
     """The hidden sizes, the activation name and the tensors (named as the checkpoint format names them) of the
     deterministic actor of ``model``; an actor the format cannot express raises CheckpointError."""
-    if not isinstance(model, SAC):
-        raise CheckpointError(f"export_sac_actor takes a stable_baselines3 SAC model, got {type(model).__name__}")
+    if not isinstance(model, _squashed_gaussian_learners()):
+        raise CheckpointError(f"export_sac_actor takes a stable_baselines3 SAC or sb3-contrib TQC model, got "
+                              f"{type(model).__name__}")
     actor = model.policy.actor
     if actor.use_sde:
         raise CheckpointError("the actor uses gSDE (its deterministic action clips the mean); export a model trained "

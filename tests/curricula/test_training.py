@@ -325,3 +325,32 @@ def test_a_version_file_edited_during_the_warm_start_does_not_fail_the_run(tmp_p
     train(config_from_mapping(warm), seed=0, out_dir=tmp_path / "m", progress=False)
     evaluations = [json.loads(line) for line in (tmp_path / "m" / "evaluations.jsonl").read_text().splitlines()]
     assert [e["num_timesteps"] for e in evaluations] == [0]
+
+
+def test_a_tqc_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(tmp_path):
+    """algorithm TQC (sb3-contrib): the run trains, resumes from its checkpoint with its replay buffer, and its best
+    actor exports to a weights-only checkpoint whose numpy actor acts as the TQC model's deterministic predict."""
+    import numpy as np
+    from sb3_contrib import TQC
+
+    from policies.learned import LearnedActor, read_checkpoint
+
+    raw = {**SMOKE, "algorithm": "TQC", "total_steps": 992,  # multiples of train_freq 16
+           "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 992}]},
+           "algorithm_kwargs": {**SMOKE["algorithm_kwargs"], "top_quantiles_to_drop_per_net": 1,
+                                "policy_kwargs": {"net_arch": [8], "n_quantiles": 5, "n_critics": 2}},
+           "evaluation": {"episodes": 1, "seed": 5, "every_steps": 500},
+           "checkpoint": {"every_steps": 500, "replay_buffer": True}}
+    config = config_from_mapping(raw, name="tqc")
+    out = tmp_path / "tqc"
+    assert train(config, seed=0, out_dir=out, progress=False).end_steps == 992
+    resumed = train(config, seed=0, out_dir=out, progress=False, resume=True, steps=1248)
+    assert (resumed.start_steps, resumed.end_steps) == (992, 1248)
+    model = TQC.load(out / "best" / "model.zip", device="cpu")
+    assert export_main([str(out), "--out", str(tmp_path / "c")]) == 0
+    manifest, tensors = read_checkpoint(tmp_path / "c")
+    assert manifest.training["config"]["algorithm"] == "TQC" and manifest.hidden_sizes == (8,)
+    observations = np.random.default_rng(3).uniform(-1.0, 1.0, (20, manifest.observation.size)).astype(np.float32)
+    actor = LearnedActor(manifest, tensors)
+    np.testing.assert_allclose(np.array([actor(o) for o in observations]),
+                               model.predict(observations, deterministic=True)[0], atol=1e-5)
