@@ -40,7 +40,7 @@ from arena.specs import CONTROL_DT, ROBOTS, robot_spec
 from arena.tasks.observations import LearningLayout
 from control.atacom import AtacomConfig, AtacomController
 from control.atacom.config import validate_config_values
-from control.params import REQUIRED, check_fields, choice, number, param, text
+from control.params import REQUIRED, check_fields, choice, flag, number, param, text
 from policies.geometry import R_CONTACT
 from policies.skill import Skill, SkillContext
 
@@ -559,6 +559,9 @@ class LearnedSkillParams:
                                                         "at the first step that observes the puck on the mallet, or "
                                                         "after done_after (a skill trained on episodes that end at "
                                                         "the hit)")
+    hold: bool = param(False, flag(), "the machine stays in the state until the skill is done (its stroke lasts "
+                                         "until then): a skill trained on whole episodes or up to its hit keeps "
+                                         "the arm until its done rule says")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -647,6 +650,7 @@ class LearnedSkill(Skill):
         self.manifest = manifest
         self.done_after = params.done_after
         self.done_at_hit = params.done_rule == "hit"
+        self.hold = params.hold
         self.observer = LearningObserver(controller.robot, manifest.observation.weight_values,
                                          manifest.observation.puck_relative)
         self.actor = LearnedActor(manifest, tensors)
@@ -662,7 +666,9 @@ class LearnedSkill(Skill):
 
     @property
     def stroke_active(self) -> bool:
-        return self.scripted.stroke_active if self.scripted is not None else False
+        if self.scripted is not None:
+            return self.scripted.stroke_active
+        return self.hold and not self._done
 
     def observation(self, ctx: SkillContext) -> np.ndarray:
         """The actor's observation of this step (what :meth:`act` feeds it); changes nothing."""

@@ -347,6 +347,23 @@ def test_a_scripted_done_rule_ends_the_skill_with_its_script_and_leaves_the_comm
         LearnedSkill("defend", LearnedSkillParams(str(exported[1]), done_rule="scripted"), envs[0].controller, ROOT)
 
 
+def test_a_held_skill_keeps_its_state_until_its_done_rule_says(exported):
+    """hold: the skill's stroke lasts until it is done (here after done_after 0.1 s), so the machine cannot leave
+    the state before; without hold a plain skill never holds it."""
+    cfg = agent_atacom_config()
+    env = defend_env(cfg)
+    held = LearnedSkill("defend", LearnedSkillParams(str(exported[1]), done_after=0.1, hold=True), env.controller,
+                        ROOT)
+    env.reset(seed=6)
+    held.start(_context(env.unwrapped.last_raw_observation, env.controller))
+    strokes = []
+    for _ in range(8):
+        env.unwrapped.step(env.action(held.act(_context(env.unwrapped.last_raw_observation, env.controller))))
+        strokes.append((held.stroke_active, held.done))
+    assert strokes == [(True, False)] * 4 + [(False, True)] * 4
+    assert not LearnedSkill("defend", LearnedSkillParams(str(exported[1])), env.controller, ROOT).stroke_active
+
+
 def test_a_hit_done_rule_ends_the_skill_at_the_first_observed_contact():
     """done_rule hit (a skill trained on episodes that end at its hit): the shipped planar3 hit, played as a
     state's skill, is not done before its observation shows the puck on the mallet, and done from that step."""
