@@ -47,13 +47,14 @@ VARIANTS: dict[str, tuple[list[int], int, int, int, int]] = {
 LEARNING_STARTS = 1000
 #: the learners table's sizes: the from-scratch recipes' (curricula/configs/scratch/)
 LEARNER_NET, LEARNER_BATCH, LEARNER_TRAIN_FREQ = [128, 128], 256, 2
-#: learner name -> (package, class name); the sbx ones are the optional JAX extra
+#: learner name (a training config's algorithm, but CrossQ: its actor has batch norm, which checkpoints cannot hold)
+#: -> (package, class name); the sbx ones are the optional JAX extra
 LEARNERS: dict[str, tuple[str, str]] = {
     "SAC": ("stable_baselines3", "SAC"),
     "TQC": ("sb3_contrib", "TQC"),
-    "SBX-SAC": ("sbx", "SAC"),
-    "SBX-TQC": ("sbx", "TQC"),
-    "SBX-CrossQ": ("sbx", "CrossQ"),
+    "SBX_SAC": ("sbx", "SAC"),
+    "SBX_TQC": ("sbx", "TQC"),
+    "SBX_CrossQ": ("sbx", "CrossQ"),
 }
 
 

@@ -77,7 +77,9 @@ from curricula.wrappers import DEFAULT_JUDGE_STEPS
 from policies.learned import DEFAULT_RESIDUAL_SCALE, MAX_RESIDUAL_SCALE
 
 #: SB3's SAC, and SAC with a delayed, anchored actor (curricula.anchored_sac; for residuals)
-ALGORITHMS = ("SAC", "AnchoredSAC", "TQC")
+ALGORITHMS = ("SAC", "AnchoredSAC", "TQC", "SBX_SAC", "SBX_TQC")
+#: the JAX learners of the SBX package (the optional extra jax): their networks are not torch modules
+JAX_ALGORITHMS = ("SBX_SAC", "SBX_TQC")
 ROBOTS = ("iiwa14", "planar3")
 VEC_ENVS = ("dummy", "subproc")
 #: SAC arguments the trainer sets itself
@@ -382,6 +384,10 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     action = _section("action", raw.get("action") or {}, ActionConfig)
     if action.interface not in ACTION_INTERFACES:
         raise ConfigError(f"action.interface must be one of {ACTION_INTERFACES}, got {action.interface!r}")
+    if algorithm in JAX_ALGORITHMS and (warm_start is not None or residual is not None or init_from is not None):
+        what = "warm_start" if warm_start is not None else "residual" if residual is not None else "init_from"
+        raise ConfigError(f"algorithm {algorithm} with {what}: that start writes torch weights, and an SBX learner's "
+                          "networks are JAX ones; use SAC or TQC")
     if action.interface != "atacom" and (warm_start is not None or residual is not None):
         raise ConfigError(f"action.interface {action.interface!r} with {'warm_start' if warm_start else 'residual'}: "
                           "the scripted agent acts in the ATACOM action space; use interface atacom")
@@ -556,6 +562,13 @@ def algorithm_class(name: str) -> type:
             raise ConfigError("algorithm TQC needs the sb3-contrib package (a project dependency): pip install "
                               "sb3-contrib") from None
         return TQC
+    if name in JAX_ALGORITHMS:
+        try:
+            import sbx
+        except ImportError:
+            raise ConfigError(f"algorithm {name} needs the SBX package (the optional extra): pip install -e "
+                              "'.[jax]'") from None
+        return {"SBX_SAC": sbx.SAC, "SBX_TQC": sbx.TQC}[name]
     classes = {"SAC": SAC, "AnchoredSAC": AnchoredSAC}
     if name not in classes:
         raise ConfigError(f"algorithm must be one of {ALGORITHMS}, got {name!r}")

@@ -1,5 +1,8 @@
 """Export a trained SB3 SAC model as a weights-only skill checkpoint (the format of :mod:`policies.learned`).
 
+sb3-contrib's TQC has SAC's actor; the SBX learners (SAC and TQC of the optional jax extra) have the same squashed
+Gaussian actor as Flax ``Dense`` layers (kernel = the transposed weight), exported alike.
+
 Only the deterministic actor is kept: SB3's ``Actor`` maps the (flattened) observation through the ``latent_pi``
 MLP to the Gaussian mean ``mu`` and squashes it with tanh; the log-std head, the critics and the replay buffer are
 what training needs, not play. The observations must be the task env's own ``learning`` vectors (no
@@ -44,9 +47,38 @@ def _squashed_gaussian_learners() -> tuple[type, ...]:
     return (SAC, TQC)
 
 
+def _sbx_actor_tensors(model: Any) -> tuple[tuple[int, ...], str, dict[str, np.ndarray]]:
+    """SBX's SquashedGaussianActor: Dense_0 .. Dense_{k-1} hidden (with the policy's activation), Dense_k the mean,
+    Dense_{k+1} the log-std (not exported)."""
+    policy = model.policy
+    # by name: a loaded model's activation is an unpickled copy of jax.nn's function, not the same object
+    activation = getattr(policy.activation_fn, "__name__", None)
+    if activation not in ("relu", "tanh", "elu"):
+        raise CheckpointError(f"the SBX actor's activation {policy.activation_fn!r} cannot be exported; use relu, tanh "
+                              "or elu")
+    params = policy.actor_state.params["params"]
+    layers = sorted((k for k in params if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
+    if set(params) != set(layers) or len(layers) < 2:
+        raise CheckpointError(f"the SBX actor has layers {sorted(params)}; only SquashedGaussianActor's Dense layers "
+                              "can be exported")
+    tensors: dict[str, np.ndarray] = {}
+    hidden: list[int] = []
+    for i, name in enumerate(layers[:-2]):
+        kernel = np.asarray(params[name]["kernel"], dtype=np.float32)
+        tensors[f"latent.{i}.weight"] = kernel.T.copy()
+        tensors[f"latent.{i}.bias"] = np.asarray(params[name]["bias"], dtype=np.float32)
+        hidden.append(kernel.shape[1])
+    mean = params[layers[-2]]
+    tensors["mu.weight"] = np.asarray(mean["kernel"], dtype=np.float32).T.copy()
+    tensors["mu.bias"] = np.asarray(mean["bias"], dtype=np.float32)
+    return tuple(hidden), activation, tensors
+
+
 def actor_tensors(model: SAC) -> tuple[tuple[int, ...], str, dict[str, np.ndarray]]:
     """The hidden sizes, the activation name and the tensors (named as the checkpoint format names them) of the
     deterministic actor of ``model``; an actor the format cannot express raises CheckpointError."""
+    if type(model).__module__.startswith("sbx.") and hasattr(model.policy, "actor_state"):
+        return _sbx_actor_tensors(model)
     if not isinstance(model, _squashed_gaussian_learners()):
         raise CheckpointError(f"export_sac_actor takes a stable_baselines3 SAC or sb3-contrib TQC model, got "
                               f"{type(model).__name__}")

@@ -29,6 +29,7 @@ import csv
 import dataclasses
 import functools
 import json
+import os
 import shutil
 import time
 from collections.abc import Callable
@@ -58,7 +59,15 @@ from curricula.callbacks import (
     write_json_atomic,
 )
 from curricula.coefficients import CoefficientSpace
-from curricula.config import ConfigError, TrainConfig, WarmStartConfig, algorithm_class, task_class, teacher_kwargs
+from curricula.config import (
+    JAX_ALGORITHMS,
+    ConfigError,
+    TrainConfig,
+    WarmStartConfig,
+    algorithm_class,
+    task_class,
+    teacher_kwargs,
+)
 from curricula.residual import make_residual_training_env, zero_init_actor
 from curricula.rewards import stage_weights
 from curricula.teacher_callback import TEACHER_LOG, TeacherCallback, cut_teacher_log
@@ -482,6 +491,10 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
         for stale in (out / "best" / "model.zip", out / "best" / "best.json"):
             stale.unlink(missing_ok=True)
     torch.set_num_threads(config.torch_threads)
+    if config.algorithm in JAX_ALGORITHMS and config.torch_threads == 1:
+        # XLA reads its flags when its CPU backend starts (the model's first computation, below): one thread, as
+        # torch's, so that two runs side by side do not fight over the cores
+        os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
 
     run_path = out / "run.json"
     run_info = json.loads(run_path.read_text()) if resume and run_path.exists() else {
