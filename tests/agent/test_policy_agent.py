@@ -182,7 +182,7 @@ def test_a_skill_trained_to_end_at_its_hit_brakes_after_the_contact():
     for brake in (True, False):
         contacts: list[bool] = []
 
-        def policy(obs: np.ndarray) -> np.ndarray:
+        def policy(obs: np.ndarray, contacts: list[bool] = contacts) -> np.ndarray:
             contacts.append(bool(obs[-1] > 0.5))
             return actor(obs)
 

@@ -273,16 +273,22 @@ def test_a_residual_with_a_teacher_is_refused():
 
 @pytest.mark.parametrize("path", sorted((CONFIGS / "scratch").rglob("*.yaml")), ids=lambda p: p.stem)
 def test_the_from_scratch_configs_load_and_start_from_nothing(path):
-    """Every config of curricula/configs/scratch trains from scratch: no warm start, residual, init_from or
-    teacher (the recipe of issue 30 and its lever runs)."""
+    """Every config of curricula/configs/scratch trains from scratch: no warm start, residual or teacher, and no
+    init_from but the counter-attack's, which starts from the defend trained by scratch/defend.yaml (as the seed
+    started its counter-attack from its defend policy; issue 30 and its lever runs)."""
     config = load_config(path)
-    assert (config.warm_start, config.residual, config.init_from, config.teacher) == (None, None, None, None)
+    assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
+    if path.stem == "counter_attack":
+        assert config.init_from.as_posix().endswith("runs/scratch/defend-s0/best/model.zip")
+        assert "scratch/defend.yaml" in path.read_text()  # the comment gives the defend run's command
+    else:
+        assert config.init_from is None
     assert config.ee_speed_max == 1.5
 
 
 def test_train_without_a_config_reads_the_from_scratch_recipe_where_a_skill_has_one():
     from curricula.cli import default_config
 
-    assert default_config("defend") == CONFIGS / "scratch" / "defend.yaml"
-    assert load_config(default_config("defend")).ee_speed_max == 1.5
-    assert default_config("counter_attack") == CONFIGS / "counter_attack.yaml"
+    for skill in ("defend", "hit", "prepare", "counter_attack"):
+        assert default_config(skill) == CONFIGS / "scratch" / f"{skill}.yaml"
+        assert load_config(default_config(skill)).ee_speed_max == 1.5
