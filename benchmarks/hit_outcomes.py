@@ -7,16 +7,25 @@
 Each episode is one of the evaluation's hit outcomes (``arena.tasks.evaluation.episode_outcome``, the same rules as
 ``airhockey evaluate``): scored; no_contact; blocked (the opponent's mallet touched the puck after our hit); wide (the
 puck reached the far end rim beside the goal); timed_out (hit, but none of these by the end of the episode); other (it
-left the table elsewhere, or turned back without reaching the far end rim). Also prints the median puck speed 3 steps
-after our first contact, and for the first strike of each episode (recorded by a subclass of the hit skill) the share
-scored by what started it (aligned, a puck closing in, late), by the puck's speed then (rolling: >= 0.15 m/s) and by
-shot kind. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's physics: the puck speed 3
-steps after the contact fitted as a + b * (the puck's velocity along the shot line just before it), and the direction
-error (degrees, from the shot line at the aimed goal point) fitted as a + b * (its velocity across the line), with the
-residual spread. ``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds;
-``--params`` any section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified)
-instead of the factory's defaults; the overrides apply on top of the version's params. For a residual hit the launches
-recorded are those of the script under it (the residual corrects its actions, not when it strikes).
+left the table elsewhere, or turned back without reaching the far end rim).
+
+Also prints the shot speeds: the puck's speed ``SHOT_SPEED_STEPS`` (3) control steps after our first contact of each
+episode (whichever skill made it), their p10, median, p90 and max and the share at or above ``FAST_SHOT_SPEED``
+(1.5 m/s), with the share of those shots on target (``arena.match.shot_on_target`` of the puck state at that step:
+it reaches the goal mouth if nothing touches it), our mallet's median speed over the step of that contact and
+the penalty points by kind (``arena.penalties.PenaltyAccount``,
+as ``airhockey evaluate`` counts them). Then, for the first strike of each episode (recorded by a subclass of the hit
+skill), the share scored by what started it (aligned, a puck closing in, late), by the puck's speed then (rolling:
+>= 0.15 m/s) and by shot kind. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's
+physics: the shot speed fitted as a + b * (the puck's velocity along the shot line just before the contact), and the
+direction error (degrees, from the shot line at the aimed goal point) fitted as a + b * (its velocity across the
+line), with the residual spread.
+
+``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any
+section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified) or a
+``module:function`` agent instead of the factory's defaults; the overrides apply on top of the version's params. For
+a residual hit the launches recorded are those of the script under it (the residual corrects its actions, not when
+it strikes).
 """
 
 from __future__ import annotations
@@ -26,10 +35,12 @@ import collections
 import json
 import sys
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
-# benchmarks/arena.py would shadow the arena package: put the project root first on the path.
-sys.path[0] = str(Path(__file__).resolve().parents[1])
+if not __package__:  # run as a script: benchmarks/arena.py would shadow the arena package, so the root goes first
+    sys.path[0] = str(Path(__file__).resolve().parents[1])
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
@@ -37,10 +48,59 @@ import numpy as np  # noqa: E402
 import arena.tasks  # noqa: E402,F401  (registers the task ids)
 from agent.versions import resolve_participant  # noqa: E402
 from arena.agents import load_factory  # noqa: E402
-from arena.specs import BASE_X  # noqa: E402
+from arena.match import shot_on_target  # noqa: E402
+from arena.penalties import PenaltyAccount  # noqa: E402
+from arena.specs import BASE_X, CONTROL_DT  # noqa: E402
 from arena.tasks.evaluation import TASK_NAMES, OutcomeTracker, draw_initial_states, episode_outcome  # noqa: E402
 from policies.geometry import GOAL  # noqa: E402
 from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
+
+#: a shot's speed is the puck's speed this many control steps after our first contact (the stroke has let go of it)
+SHOT_SPEED_STEPS = 3
+#: the speed of the shots counted apart as fast (m/s): issue 31 found none of ours at or above it
+FAST_SHOT_SPEED = 1.5
+
+
+def shot_speed_quantiles(speeds: Sequence[float], fast: float = FAST_SHOT_SPEED) -> dict[str, float | int | None]:
+    """The shot speeds' ``shots`` (their count), ``p10``, ``median``, ``p90`` (numpy's linear percentiles), ``max``
+    and ``fast_share`` (the share at or above ``fast`` m/s, also given as ``fast``); the figures are None without
+    shots."""
+    a = np.asarray(speeds, dtype=float)
+    if a.size == 0:
+        return {"shots": 0, "p10": None, "median": None, "p90": None, "max": None, "fast": fast, "fast_share": None}
+    p10, median, p90 = (float(v) for v in np.percentile(a, [10, 50, 90]))
+    return {"shots": int(a.size), "p10": p10, "median": median, "p90": p90, "max": float(a.max()), "fast": fast,
+            "fast_share": float(np.mean(a >= fast))}
+
+
+@dataclass
+class HitRun:
+    """What :func:`classify` measured over its episodes."""
+
+    #: episodes per outcome (``arena.tasks.evaluation.OUTCOMES["hit"]``, only those that happened)
+    outcomes: collections.Counter = field(default_factory=collections.Counter)
+    #: per episode with a contact: the shot speed (m/s, see SHOT_SPEED_STEPS) and whether it was on target
+    speeds: list[float] = field(default_factory=list)
+    on_target: list[bool] = field(default_factory=list)
+    #: per episode with a contact: our mallet's mean planar speed over the control step of that contact (m/s; what
+    #: the stroke reached, against what it was asked)
+    mallet_speeds: list[float] = field(default_factory=list)
+    #: first strikes by group: group -> [strikes, scored]
+    strikes: dict[str, list[int]] = field(default_factory=dict)
+    #: the hit skill's direct shots: contact records with ``v_after`` (for :func:`strike_physics`)
+    contacts: list[dict] = field(default_factory=list)
+    #: penalty points of the episodes, step times included
+    penalties: PenaltyAccount = field(default_factory=PenaltyAccount)
+    step_seconds: list[float] = field(default_factory=list)
+
+    @property
+    def episodes(self) -> int:
+        return sum(self.outcomes.values())
+
+    @property
+    def on_target_share(self) -> float | None:
+        """The share of the shots that were on target (None without shots)."""
+        return float(np.mean(self.on_target)) if self.on_target else None
 
 
 class LaunchRecordingHit(HitSkill):
@@ -116,7 +176,10 @@ def _recording_hit(agent: object) -> HitSkill | None:
 
 
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
-             params: dict | None = None, agent_spec: str | None = None) -> tuple[collections.Counter, list, dict, list]:
+             params: dict | None = None, agent_spec: str | None = None) -> HitRun:
+    """Play the hit task's evaluation episodes of ``seed`` (iiwa14, the moving opponent) with the factory's agent
+    (or ``agent_spec``'s: a version name, version YAML or ``module:function``), ``params`` and then ``hit`` (the
+    hit skill's section) applied on top of its params."""
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
@@ -127,13 +190,11 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
         version.verify_checkpoints()
         factory, overrides = version.factory, merged_params(version.params, overrides)
     agent = load_factory(factory)(env.env_info(), **overrides)
-    outcomes: collections.Counter = collections.Counter()
-    speeds = []
+    run = HitRun()
     strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
     recording = _recording_hit(agent)
     # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
-    contacts: list[dict] = []
     tracker = OutcomeTracker(env)
     for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
         env.reset(seed=seed + i, options={"initial_state": state})
@@ -144,37 +205,60 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
         if recording is not None:
             recording.launch = None
         while True:
+            t0 = time.perf_counter()
             action = agent.draw_action(obs.copy())
+            dt = time.perf_counter() - t0
             if first_strike is None and recording is not None and recording.launch is not None:
                 first_strike = _strike_group(recording.launch, float(np.linalg.norm(env.world.puck_state()[1][:2])))
             v_before = env.world.puck_state()[1][:2].copy()
+            mallet_before = env.world.mallet_position(1)[:2]
             _, _, terminated, truncated, info = env.step(np.asarray(action, dtype=float).reshape(-1))
             obs = env.last_raw_observation
+            run.penalties.record_step(info["constraint_worst"], dt)
+            run.step_seconds.append(dt)
             tracker.step(info)
             steps += 1
             if info["hit"] and hit_step is None:
                 hit_step = steps
+                run.mallet_speeds.append(float(np.linalg.norm(env.world.mallet_position(1)[:2] - mallet_before))
+                                         / CONTROL_DT)
                 if getattr(agent, "active", None) is hit_skill:
                     contact = _contact_record(env, recording, v_before)
-            if hit_step is not None and steps == hit_step + 3:
-                v_after = env.world.puck_state()[1][:2].copy()
-                speeds.append(float(np.linalg.norm(v_after)))
+            if hit_step is not None and steps == hit_step + SHOT_SPEED_STEPS:
+                position, velocity = env.world.puck_state()
+                v_after = velocity[:2].copy()
+                run.speeds.append(float(np.linalg.norm(v_after)))
+                run.on_target.append(shot_on_target((float(position[0]), float(position[1])),
+                                                    (float(v_after[0]), float(v_after[1])), toward=2))
                 if contact is not None:
-                    contacts.append({**contact, "v_after": v_after})
+                    run.contacts.append({**contact, "v_after": v_after})
             if terminated or truncated:
                 break
+        run.penalties.end_episode()
         kind = episode_outcome("hit", tracker.end(info, truncated))
-        outcomes[kind] += 1
+        run.outcomes[kind] += 1
         for group in first_strike or ():
             strikes[group][0] += 1
             strikes[group][1] += kind == "scored"
-    return outcomes, speeds, dict(strikes), contacts
+    env.close()
+    run.strikes = dict(strikes)
+    return run
+
+
+def penalty_points(account: PenaltyAccount) -> dict[str, float]:
+    """The account's points by kind and their ``total`` (as ``arena.tasks.evaluation.evaluate`` reports them)."""
+    return {**account.points_by_kind(), "total": account.total_points}
+
+
+def _rounded(figures: dict, digits: int = 3) -> dict:
+    return {k: round(v, digits) if isinstance(v, float) else v for k, v in figures.items()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factory", default="agent.hierarchical:build_agent")
-    parser.add_argument("--agent", default=None, help="a version name or version YAML file (instead of --factory)")
+    parser.add_argument("--agent", default=None,
+                        help="a version name, version YAML file or module:function agent (instead of --factory)")
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realism", default="ideal")
@@ -189,21 +273,33 @@ def main() -> None:
     if not isinstance(hit, dict) or not isinstance(params, dict):
         raise SystemExit("--hit and --params must be JSON mappings")
     start = time.perf_counter()
-    outcomes, speeds, strikes, contacts = classify(args.factory, args.episodes, args.seed, args.realism, hit, params,
-                                                   args.agent)
-    shares = {k: round(v / args.episodes, 3) for k, v in sorted(outcomes.items())}
-    median = round(float(np.median(speeds)), 2) if speeds else None
+    run = classify(args.factory, args.episodes, args.seed, args.realism, hit, params, args.agent)
+    shares = {k: round(v / args.episodes, 3) for k, v in sorted(run.outcomes.items())}
+    median = round(float(np.median(run.speeds)), 2) if run.speeds else None
+    quantiles = _rounded(shot_speed_quantiles(run.speeds))
+    on_target = None if run.on_target_share is None else round(run.on_target_share, 3)
+    points = penalty_points(run.penalties)
+    charged = {k: v for k, v in points.items() if v or k == "total"}
     who = args.agent or args.factory
+    mallet = round(float(np.median(run.mallet_speeds)), 2) if run.mallet_speeds else None
     print(f"{who}: hit outcomes ({args.episodes} episodes, seed {args.seed}, {args.realism}): {shares}; "
-          f"puck speed after our hit, median {median} m/s; {time.perf_counter() - start:.0f} s")
-    print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(strikes.items())))
-    print(strike_physics(contacts))
+          f"puck speed after our hit, median {median} m/s (our mallet at the contact {mallet} m/s); "
+          f"{time.perf_counter() - start:.0f} s")
+    if run.speeds:
+        print(f"shot speeds ({quantiles['shots']} shots): p10 {quantiles['p10']:.2f}, median {quantiles['median']:.2f},"
+              f" p90 {quantiles['p90']:.2f}, max {quantiles['max']:.2f} m/s; >= {FAST_SHOT_SPEED} m/s "
+              f"{quantiles['fast_share']:.3f}; on target {on_target:.3f}; penalty points {charged}")
+    else:
+        print(f"shot speeds: no shots; penalty points {charged}")
+    print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(run.strikes.items())))
+    print(strike_physics(run.contacts))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
-                       "params": params, "outcomes": dict(outcomes), "puck_speed_median": median,
-                       "first_strikes": strikes}, fh, indent=2)
-
+                       "params": params, "outcomes": dict(run.outcomes), "puck_speed_median": median,
+                       "first_strikes": run.strikes, "shot_speed": quantiles, "shots_on_target": on_target,
+                       "mallet_speed_median": mallet,
+                       "penalty_points": points}, fh, indent=2)
 
 if __name__ == "__main__":
     main()
