@@ -194,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     if any(c < 1 for c in copies):
         parser.error(f"--env-copies must be >= 1, got {args.env_copies!r}")
     torch.set_num_threads(args.threads)
+    if args.threads == 1:  # the SBX learners on one thread too (read when XLA's CPU backend starts, below)
+        os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
     load = os.getloadavg()[0]
     env_sps = env_rate(args.env_steps, args.seed)
     print(f"load {load:.2f}; env (defend, ATACOM, random actions): {env_sps:.0f} steps/s")
