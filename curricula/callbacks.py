@@ -168,7 +168,8 @@ class EvaluationCallback(BaseCallback):
                  evaluate_at_start: bool = False, observe_command: bool = False,
                  machine: tuple[str, str, Mapping[str, Any]] | None = None,
                  returns: ReturnEvaluation | None = None, residual_scale: float | None = None,
-                 ee_speed_max: float | None = None, puck_relative: bool = False) -> None:
+                 ee_speed_max: float | None = None, puck_relative: bool = False,
+                 brake_after_contact: bool = False) -> None:
         super().__init__()
         if residual_scale is not None and machine is None:
             raise ValueError("a residual policy is evaluated inside a machine, which plays its scripted skill: give "
@@ -186,6 +187,9 @@ class EvaluationCallback(BaseCallback):
         self.residual_scale = residual_scale
         #: the EE speed of an EE-velocity policy (None: ATACOM actions); whether it observes the puck relative to the EE
         self.ee_speed_max, self.puck_relative = ee_speed_max, puck_relative
+        #: the policy was trained on episodes that end at the hit: it brakes after its contact, as its skill agent
+        #: plays it (PolicyAgent)
+        self.brake_after_contact = brake_after_contact
         #: evaluate the starting policy too (a warm-started or initialised one) before the first step
         self.evaluate_at_start = evaluate_at_start
         self.last_result: dict[str, Any] | None = None
@@ -212,7 +216,7 @@ class EvaluationCallback(BaseCallback):
     def make_agent(self, env_info: dict, **_: Any) -> PolicyAgent:
         """An agent factory for :func:`arena.tasks.evaluation.evaluate` that plays the model's current policy."""
         return PolicyAgent(deterministic_policy(self.model), self.robot, self.atacom_config, self.weights,
-                           self.observe_command, self.ee_speed_max, self.puck_relative)
+                           self.observe_command, self.ee_speed_max, self.puck_relative, self.brake_after_contact)
 
     def machine_agent(self) -> tuple[str, dict[str, Any]]:
         """The factory and params of the machine agent playing the current policy as its learned skill (the

@@ -549,7 +549,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                         evaluate_at_start=starts_trained, observe_command=config.observe_command,
                                         machine=machine, returns=return_evaluation(config),
                                         residual_scale=residual_scale(config), ee_speed_max=config.ee_speed_max,
-                                        puck_relative=config.puck_relative)
+                                        puck_relative=config.puck_relative,
+                                        brake_after_contact=config.episode.end_at_hit)
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
                                            None if teacher is None else lambda: teacher.save_state(checkpoint_dir))

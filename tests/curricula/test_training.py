@@ -384,3 +384,27 @@ def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(
                                model.predict(observations, deterministic=True)[0], atol=1e-5)
     with pytest.raises(ConfigError, match="algorithm SBX_SAC with init_from: that start writes torch weights"):
         config_from_mapping({**raw, "init_from": "model.zip"}, name="sbx")
+
+
+def test_a_run_on_episodes_that_end_at_the_hit_is_evaluated_braking_after_the_contact(tmp_path, monkeypatch):
+    """The trainer's evaluation plays a policy trained with episode.end_at_hit as its skill agent will: braking
+    after its contact (PolicyAgent.brake_after_contact); a whole-episode policy is asked every step."""
+    import curricula.callbacks as callbacks
+
+    built = []
+    original = callbacks.EvaluationCallback.make_agent
+
+    def recording(self, env_info, **kwargs):
+        agent = original(self, env_info, **kwargs)
+        built.append(agent.brake_after_contact)
+        return agent
+
+    monkeypatch.setattr(callbacks.EvaluationCallback, "make_agent", recording)
+    for end_at_hit in (True, False):
+        raw = {**SMOKE, "skill": "hit", "robot": "planar3", "total_steps": 256,
+               "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 256}]},
+               "action": {"interface": "ee_velocity"}, "episode": {"end_at_hit": end_at_hit},
+               "evaluation": {"episodes": 1, "seed": 5, "every_steps": 256},
+               "checkpoint": {"every_steps": 256, "replay_buffer": False}}
+        train(config_from_mapping(raw, name="judged"), seed=0, out_dir=tmp_path / str(end_at_hit), progress=False)
+    assert built == [True, False]
