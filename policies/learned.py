@@ -57,8 +57,9 @@ SQUASHING = "tanh"
 #: puck-mallet contact at any millisecond of the step, which the agent cannot see; the margin's measured agreement
 #: with it is in docs/agent.md ("Learned skills").
 CONTACT_MARGIN = 0.005
-#: when a learned skill is done: after ``done_after`` seconds, or when its state's scripted skill would be (a skill
-#: cloned inside the machine learned only the steps in which the script's skill was still running)
+#: when a learned skill is done: after ``done_after`` seconds, when its state's scripted skill would be (a skill
+#: cloned inside the machine learned only the steps in which the script's skill was still running), or at its first
+#: observed contact (a skill trained on episodes that end at the hit)
 DONE_RULES = ("time", "scripted", "hit")
 #: what the actor's action is: the skill's action (plain) or a correction added to the scripted skill's (residual)
 PLAIN, RESIDUAL = "plain", "residual"
