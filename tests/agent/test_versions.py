@@ -307,3 +307,26 @@ def test_altered_or_foreign_learned_checkpoints_are_refused_before_a_game(tmp_pa
         load_version_file(_learned_version(tmp_path, sb3_zip, sb3_zip))  # only a directory's manifest can be listed
     with pytest.raises(CheckpointError, match="is a zip archive"):
         hierarchical.build_agent(_env_info("7dof-defend"), learned={"defend": {"checkpoint": str(sb3_zip)}})
+
+
+def test_the_scratch_version_plays_only_skills_trained_from_scratch() -> None:
+    """Every learned state of the version scratch plays a plain EE-velocity checkpoint whose recorded training
+    config has no warm start, residual or teacher; the only init_from is the counter-attack's, the best model of a
+    run of the from-scratch defend recipe (issue 30: a counter-attack started from a from-scratch defend counts)."""
+    from policies.learned import PLAIN, read_manifest
+
+    version = registered_versions()["scratch"]
+    learned = version.params["learned"]
+    assert sorted(learned) == ["counter_attack", "defend", "hit", "prepare"]
+    for state, entry in learned.items():
+        manifest = read_manifest(PROJECT_ROOT / entry["checkpoint"])
+        config = manifest.training["config"]
+        assert (manifest.skill, manifest.kind, manifest.action_dim) == (state, PLAIN, 2)
+        assert [config.get(key) for key in ("warm_start", "residual", "teacher")] == [None] * 3
+        assert config["action"]["interface"] == "ee_velocity"
+        assert config["episode"]["end_at_hit"] == (state != "defend") == (entry.get("done_rule") == "hit")
+        init_from = config.get("init_from")
+        if state == "counter_attack":
+            assert init_from.endswith("scratch/defend-s0/best/model.zip")
+        else:
+            assert init_from is None
