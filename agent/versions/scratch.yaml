@@ -26,6 +26,6 @@ params:
     prepare: {checkpoint: policies/checkpoints/scratch/prepare, done_after: 3.0, done_rule: hit, hold: true}
 checkpoints:
   - {path: policies/checkpoints/scratch/defend/manifest.json, sha256: 81e1279342548dcf4224e05804e16edadc7d8c9750f175a0897dc4ad5ff19613}
-  - {path: policies/checkpoints/scratch/counter_attack/manifest.json, sha256: c6244afb51fbe29ce0be8f281e20f0b120eda033e2e26ce259703cba4bf9745e}
+  - {path: policies/checkpoints/scratch/counter_attack/manifest.json, sha256: 2f1ec7dc5e98bcfa93933db925fcc73192e0480a544e5fbf4dd2fbb1744e2a6b}
   - {path: policies/checkpoints/scratch/hit/manifest.json, sha256: 8d3148d08e79fb778e2cb31514d5e7774ba5d107e678b3a242e49f37ccb22933}
   - {path: policies/checkpoints/scratch/prepare/manifest.json, sha256: 30cc32c971481fa07d1ff4b92d9ca41ebcf1d85d041a9b68c5bd9dad2850151c}
