@@ -77,10 +77,10 @@ class PolicyAgent:
             self.controller.reset(q, dq)
             self._started = True
         observation = self.observation(obs)
-        if self.brake_after_contact and observation[self.observer.layout.contact_index] > 0.5:
+        if self.brake_after_contact and self.observer.layout.contact(observation):
             self._braking = True
         if self._braking:
-            return self.controller.step(self.controller.ee_velocity_action(np.zeros(2), 1.0), q, dq)
+            return self.controller.step(self.controller.brake_action(), q, dq)
         action = np.asarray(self.policy(observation), dtype=float).reshape(-1)
         if self.ee_speed_max is not None:
             action = self.controller.ee_velocity_action(action, self.ee_speed_max)

@@ -254,6 +254,18 @@ def _rounded(figures: dict, digits: int = 3) -> dict:
     return {k: round(v, digits) if isinstance(v, float) else v for k, v in figures.items()}
 
 
+def parse_overrides(hit: str, params: str) -> tuple[dict, dict]:
+    """The ``--hit`` and ``--params`` options (JSON mappings of hit-skill and agent parameter overrides); a bad one
+    exits with its reason."""
+    try:
+        hit_overrides, param_overrides = json.loads(hit), json.loads(params)
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"--hit / --params is not JSON: {exc}") from None
+    if not isinstance(hit_overrides, dict) or not isinstance(param_overrides, dict):
+        raise SystemExit("--hit and --params must be JSON mappings")
+    return hit_overrides, param_overrides
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--factory", default="agent.hierarchical:build_agent")
@@ -266,12 +278,7 @@ def main() -> None:
     parser.add_argument("--params", default="{}", help="JSON mapping of agent parameter overrides (any section)")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    try:
-        hit, params = json.loads(args.hit), json.loads(args.params)
-    except json.JSONDecodeError as exc:
-        raise SystemExit(f"--hit / --params is not JSON: {exc}") from None
-    if not isinstance(hit, dict) or not isinstance(params, dict):
-        raise SystemExit("--hit and --params must be JSON mappings")
+    hit, params = parse_overrides(args.hit, args.params)
     start = time.perf_counter()
     run = classify(args.factory, args.episodes, args.seed, args.realism, hit, params, args.agent)
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(run.outcomes.items())}

@@ -37,7 +37,13 @@ if not __package__:  # run as a script: benchmarks/arena.py would shadow the are
 from agent.hierarchical import validate_params  # noqa: E402
 from agent.versions import HIERARCHICAL_FACTORY, resolve_participant  # noqa: E402
 from arena.tasks.evaluation import wilson_interval  # noqa: E402
-from benchmarks.hit_outcomes import HitRun, classify, penalty_points, shot_speed_quantiles  # noqa: E402
+from benchmarks.hit_outcomes import (  # noqa: E402
+    HitRun,
+    classify,
+    parse_overrides,
+    penalty_points,
+    shot_speed_quantiles,
+)
 from control.params import ParamError  # noqa: E402
 
 #: the target puck speeds of issue 31's curve (m/s)
@@ -140,12 +146,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    try:
-        hit, params = json.loads(args.hit), json.loads(args.params)
-    except json.JSONDecodeError as exc:
-        raise SystemExit(f"--hit / --params is not JSON: {exc}") from None
-    if not isinstance(hit, dict) or not isinstance(params, dict):
-        raise SystemExit("--hit and --params must be JSON mappings")
+    hit, params = parse_overrides(args.hit, args.params)
     if args.episodes < 1:
         raise SystemExit("--episodes must be positive")
     start = time.perf_counter()

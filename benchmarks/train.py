@@ -59,6 +59,7 @@ LEARNERS: dict[str, tuple[str, str]] = {
 
 
 def _defend_env() -> object:
+    """The defend training env every table measures (the reward scale does not change a step's cost)."""
     return make_training_env("defend", {"robot": "iiwa14"}, reward_scale=0.001)
 
 
@@ -100,7 +101,7 @@ def subprocess_env_rate(copies: int, steps: int, seed: int) -> float:
 
 def env_rate(steps: int, seed: int) -> float:
     """Env steps/s of the defend training env (ATACOM, learning observation) under random actions."""
-    env = make_training_env("defend", {"robot": "iiwa14"})
+    env = _defend_env()
     env.reset(seed=seed)
     env.action_space.seed(seed)
     t0 = time.perf_counter()
@@ -115,7 +116,7 @@ def env_rate(steps: int, seed: int) -> float:
 
 def _model(variant: str, seed: int) -> SAC:
     net, batch, train_freq, gradient_steps, n_envs = VARIANTS[variant]
-    vec = DummyVecEnv([lambda: make_training_env("defend", {"robot": "iiwa14"}, reward_scale=0.001)] * n_envs)
+    vec = DummyVecEnv([_defend_env] * n_envs)
     return SAC("MlpPolicy", vec, seed=seed, device="cpu", batch_size=batch, train_freq=train_freq,
                gradient_steps=gradient_steps, learning_starts=LEARNING_STARTS, buffer_size=200_000,
                policy_kwargs={"net_arch": net})

@@ -14,7 +14,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 from stable_baselines3.common.monitor import Monitor
 
 from arena.tasks.base import TaskEnv
@@ -132,8 +131,7 @@ class JudgedHit(gym.Wrapper):
             return obs, reward, terminated, truncated, info
         total, judged = float(reward), 0
         while not (terminated or truncated) and judged < self.judge_steps:
-            brake = self.controller.ee_velocity_action(np.zeros(2), 1.0)
-            obs, reward, terminated, truncated, info = self.env.step(brake)
+            obs, reward, terminated, truncated, info = self.env.step(self.controller.brake_action())
             total += float(reward)
             judged += 1
         info = dict(info)

@@ -687,7 +687,6 @@ class LearnedSkill(Skill):
             self.scripted.act(ctx)
             ctx.ctrl.discard_pending_projection()
             self._done = self.scripted.done
-        elif self.elapsed >= self.done_after or (self.done_at_hit
-                                                 and observation[self.observer.layout.contact_index] > 0.5):
+        elif self.elapsed >= self.done_after or (self.done_at_hit and self.observer.layout.contact(observation)):
             self._done = True
         return self.manifest.atacom_action(self.actor(observation), ctx.ctrl)

@@ -57,8 +57,11 @@ class LearningLayout:
         self.n_weights = n_weights
         self.size = len(lo) + n_weights + 1
         self.space = gym.spaces.Box(-1.0, 1.0, shape=(self.size,), dtype=np.float32)
-        #: where the contact flag (1: the puck touches the mallet) sits in the vector :meth:`build` returns
-        self.contact_index = self.size - 1
+
+    def contact(self, vector: np.ndarray) -> bool:
+        """The contact flag of a vector :meth:`build` returned (anything appended after it, such as a command
+        observation, is ignored): the puck touches the mallet."""
+        return bool(vector[self.size - 1] > 0.5)
 
     def build(self, challenge_obs: np.ndarray, ee_robot: np.ndarray, ee_velocity_robot: np.ndarray,
               contact: bool, weights: np.ndarray | None = None) -> np.ndarray:

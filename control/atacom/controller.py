@@ -578,6 +578,11 @@ class AtacomController:
             v *= speed_max / speed
         return self.project_ee_velocity(self._q, self._dq, v)
 
+    def brake_action(self) -> np.ndarray:
+        """The ATACOM action toward zero EE velocity at the command state: how a judged hit plays on after the hit
+        (curricula.wrappers.JudgedHit) and how a skill trained on such episodes stops (agent.policy_agent)."""
+        return self.ee_velocity_action(np.zeros(2), 1.0)
+
     def _project_u(self, q: np.ndarray, dq: np.ndarray, u_desired: np.ndarray, checked: bool = False) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)

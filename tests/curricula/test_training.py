@@ -327,13 +327,26 @@ def test_a_version_file_edited_during_the_warm_start_does_not_fail_the_run(tmp_p
     assert [e["num_timesteps"] for e in evaluations] == [0]
 
 
+def _best_exports_as_its_model(run, out, model, algorithm: str) -> None:
+    """``airhockey export`` of the run's best model writes a checkpoint of ``algorithm`` whose numpy actor acts as
+    the loaded ``model``'s deterministic predict."""
+    import numpy as np
+
+    from policies.learned import LearnedActor, read_checkpoint
+
+    assert export_main([str(run), "--out", str(out)]) == 0
+    manifest, tensors = read_checkpoint(out)
+    assert manifest.training["config"]["algorithm"] == algorithm and manifest.hidden_sizes == (8,)
+    observations = np.random.default_rng(3).uniform(-1.0, 1.0, (20, manifest.observation.size)).astype(np.float32)
+    actor = LearnedActor(manifest, tensors)
+    np.testing.assert_allclose(np.array([actor(o) for o in observations]),
+                               model.predict(observations, deterministic=True)[0], atol=1e-5)
+
+
 def test_a_tqc_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(tmp_path):
     """algorithm TQC (sb3-contrib): the run trains, resumes from its checkpoint with its replay buffer, and its best
     actor exports to a weights-only checkpoint whose numpy actor acts as the TQC model's deterministic predict."""
-    import numpy as np
     from sb3_contrib import TQC
-
-    from policies.learned import LearnedActor, read_checkpoint
 
     raw = {**SMOKE, "algorithm": "TQC", "total_steps": 992,  # multiples of train_freq 16
            "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 992}]},
@@ -346,24 +359,14 @@ def test_a_tqc_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(t
     assert train(config, seed=0, out_dir=out, progress=False).end_steps == 992
     resumed = train(config, seed=0, out_dir=out, progress=False, resume=True, steps=1248)
     assert (resumed.start_steps, resumed.end_steps) == (992, 1248)
-    model = TQC.load(out / "best" / "model.zip", device="cpu")
-    assert export_main([str(out), "--out", str(tmp_path / "c")]) == 0
-    manifest, tensors = read_checkpoint(tmp_path / "c")
-    assert manifest.training["config"]["algorithm"] == "TQC" and manifest.hidden_sizes == (8,)
-    observations = np.random.default_rng(3).uniform(-1.0, 1.0, (20, manifest.observation.size)).astype(np.float32)
-    actor = LearnedActor(manifest, tensors)
-    np.testing.assert_allclose(np.array([actor(o) for o in observations]),
-                               model.predict(observations, deterministic=True)[0], atol=1e-5)
+    _best_exports_as_its_model(out, tmp_path / "c", TQC.load(out / "best" / "model.zip", device="cpu"), "TQC")
 
 
 def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(tmp_path):
     """algorithm SBX_SAC (the optional jax extra; skipped where sbx is not installed): the run trains and resumes
     like an SB3 one, and its Flax actor exports to the same weights-only checkpoint, whose numpy actor acts as the
     model's deterministic predict; a torch-weight start is refused for it."""
-    import numpy as np
-
     sbx = pytest.importorskip("sbx")
-    from policies.learned import LearnedActor, read_checkpoint
 
     raw = {**SMOKE, "algorithm": "SBX_SAC", "total_steps": 496,  # multiples of train_freq 16
            "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 496}]},
@@ -374,14 +377,7 @@ def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(
     assert train(config, seed=0, out_dir=out, progress=False).end_steps == 496
     resumed = train(config, seed=0, out_dir=out, progress=False, resume=True, steps=752)
     assert (resumed.start_steps, resumed.end_steps) == (496, 752)
-    model = sbx.SAC.load(out / "best" / "model.zip")
-    assert export_main([str(out), "--out", str(tmp_path / "c")]) == 0
-    manifest, tensors = read_checkpoint(tmp_path / "c")
-    assert manifest.training["config"]["algorithm"] == "SBX_SAC" and manifest.hidden_sizes == (8,)
-    observations = np.random.default_rng(3).uniform(-1.0, 1.0, (20, manifest.observation.size)).astype(np.float32)
-    actor = LearnedActor(manifest, tensors)
-    np.testing.assert_allclose(np.array([actor(o) for o in observations]),
-                               model.predict(observations, deterministic=True)[0], atol=1e-5)
+    _best_exports_as_its_model(out, tmp_path / "c", sbx.SAC.load(out / "best" / "model.zip"), "SBX_SAC")
     with pytest.raises(ConfigError, match="algorithm SBX_SAC with init_from: that start writes torch weights"):
         config_from_mapping({**raw, "init_from": "model.zip"}, name="sbx")
 
