@@ -146,18 +146,25 @@ def build_experiment_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog="airhockey experiment",
-        description="Train every (teacher, seed) of an experiment file at equal steps, resumably, then write its "
-                    "figures and its table of final success (docs/training.md, 'Automatic curriculum').")
+        description="Train every (arm, seed) of an experiment file at equal steps, resumably, then write its "
+                    "results JSON (results/NAME.json beside the file), its table and figures "
+                    "(docs/experiments/curriculum-questions.md).")
     parser.add_argument("experiment", metavar="FILE", type=Path, help="experiment YAML (e.g. "
-                        "curricula/experiments/hit-teachers.yaml)")
+                        "curricula/experiments/defend-schedule.yaml)")
     parser.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
                         help="local runs at a time, each one torch thread (default: %(default)s)")
     parser.add_argument("--steps", type=int, default=None,
                         help="env steps of every run (default: the file's steps); finished runs below it resume")
     parser.add_argument("--ray", dest="ray_address", metavar="ADDRESS", default=None,
-                        help="run each (teacher, seed) as a Ray task on the cluster at ADDRESS ('auto', "
+                        help="run each (arm, seed) as a Ray task on the cluster at ADDRESS ('auto', "
                              "'ray://host:port'; needs the ray extra and a shared experiment folder) "
                              "(default: local subprocesses)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="train nothing: write the results JSON, table and figures of the run folders as they "
+                             "stand, and the scale estimate")
+    parser.add_argument("--cores-estimate", type=int, default=None, metavar="N",
+                        help="the cores of the printed estimate of the whole experiment's duration at the "
+                             "measured per-run speed (default: this machine's)")
     return parser
 
 
@@ -167,11 +174,27 @@ def experiment_main(argv: list[str]) -> int:
 
 def run_experiment_cli(args: argparse.Namespace) -> int:
     """``airhockey experiment`` on parsed options."""
-    from curricula.experiment import ExperimentError, load_experiment, run_experiment
+    import os
 
+    from curricula.experiment import (
+        ExperimentError,
+        collect_results,
+        describe_scale,
+        load_experiment,
+        run_experiment,
+        scale_estimate,
+        write_report,
+    )
+
+    cores = args.cores_estimate if args.cores_estimate is not None else os.cpu_count() or 1
     try:
         experiment = load_experiment(args.experiment, steps=args.steps)
-        result = run_experiment(experiment, jobs=args.jobs, ray_address=args.ray_address)
+        if args.report_only:
+            report = write_report(experiment)
+            print(describe_scale(scale_estimate(collect_results(experiment), cores)))
+            print(f"{experiment.out}: report only; " + ", ".join(str(p) for p in report))
+            return 0
+        result = run_experiment(experiment, jobs=args.jobs, ray_address=args.ray_address, cores_estimate=cores)
     except ExperimentError as exc:
         print(f"airhockey experiment: error: {exc}", file=sys.stderr)
         return 2

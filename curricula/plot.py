@@ -10,6 +10,9 @@ one group: each run is a thin line, the group's mean a thick one and the band sp
 Teacher runs (``airhockey experiment``): :func:`plot_teacher_comparison` draws the seed's Fig. 6.3 (return, success
 and the target feature on the evaluation coefficients), :func:`plot_teacher_choices` the coefficients and arm pulls
 each teacher chose over time.
+
+Arms of an experiment, from its results JSON alone: :func:`plot_arm_comparison` draws each arm's success curve
+over seeds and its difference to the control with the bootstrap interval.
 """
 
 from __future__ import annotations
@@ -316,3 +319,56 @@ def _save(fig: object, out: Path) -> Path:
     fig.savefig(out, dpi=110)  # type: ignore[attr-defined]
     plt.close(fig)  # type: ignore[arg-type]
     return out
+
+
+# ------------------------------------------------------------------------------------------------ arms
+def plot_arm_comparison(curves: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]], out: Path,
+                        differences: Mapping[str, tuple[Mapping[str, float], Mapping[str, float]]], control: str,
+                        final_step: float, title: str | None = None) -> Path:
+    """An experiment's arms (``airhockey experiment``), from its results JSON alone: left, the evaluation success
+    against env steps per arm (label -> each seed's (steps, success); each seed thin, the mean thick, the band from
+    the seeds' minimum to maximum, as :func:`plot_runs`), the comparison's final step marked; right, each arm's
+    difference to ``control`` in final success and in area (label -> ({value, low, high}, {value, low, high}))
+    with its 95 % bootstrap interval, 0 marked. Returns ``out`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
+
+    drawn = {label: [(np.asarray(s, dtype=float), np.asarray(v, dtype=float)) for s, v in runs if len(s)]
+             for label, runs in curves.items()}
+    drawn = {label: runs for label, runs in drawn.items() if runs}
+    if not drawn:
+        raise PlotError("the arms have no evaluations yet")
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, (ax_curve, ax_diff) = plt.subplots(1, 2, figsize=(14, 4.8), constrained_layout=True,
+                                            gridspec_kw={"width_ratios": [1.6, 1.0]})
+    color_of = {label: colors[k % len(colors)] for k, label in enumerate(curves)}
+    for label, runs in drawn.items():
+        name = f"{label} ({len(runs)} seed{'s' if len(runs) > 1 else ''}){', control' if label == control else ''}"
+        _draw_group(ax_curve, runs, color_of[label], name)
+    ax_curve.axvline(final_step, color="0.4", lw=0.8, ls="--")
+    ax_curve.set_xlabel("env steps")
+    ax_curve.set_ylabel("evaluation success rate")
+    ax_curve.set_ylim(-0.02, 1.02)
+    ax_curve.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k"))
+    ax_curve.legend(fontsize=7, loc="upper left")
+    ax_curve.grid(alpha=0.3)
+    labels = list(differences)
+    y = np.arange(len(labels), dtype=float)
+    for offset, which, marker in ((-0.15, 0, "o"), (0.15, 1, "s")):
+        for k, label in enumerate(labels):
+            d = differences[label][which]
+            ax_diff.errorbar(d["value"], y[k] + offset, xerr=[[d["value"] - d["low"]], [d["high"] - d["value"]]],
+                             fmt=marker, color=color_of.get(label, "0.3"), capsize=3,
+                             label=("final success" if which == 0 else "area") if k == 0 else None)
+    ax_diff.axvline(0.0, color="0.3", lw=0.8)
+    ax_diff.set_yticks(y, labels)
+    ax_diff.invert_yaxis()
+    ax_diff.set_xlabel(f"difference to {control} (95 % bootstrap over seeds)")
+    if labels:
+        ax_diff.legend(fontsize=7, loc="lower right")
+    ax_diff.grid(alpha=0.3, axis="x")
+    fig.suptitle(title or f"arms against {control}")
+    return _save(fig, out)
