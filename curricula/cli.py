@@ -160,8 +160,8 @@ def build_experiment_parser() -> argparse.ArgumentParser:
                              "'ray://host:port'; needs the ray extra and a shared experiment folder) "
                              "(default: local subprocesses)")
     parser.add_argument("--report-only", action="store_true",
-                        help="train nothing: write the results JSON, table and figures of the run folders as they "
-                             "stand, and the scale estimate")
+                        help="train nothing: write the arms' configs, the results JSON, table and figures of the "
+                             "run folders as they stand, and print the scale estimate")
     parser.add_argument("--cores-estimate", type=int, default=None, metavar="N",
                         help="the cores of the printed estimate of the whole experiment's duration at the "
                              "measured per-run speed (default: this machine's)")
@@ -184,12 +184,14 @@ def run_experiment_cli(args: argparse.Namespace) -> int:
         run_experiment,
         scale_estimate,
         write_report,
+        write_run_configs,
     )
 
     cores = args.cores_estimate if args.cores_estimate is not None else os.cpu_count() or 1
     try:
         experiment = load_experiment(args.experiment, steps=args.steps)
         if args.report_only:
+            write_run_configs(experiment)  # the configs the results' sha256 name, and a pilot run can train on
             report = write_report(experiment)
             print(describe_scale(scale_estimate(collect_results(experiment), cores)))
             print(f"{experiment.out}: report only; " + ", ".join(str(p) for p in report))

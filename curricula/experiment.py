@@ -72,7 +72,6 @@ from curricula.experiment_stats import (
     compute_statistics,
     read_run_curve,
 )
-from curricula.schedule import ScheduleError
 
 #: local runs at a time (the lab's machine has two cores)
 DEFAULT_JOBS = 2
@@ -589,7 +588,8 @@ def results_markdown(results: Mapping[str, Any]) -> str:
         if statistics["pending"]:
             lines += ["", f"Pending (no evaluation yet): {', '.join(statistics['pending'])}."]
         lines.append("")
-    lines += ["| arm | seed | last evaluation | success there | env steps trained | wall time |", "|---|---|---|---|---|---|"]
+    lines += ["| arm | seed | last evaluation | success there | env steps trained | wall time |",
+              "|---|---|---|---|---|---|"]
     for arm in results["arms"]:
         for run in arm["runs"]:
             wall = format_duration(run["wall_s"]) + ("" if run["wall_complete"] else " (incomplete)")
