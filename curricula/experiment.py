@@ -580,11 +580,10 @@ def results_markdown(results: Mapping[str, Any]) -> str:
                   "(final / area) |", "|---|---|---|---|---|---|---|"]
         for arm in statistics["arms"]:
             low, high = arm["final_ci95"]
-            area_verdict = "control" if arm["area_difference"] is None else arm["area_difference"]["verdict"]
             lines.append(f"| {arm['label']} | {len(arm['seeds'])} | {arm['final_success']:.3f} [{low:.3f}, "
                          f"{high:.3f}] ({arm['final_successes']}/{arm['final_episodes']}) | {arm['area']:.3f} | "
                          f"{_interval(arm['final_difference'])} | {_interval(arm['area_difference'])} | "
-                         f"{arm['verdict']} / {area_verdict} |")
+                         f"{arm['verdict']} / {arm['area_verdict']} |")
         if statistics["pending"]:
             lines += ["", f"Pending (no evaluation yet): {', '.join(statistics['pending'])}."]
         lines.append("")

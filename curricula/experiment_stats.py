@@ -39,8 +39,8 @@ DEFAULT_RESAMPLES = 10_000
 DEFAULT_BOOTSTRAP_SEED = 0
 #: the verdicts of an arm against the control
 HELPS, HURTS, NO_DIFFERENCE = "helps", "hurts", "no difference at this budget"
-#: the control's own verdict (it is not compared with itself)
-CONTROL = "control"
+#: the control's own verdict (it is not compared with itself), and an arm's while the control has no runs
+CONTROL, NO_CONTROL = "control", "no control runs yet"
 
 
 class StatisticsError(ValueError):
@@ -145,6 +145,7 @@ class ArmStatistics:
     area, per seed both, and the differences to the control (None for the control itself or without one)."""
 
     label: str
+    is_control: bool
     seeds: tuple[int, ...]
     final_success: float
     final_ci95: tuple[float, float]
@@ -158,8 +159,18 @@ class ArmStatistics:
 
     @property
     def verdict(self) -> str:
-        """The arm's verdict on its final success (:data:`CONTROL` for the control)."""
-        return CONTROL if self.final_difference is None else self.final_difference.verdict
+        """The arm's verdict on its final success (:data:`CONTROL` for the control, :data:`NO_CONTROL` while the
+        control has no runs)."""
+        if self.is_control:
+            return CONTROL
+        return NO_CONTROL if self.final_difference is None else self.final_difference.verdict
+
+    @property
+    def area_verdict(self) -> str:
+        """The arm's verdict on its area, like :attr:`verdict`."""
+        if self.is_control:
+            return CONTROL
+        return NO_CONTROL if self.area_difference is None else self.area_difference.verdict
 
 
 @dataclass(frozen=True)
@@ -190,7 +201,7 @@ class ExperimentStatistics:
         """The JSON form (tuples as lists; a difference as {value, low, high, verdict} or null)."""
         return {"control": self.control, "common_steps": list(self.common_steps), "final_step": self.final_step,
                 "resamples": self.resamples, "bootstrap_seed": self.bootstrap_seed, "pending": list(self.pending),
-                "arms": [{**asdict(a), "verdict": a.verdict} for a in self.arms]}
+                "arms": [{**asdict(a), "verdict": a.verdict, "area_verdict": a.area_verdict} for a in self.arms]}
 
 
 def _arm_rng(seed: int, label: str) -> np.random.Generator:
@@ -227,7 +238,8 @@ def compute_statistics(curves_by_arm: Mapping[str, Sequence[RunCurve]], control:
             final_difference = bootstrap_difference(finals, control_final, rng, resamples)
             area_difference = bootstrap_difference(areas, control_area, rng, resamples)
         arms.append(ArmStatistics(
-            label=label, seeds=tuple(c.seed for c in curves), final_success=successes / episodes,
+            label=label, is_control=label == control, seeds=tuple(c.seed for c in curves),
+            final_success=successes / episodes,
             final_ci95=wilson_interval(successes, episodes), final_successes=successes, final_episodes=episodes,
             final_per_seed=tuple(finals), area=float(np.mean(areas)), area_per_seed=tuple(areas),
             final_difference=final_difference, area_difference=area_difference))

@@ -363,12 +363,16 @@ def plot_arm_comparison(curves: Mapping[str, Sequence[tuple[Sequence[float], Seq
             ax_diff.errorbar(d["value"], y[k] + offset, xerr=[[d["value"] - d["low"]], [d["high"] - d["value"]]],
                              fmt=marker, color=color_of.get(label, "0.3"), capsize=3,
                              label=("final success" if which == 0 else "area") if k == 0 else None)
-    ax_diff.axvline(0.0, color="0.3", lw=0.8)
-    ax_diff.set_yticks(y, labels)
-    ax_diff.invert_yaxis()
-    ax_diff.set_xlabel(f"difference to {control} (95 % bootstrap over seeds)")
     if labels:
-        ax_diff.legend(fontsize=7, loc="lower right")
-    ax_diff.grid(alpha=0.3, axis="x")
+        ax_diff.axvline(0.0, color="0.3", lw=0.8)
+        ax_diff.set_yticks(y, labels)
+        ax_diff.set_ylim(len(labels) - 0.5, -0.5)  # the first arm on top, each arm's two marks inside its row
+        ax_diff.set_xlabel(f"difference to {control} (95 % bootstrap over seeds)")
+        ax_diff.legend(fontsize=7, loc="best")
+        ax_diff.grid(alpha=0.3, axis="x")
+    else:  # the control alone so far
+        ax_diff.axis("off")
+        ax_diff.text(0.5, 0.5, f"no arm to compare with {control} yet", ha="center", va="center",
+                     transform=ax_diff.transAxes, color="0.4")
     fig.suptitle(title or f"arms against {control}")
     return _save(fig, out)

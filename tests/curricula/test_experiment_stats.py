@@ -12,6 +12,7 @@ import pytest
 from curricula.experiment_stats import (
     HELPS,
     HURTS,
+    NO_CONTROL,
     NO_DIFFERENCE,
     RunCurve,
     StatisticsError,
@@ -93,7 +94,7 @@ def test_final_success_area_and_differences_of_crafted_arms(experiment_folders):
     # reverse 62.5 -> 0.3125 each; mixed s0 50 -> 0.25, s1 25 -> 0.125
     assert flat.area_per_seed == (0.5, 0.375) and flat.area == 0.4375
     assert reverse.area_per_seed == (0.3125, 0.3125) and mixed.area == 0.1875
-    assert flat.final_difference is None and flat.verdict == "control"
+    assert flat.final_difference is None and flat.verdict == flat.area_verdict == "control" and flat.is_control
     # reverse: its seeds both 0.5 at 300; the control's resampled means are 1, 0.875 or 0.75 (1/4, 1/2, 1/4), so
     # the differences -0.5, -0.375, -0.25 and the 2.5-97.5 % interval their extremes
     d = reverse.final_difference
@@ -130,7 +131,8 @@ def test_arms_without_runs_are_pending_and_bad_inputs_are_refused(experiment_fol
     stats = compute_statistics({**experiment_folders, "late": []}, control="flat", resamples=10)
     assert stats.pending == ("late",) and [a.label for a in stats.arms] == ["flat", "reverse", "mixed"]
     without_control = compute_statistics({"flat": [], "mixed": experiment_folders["mixed"]}, control="flat")
-    assert without_control.arm("mixed").final_difference is None
+    mixed = without_control.arm("mixed")
+    assert mixed.final_difference is None and (mixed.verdict, mixed.area_verdict) == (NO_CONTROL, NO_CONTROL)
     with pytest.raises(StatisticsError, match="control 'nope' is not one of the arms"):
         compute_statistics(experiment_folders, control="nope")
     with pytest.raises(StatisticsError, match="no run has an evaluation yet"):
