@@ -11,7 +11,7 @@ teachers::
     control: flat                           # optional: the arm the others are compared with (default: the first)
     arms:                                   # each: a label and the changes that make its training config
       - {label: flat, changes: {}}
-      - {label: reverse, changes: {schedule: schedules/defend-reverse-scratch.yaml}}
+      - {label: reverse, changes: {schedule: schedules/defend-reverse-600k.yaml}}
 
 ``changes`` merge into the config one level deep: each key replaces the base's value, except that a mapping given
 for a key whose base value is a mapping replaces that mapping's keys one by one (``env: {realism: noisy}`` keeps the
