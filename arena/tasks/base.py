@@ -162,6 +162,7 @@ class TaskEnv(gym.Env):
         self._scored = False
         self._conceded = False
         self._far_end_miss: np.ndarray | None = None
+        self._shot_judged = False
         self._violated_kinds: set[str] = set()
         self._contact = False
         self.last_raw_observation: np.ndarray | None = None
@@ -237,6 +238,9 @@ class TaskEnv(gym.Env):
         if first_hit:
             self._hit_step = self._steps
             self._puck_at_hit = puck.copy()
+        # the shot is judged one step after the first hit, when the puck has its velocity off the mallet
+        shot = hit_before and not self._shot_judged
+        self._shot_judged |= shot
         scored = not self._scored and puck[0] > TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
         conceded = not self._conceded and puck[0] < -TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
         self._scored |= scored
@@ -266,7 +270,7 @@ class TaskEnv(gym.Env):
                           ee_velocity=self._ee_velocity, puck=puck, puck_prev=puck_prev, puck_velocity=v,
                           puck_at_hit=self._puck_at_hit, first_hit=first_hit, hit_before=hit_before, last_step=last,
                           success=success, scored=scored, conceded=conceded, far_end_miss=far_end_miss,
-                          violated=violated)
+                          shot=shot, violated=violated)
         values = compute_features(ctx, self.features)
         reward = weighted_reward(values, self.coefficients)
         info: dict[str, Any] = {

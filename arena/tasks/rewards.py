@@ -19,6 +19,11 @@ Features (values as documented in docs/tasks.md):
 - ``strike_point_distance``: -||p_ee - p_strike|| (xy) on every step before the first hit, else 0, where p_strike
   is the mallet centre that touches the puck on the line from the opponent's goal centre through the puck: from
   there a hit sends the puck straight at the goal (the approach term of a hit that must aim).
+- ``shot_aim``: 100 * min(1, alpha / epsilon) once, on the step after the first hit (the shot as it leaves the
+  mallet), where epsilon is the angle between the puck's velocity and the line from the puck to the opponent's goal
+  centre and alpha the half-angle of the goal mouth (for the puck's centre) seen from the puck; 100 for a straight
+  shot on the mouth, falling smoothly with the aim error; 0 for a shot slower than 0.1 m/s (RL3's hit reward gave
+  50 * aim at the hit). The dense aim term a judged hit needs: the goal alone says nothing about a near miss.
 - ``ee_progress``: before the first hit, the EE displacement along the unit vector from the episode's initial EE
   position to the puck, over v_max * dt (thesis §5.4.4).
 - ``puck_progress``: after the first hit, the puck displacement along the unit vector from the puck's position at
@@ -66,6 +71,7 @@ class StepContext:
     scored: bool = False  # puck entered the opponent's goal in this step
     conceded: bool = False  # puck entered our goal in this step
     far_end_miss: np.ndarray | None = None  # where the puck reached the opponent's end rim (after our hit)
+    shot: bool = False  # this is the step after the first hit: the puck has left the mallet with its shot velocity
     violated: list[str] = field(default_factory=list)
     dt: float = CONTROL_DT
 
@@ -114,6 +120,29 @@ def counter_miss(c: StepContext) -> float:
     return -100.0 * float(np.linalg.norm(c.far_end_miss - OPPONENT_GOAL))
 
 
+#: below this puck speed (m/s) after the hit, a touch is no shot and earns no aim
+SHOT_SPEED_MIN = 0.1
+SHOT_AIM_REWARD = 100.0
+
+
+def shot_aim_ratio(puck: np.ndarray, velocity: np.ndarray) -> float:
+    """min(1, alpha / epsilon) of a puck at ``puck`` moving with ``velocity`` (world frame, xy); see ``shot_aim``."""
+    speed = float(np.linalg.norm(velocity))
+    if speed < SHOT_SPEED_MIN:
+        return 0.0
+    to_goal = OPPONENT_GOAL - puck
+    distance = float(np.linalg.norm(to_goal))
+    mouth = TABLE.goal_half_width - PUCK.radius
+    alpha = math.atan2(mouth, max(distance, 1e-9))
+    cos_error = float(velocity @ to_goal) / (speed * max(distance, 1e-9))
+    error = math.acos(min(1.0, max(-1.0, cos_error)))
+    return 1.0 if error <= alpha else alpha / error
+
+
+def shot_aim(c: StepContext) -> float:
+    return SHOT_AIM_REWARD * shot_aim_ratio(c.puck, c.puck_velocity) if c.shot else 0.0
+
+
 def counter_conceded(c: StepContext) -> float:
     return -100.0 if c.conceded else 0.0
 
@@ -150,7 +179,7 @@ def constraint(c: StepContext) -> float:
 
 FEATURES: dict[str, Callable[[StepContext], float]] = {
     f.__name__: f for f in (ee_puck_distance, strike_point_distance, defend_hit, defend_stop, defend_conceded,
-                            counter_hit, counter_goal, counter_miss, counter_conceded, ee_progress, puck_progress,
+                            counter_hit, counter_goal, counter_miss, shot_aim, counter_conceded, ee_progress, puck_progress,
                             ee_speed, goal, prepare_outcome, constraint)
 }
 

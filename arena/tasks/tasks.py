@@ -28,10 +28,10 @@ class HitEnv(TaskEnv):
 
     task = "hit"
     # ee_puck_distance (the approach reward, Eq. 5.1), strike_point_distance (the approach to where a hit aims at the
-    # goal) and counter_miss (the miss distance at the far rim, Eq. 5.6) are off by default: the seed's hit weighs the
-    # other four
+    # goal), counter_miss (the miss distance at the far rim, Eq. 5.6) and shot_aim (the shot's aim as it leaves) are
+    # off by default: the seed's hit weighs the other four
     features = ("ee_progress", "puck_progress", "ee_speed", "goal", "ee_puck_distance", "strike_point_distance",
-                "counter_miss", "constraint")
+                "counter_miss", "shot_aim", "constraint")
     default_weights = {"ee_progress": 1.0, "puck_progress": 1.0, "ee_speed": 1.0, "goal": 1.0}
 
     @classmethod
@@ -81,7 +81,9 @@ class CounterAttackEnv(TaskEnv):
     outside the goal mouth. No scripted defending opponent (the thesis used one only in some experiments)."""
 
     task = "counter_attack"
-    features = ("ee_puck_distance", "counter_hit", "counter_goal", "counter_miss", "counter_conceded", "constraint")
+    # shot_aim is off by default (the seed's counter-attack weighs the other five)
+    features = ("ee_puck_distance", "counter_hit", "counter_goal", "counter_miss", "counter_conceded", "shot_aim",
+                "constraint")
     default_weights = {"ee_puck_distance": 1.0, "counter_hit": 1.0, "counter_goal": 1.0, "counter_miss": 1.0,
                        "counter_conceded": 1.0}
 

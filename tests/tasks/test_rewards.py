@@ -48,6 +48,30 @@ def test_strike_point_distance_measures_to_the_point_behind_the_puck_on_the_goal
     assert rewards.strike_point_distance(ctx(puck=puck, ee=strike + 1.0, first_hit=True)) == 0.0
 
 
+def test_shot_aim_pays_a_shot_on_the_goal_mouth_and_falls_with_the_aim_error():
+    puck = np.array([0.974 - 1.0, 0.0])  # 1 m straight in front of the goal centre
+    alpha = np.arctan2(0.125 - 0.03165, 1.0)
+    assert rewards.shot_aim(ctx(shot=True, puck=puck, puck_velocity=np.array([1.0, 0.0]))) == 100.0
+    inside = np.array([np.cos(0.9 * alpha), np.sin(0.9 * alpha)])
+    assert rewards.shot_aim(ctx(shot=True, puck=puck, puck_velocity=2.0 * inside)) == 100.0
+    wide = np.array([np.cos(4 * alpha), -np.sin(4 * alpha)])
+    assert rewards.shot_aim(ctx(shot=True, puck=puck, puck_velocity=wide)) == pytest.approx(25.0)
+    assert rewards.shot_aim(ctx(shot=True, puck=puck, puck_velocity=np.array([-1.0, 0.0]))) == pytest.approx(
+        100.0 * alpha / np.pi)
+    assert rewards.shot_aim(ctx(shot=True, puck=puck, puck_velocity=np.array([0.05, 0.0]))) == 0.0  # a touch
+    assert rewards.shot_aim(ctx(puck=puck, puck_velocity=np.array([1.0, 0.0]))) == 0.0  # not the shot's step
+
+
+def test_shot_aim_is_paid_once_on_the_step_after_the_hit():
+    env = make("AirHockey/CounterAttack-v0", reward_weights={"shot_aim": 1.0})
+    rec = run_from(env, (-0.6, 0.0), (-2.0, 0.0, 0.0), steps=60)
+    hit_steps = [k for k, r in enumerate(rec) if r[4]["hit"]]
+    paid = [k for k, r in enumerate(rec) if r[4]["reward_features"]["shot_aim"] != 0.0]
+    assert len(hit_steps) == 1 and paid == [hit_steps[0] + 1]
+    # the held mallet sends the puck straight back along x, at the goal from the middle of the table
+    assert rec[paid[0]][1] == pytest.approx(100.0)
+
+
 def test_defend_and_counter_features():
     v = np.array([0.6, 0.8])  # |v| = 1
     assert rewards.defend_hit(ctx(first_hit=True, puck_velocity=v)) == pytest.approx(700.0)
