@@ -473,8 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("plot", help="figures of training runs (airhockey plot -h)", add_help=False)
     sub.add_parser("export", help="a training run's policy as a weights-only skill checkpoint (airhockey export -h)",
                    add_help=False)
-    sub.add_parser("experiment", help="teachers x seeds of an automatic-curriculum experiment (airhockey "
-                   "experiment -h)", add_help=False)
+    sub.add_parser("experiment", help="arms (teachers, schedules, starts) x seeds of a training "
+                   "experiment, with its statistics (airhockey experiment -h)", add_help=False)
     sub.add_parser("agents", help="list the shipped agent versions",
                    description="List the shipped agent versions.").set_defaults(fn=cmd_agents)
 
