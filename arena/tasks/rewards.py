@@ -179,8 +179,8 @@ def constraint(c: StepContext) -> float:
 
 FEATURES: dict[str, Callable[[StepContext], float]] = {
     f.__name__: f for f in (ee_puck_distance, strike_point_distance, defend_hit, defend_stop, defend_conceded,
-                            counter_hit, counter_goal, counter_miss, shot_aim, counter_conceded, ee_progress, puck_progress,
-                            ee_speed, goal, prepare_outcome, constraint)
+                            counter_hit, counter_goal, counter_miss, shot_aim, counter_conceded, ee_progress,
+                            puck_progress, ee_speed, goal, prepare_outcome, constraint)
 }
 
 

@@ -161,7 +161,7 @@ def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_ta
     assert observed_coefficients(config) == {"ee_progress": 0.0, "puck_progress": 0.0, "ee_speed": 0.0,
                                              "goal": 1 / 2 ** 0.5, "ee_puck_distance": 0.0,
                                              "strike_point_distance": 0.0, "counter_miss": 0.0,
-                                             "constraint": 1 / 2 ** 0.5}
+                                             "shot_aim": 0.0, "constraint": 1 / 2 ** 0.5}
     smooth = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.25}}})
     assert smooth.teacher.smoothing.mix == 0.25 and smooth.teacher.smoothing.episodes is None
     both = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.5, "episodes": 4}}})
@@ -285,7 +285,7 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
         pytest.importorskip("sbx")
     config = load_config(path)
     assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
-    if path.stem == "counter_attack":
+    if path.stem.startswith("counter_attack"):
         assert config.init_from.as_posix().endswith("runs/scratch/defend-s0/best/model.zip")
         assert "scratch/defend.yaml" in path.read_text()  # the comment gives the defend run's command
     else:

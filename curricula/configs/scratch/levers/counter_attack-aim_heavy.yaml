@@ -2,6 +2,7 @@
 # counter_hit (100 + 50 |v|^3) at 0.25, reward_scale 0.3 (the goal's share stays near the recipe's): at weight 2 the
 # aim did not move the share of wide shots (77 % at 200k), which counter_hit's |v|^3 pays for.
 #   airhockey train counter_attack --config curricula/configs/scratch/levers/counter_attack-aim_heavy.yaml --seed 0 --out runs/scratch/CB-s0
+# It starts from the defend trained by scratch/defend.yaml (seed 0, runs/scratch/defend-s0), as the recipe does.
 skill: counter_attack
 robot: iiwa14
 algorithm: SAC
