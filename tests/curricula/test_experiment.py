@@ -286,7 +286,9 @@ def test_a_slice_that_ends_between_evaluations_is_named(tmp_path, monkeypatch):
 def test_every_shipped_experiment_file_loads(name):
     experiment = load_experiment(ROOT / "curricula" / "experiments" / name)
     assert experiment.seeds == (0, 1, 2) and experiment.steps_after_last_evaluation == 0
-    assert experiment.out.is_relative_to(ROOT / "runs") and experiment.results_path.parent.name == "results"
+    # the folder is runs/<name> (resolved: runs/<name> may be a link to a folder outside the work tree)
+    assert experiment.out == (ROOT / "runs" / experiment.out.name).resolve()
+    assert experiment.results_path.parent.name == "results"
 
 
 def test_the_issue_33_experiments_compare_what_they_say():
