@@ -174,29 +174,25 @@ def experiment_main(argv: list[str]) -> int:
 
 def run_experiment_cli(args: argparse.Namespace) -> int:
     """``airhockey experiment`` on parsed options."""
-    import os
-
     from curricula.experiment import (
         ExperimentError,
-        collect_results,
         describe_scale,
         load_experiment,
+        report_with_scale,
         run_experiment,
-        scale_estimate,
-        write_report,
         write_run_configs,
     )
 
-    cores = args.cores_estimate if args.cores_estimate is not None else os.cpu_count() or 1
     try:
         experiment = load_experiment(args.experiment, steps=args.steps)
         if args.report_only:
             write_run_configs(experiment)  # the configs the results' sha256 name, and a pilot run can train on
-            report = write_report(experiment)
-            print(describe_scale(scale_estimate(collect_results(experiment), cores)))
+            report, estimate = report_with_scale(experiment, args.cores_estimate)
+            print(describe_scale(estimate))
             print(f"{experiment.out}: report only; " + ", ".join(str(p) for p in report))
             return 0
-        result = run_experiment(experiment, jobs=args.jobs, ray_address=args.ray_address, cores_estimate=cores)
+        result = run_experiment(experiment, jobs=args.jobs, ray_address=args.ray_address,
+                                cores_estimate=args.cores_estimate)
     except ExperimentError as exc:
         print(f"airhockey experiment: error: {exc}", file=sys.stderr)
         return 2

@@ -418,9 +418,7 @@ def run_experiment(experiment: Experiment, jobs: int = DEFAULT_JOBS, ray_address
     long the experiment takes on ``cores_estimate`` cores (default: this machine's) at the measured speed."""
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ExperimentError(f"jobs must be a positive integer, got {jobs!r}")
-    cores = cores_estimate if cores_estimate is not None else os.cpu_count() or 1
-    if isinstance(cores, bool) or not isinstance(cores, int) or cores < 1:
-        raise ExperimentError(f"cores_estimate must be a positive integer, got {cores!r}")
+    cores = estimate_cores(cores_estimate)  # checked before any run starts
     started = time.perf_counter()
     write_run_configs(experiment)
     planned = plan_runs(experiment)
@@ -437,9 +435,8 @@ def run_experiment(experiment: Experiment, jobs: int = DEFAULT_JOBS, ray_address
     failed = [spec for spec, code in statuses.items() if code != 0]
     for spec in failed:
         echo(f"failed: {spec.label} seed {spec.seed} (exit {statuses[spec]}); its output: {spec.log_path}")
-    report = write_report(experiment)
+    report, estimate = report_with_scale(experiment, cores)
     elapsed = time.perf_counter() - started
-    estimate = scale_estimate(collect_results(experiment), cores)
     echo(f"the experiment took {format_duration(elapsed)} ({len(todo)} runs trained, {len(skipped)} already "
          "finished)")
     echo(describe_scale(estimate))
@@ -629,9 +626,30 @@ def write_results(experiment: Experiment) -> tuple[Path, dict[str, Any]]:
     return path, results
 
 
+def estimate_cores(cores_estimate: int | None) -> int:
+    """The cores of the scale estimate: ``cores_estimate``, by default this machine's count."""
+    cores = cores_estimate if cores_estimate is not None else os.cpu_count() or 1
+    if isinstance(cores, bool) or not isinstance(cores, int) or cores < 1:
+        raise ExperimentError(f"cores_estimate must be a positive integer, got {cores!r}")
+    return cores
+
+
+def report_with_scale(experiment: Experiment, cores_estimate: int | None = None) -> tuple[list[Path],
+                                                                                       ScaleEstimate | None]:
+    """:func:`write_report`, and the :class:`ScaleEstimate` on ``cores_estimate`` cores (default: this machine's)
+    from the same results (the run folders are read once)."""
+    cores = estimate_cores(cores_estimate)
+    written, results = _write_report(experiment)
+    return written, scale_estimate(results, cores)
+
+
 def write_report(experiment: Experiment) -> list[Path]:
     """Write the results JSON, and from it the table and the success figure in the experiment folder; teacher arms
     add the teachers' figures of the runs that have evaluations (or teacher records) so far."""
+    return _write_report(experiment)[0]
+
+
+def _write_report(experiment: Experiment) -> tuple[list[Path], dict[str, Any]]:
     from curricula.plot import PlotError, plot_teacher_choices, plot_teacher_comparison
 
     path, results = write_results(experiment)
@@ -644,7 +662,7 @@ def write_report(experiment: Experiment) -> list[Path]:
         if runs:
             groups[arm.label] = runs
     if not teacher_arms:
-        return written
+        return written, results
     weights = experiment.arm_configs[teacher_arms[0].label].teacher.target
     target = max(weights, key=weights.__getitem__)  # the target's main feature (the hit task's goal)
     with contextlib.suppress(PlotError):  # no evaluation yet: the table says so
@@ -652,4 +670,4 @@ def write_report(experiment: Experiment) -> list[Path]:
                                                title=f"{experiment.name}: evaluation coefficients"))
     with contextlib.suppress(PlotError):  # no teacher records yet
         written.append(plot_teacher_choices(groups, experiment.out / CHOICES_FIGURE))
-    return written
+    return written, results

@@ -162,7 +162,6 @@ class TaskEnv(gym.Env):
         self._scored = False
         self._conceded = False
         self._far_end_miss: np.ndarray | None = None
-        self._shot_judged = False
         self._violated_kinds: set[str] = set()
         self._contact = False
         self.last_raw_observation: np.ndarray | None = None
@@ -239,8 +238,7 @@ class TaskEnv(gym.Env):
             self._hit_step = self._steps
             self._puck_at_hit = puck.copy()
         # the shot is judged one step after the first hit, when the puck has its velocity off the mallet
-        shot = hit_before and not self._shot_judged
-        self._shot_judged |= shot
+        shot = hit_before and self._steps == self._hit_step + 1
         scored = not self._scored and puck[0] > TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
         conceded = not self._conceded and puck[0] < -TABLE.half_length and abs(puck[1]) < TABLE.goal_half_width
         self._scored |= scored
