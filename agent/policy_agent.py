@@ -17,10 +17,11 @@ import numpy as np
 
 from agent.versions import resolve_path
 from arena.specs import robot_spec
-from control.atacom import AtacomConfig, AtacomController
+from control.atacom import AtacomConfig, AtacomController, PostureAction
 from policies.learned import PLAIN, CheckpointError, LearnedActor, LearningObserver, read_checkpoint
 
-#: a policy: learning observation -> ATACOM action in [-1, 1]^m (or a planar EE velocity in [-1, 1]^2)
+#: a policy: learning observation -> ATACOM action in [-1, 1]^m (or a planar EE velocity in [-1, 1]^2, and with a
+#: posture target [-1, 1]^(2 + k))
 PolicyFunction = Callable[[np.ndarray], np.ndarray]
 
 
@@ -42,16 +43,21 @@ class PolicyAgent:
             observation's contact flag) to the episode's end, the arm brakes (the controller's action toward zero EE
             velocity) instead of asking the policy: how a skill trained on episodes that end at the hit
             (``episode.end_at_hit``) was judged, and a policy that never acted after a hit is not asked to.
+        ee_posture: with ``ee_speed_max``, the policy's action also sets the null-space posture target of these
+            joints (the ``ee_velocity_posture`` interface, ``AtacomController.ee_velocity_posture_action``).
     """
 
     def __init__(self, policy: PolicyFunction, robot: str, atacom_config: AtacomConfig,
                  weights: np.ndarray | None = None, observe_command: bool = False,
                  ee_speed_max: float | None = None, puck_relative: bool = False,
-                 brake_after_contact: bool = False) -> None:
+                 brake_after_contact: bool = False, ee_posture: PostureAction | None = None) -> None:
+        if ee_posture is not None and ee_speed_max is None:
+            raise ValueError("ee_posture is a part of the EE-velocity action: give ee_speed_max too")
         self.policy = policy
         self.brake_after_contact = brake_after_contact
         self.observe_command = observe_command
         self.ee_speed_max = ee_speed_max
+        self.ee_posture = ee_posture
         self.observer = LearningObserver(robot, None if weights is None else list(weights), puck_relative)
         self.controller = AtacomController(robot, atacom_config)
         self.n = self.controller.n
@@ -82,7 +88,10 @@ class PolicyAgent:
         if self._braking:
             return self.controller.step(self.controller.brake_action(), q, dq)
         action = np.asarray(self.policy(observation), dtype=float).reshape(-1)
-        if self.ee_speed_max is not None:
+        if self.ee_posture is not None:
+            action = self.controller.ee_velocity_posture_action(action, self.ee_speed_max, self.ee_posture.joints,
+                                                                self.ee_posture.range)
+        elif self.ee_speed_max is not None:
             action = self.controller.ee_velocity_action(action, self.ee_speed_max)
         return self.controller.step(action, q, dq)
 
@@ -106,7 +115,8 @@ def build_skill_agent(env_info: dict, checkpoint: str) -> PolicyAgent:
     return PolicyAgent(LearnedActor(manifest, tensors), manifest.robot, manifest.atacom_config,
                        np.array(observation.weight_values) if observation.observe_weights else None,
                        observe_command=observation.command_size > 0, ee_speed_max=manifest.ee_speed_max,
-                       puck_relative=observation.puck_relative, brake_after_contact=manifest.ends_at_hit)
+                       puck_relative=observation.puck_relative, brake_after_contact=manifest.ends_at_hit,
+                       ee_posture=manifest.ee_posture)
 
 
 #: the defend skill trained from scratch (curricula/configs/scratch/defend.yaml; docs/training.md)

@@ -32,7 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from agent.policy_agent import PolicyAgent
 from arena.tasks.evaluation import draw_initial_states, evaluate
-from control.atacom import AtacomConfig
+from control.atacom import AtacomConfig, PostureAction
 from curricula.export import export_sac_actor
 from curricula.rewards import stage_weights
 from curricula.schedule import RANGE_FIELDS, CurriculumPoint, Schedule
@@ -169,7 +169,7 @@ class EvaluationCallback(BaseCallback):
                  machine: tuple[str, str, Mapping[str, Any]] | None = None,
                  returns: ReturnEvaluation | None = None, residual_scale: float | None = None,
                  ee_speed_max: float | None = None, puck_relative: bool = False,
-                 brake_after_contact: bool = False) -> None:
+                 brake_after_contact: bool = False, ee_posture: PostureAction | None = None) -> None:
         super().__init__()
         if residual_scale is not None and machine is None:
             raise ValueError("a residual policy is evaluated inside a machine, which plays its scripted skill: give "
@@ -187,6 +187,8 @@ class EvaluationCallback(BaseCallback):
         self.residual_scale = residual_scale
         #: the EE speed of an EE-velocity policy (None: ATACOM actions); whether it observes the puck relative to the EE
         self.ee_speed_max, self.puck_relative = ee_speed_max, puck_relative
+        #: the posture part of an ee_velocity_posture policy's action (None: a planar EE velocity or ATACOM actions)
+        self.ee_posture = ee_posture
         #: the policy was trained on episodes that end at the hit: it brakes after its contact, as its skill agent
         #: plays it (PolicyAgent)
         self.brake_after_contact = brake_after_contact
@@ -216,7 +218,8 @@ class EvaluationCallback(BaseCallback):
     def make_agent(self, env_info: dict, **_: Any) -> PolicyAgent:
         """An agent factory for :func:`arena.tasks.evaluation.evaluate` that plays the model's current policy."""
         return PolicyAgent(deterministic_policy(self.model), self.robot, self.atacom_config, self.weights,
-                           self.observe_command, self.ee_speed_max, self.puck_relative, self.brake_after_contact)
+                           self.observe_command, self.ee_speed_max, self.puck_relative, self.brake_after_contact,
+                           ee_posture=self.ee_posture)
 
     def machine_agent(self) -> tuple[str, dict[str, Any]]:
         """The factory and params of the machine agent playing the current policy as its learned skill (the
@@ -228,7 +231,7 @@ class EvaluationCallback(BaseCallback):
         export_sac_actor(self.model, checkpoint, state, self.robot, self.atacom_config,
                          {"num_timesteps": self.num_timesteps}, {}, observe_command=self.observe_command,
                          residual_scale=self.residual_scale, ee_speed_max=self.ee_speed_max,
-                         puck_relative=self.puck_relative)
+                         puck_relative=self.puck_relative, ee_posture=self.ee_posture)
         # done when the script's skill would be: the clone learned only the steps the script's skill was running (a
         # residual plays on that skill and needs the rule)
         learned = {**dict(params.get("learned") or {}),

@@ -9,7 +9,10 @@ Keys (docs/training.md has the full table)::
     env: {realism: ideal, observe_weights: false}   # task env kwargs; opponents: [versions] plays robot 2 (a pool)
     observe_command: false         # append the ATACOM controller's command observation (control.atacom.envs)
     action: {interface: atacom}    # atacom: the tangent-space action; ee_velocity: a planar EE velocity up to
-                                   # speed_max m/s, mapped through the same controller (control.atacom.envs)
+                                   # speed_max m/s, mapped through the same controller (control.atacom.envs);
+                                   # ee_velocity_posture: that velocity and, in 2 + k more entries, the null-space
+                                   # posture target q0 + posture_range * p on the posture_joints (0-based; default
+                                   # [1, 3, 5], posture_range 0.6 rad; only with this interface)
     episode: {end_at_hit: false}   # true: a training episode ends at the first hit, judged by playing on for up
                                    # to judge_steps steps with the arm braking (curricula.wrappers.JudgedHit)
     reward_weights: null           # raw weights the reward stages start from (default: the task's defaults)
@@ -54,8 +57,9 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -65,10 +69,17 @@ from agent.hierarchical import agent_atacom_overrides
 from agent.strategy import STATES
 from agent.versions import HIERARCHICAL_FACTORY, AgentVersionError, resolve_participant
 from arena.realism import PROFILES
+from arena.specs import robot_spec
 from arena.tasks import TASK_NAMES
 from arena.tasks.rewards import normalise_weights
 from arena.yaml_files import read_yaml
-from control.atacom import AtacomConfig, load_atacom_config
+from control.atacom import (
+    DEFAULT_POSTURE_JOINTS,
+    DEFAULT_POSTURE_RANGE,
+    AtacomConfig,
+    PostureAction,
+    load_atacom_config,
+)
 from control.atacom.envs import DEFAULT_EE_SPEED_MAX
 from curricula.opponents import version_opponents
 from curricula.rewards import DEFAULT_CONSTRAINT_WEIGHT
@@ -97,18 +108,24 @@ class ConfigError(ValueError):
 
 
 #: the learner's action interfaces (ActionConfig.interface)
-ACTION_INTERFACES = ("atacom", "ee_velocity")
+ACTION_INTERFACES = ("atacom", "ee_velocity", "ee_velocity_posture")
+#: the action keys of the ee_velocity_posture interface alone
+POSTURE_KEYS = ("posture_joints", "posture_range")
 
 
 @dataclass(frozen=True)
 class ActionConfig:
     """What the learner's action is: ``atacom``, the controller's tangent-space action in [-1, 1]^m
     (control.atacom.envs.AtacomAction); ``ee_velocity``, a planar EE velocity in [-1, 1]^2 times ``speed_max`` m/s
-    (control.atacom.envs.EeVelocityAction), which the same controller makes safe. The exported checkpoint records
-    it and every player maps the actor's action the same way."""
+    (control.atacom.envs.EeVelocityAction), which the same controller makes safe; ``ee_velocity_posture``, that
+    velocity and k = len(``posture_joints``) more entries p in [-1, 1] that set the null-space posture target
+    q0 + ``posture_range`` * p of those joints (AtacomController.ee_velocity_posture_action). The exported
+    checkpoint records it and every player maps the actor's action the same way."""
 
     interface: str = "atacom"
     speed_max: float = DEFAULT_EE_SPEED_MAX
+    posture_joints: tuple[int, ...] = DEFAULT_POSTURE_JOINTS
+    posture_range: float = DEFAULT_POSTURE_RANGE
 
 
 @dataclass(frozen=True)
@@ -271,8 +288,16 @@ class TrainConfig:
 
     @property
     def ee_speed_max(self) -> float | None:
-        """The EE speed of an ``ee_velocity`` action (None for the ATACOM action): what the env and players map."""
-        return self.action.speed_max if self.action.interface == "ee_velocity" else None
+        """The EE speed of an ``ee_velocity`` or ``ee_velocity_posture`` action (None for the ATACOM action): what the
+        env and players map."""
+        return self.action.speed_max if self.action.interface != "atacom" else None
+
+    @property
+    def ee_posture(self) -> PostureAction | None:
+        """The posture part of an ``ee_velocity_posture`` action (None for the other interfaces)."""
+        if self.action.interface != "ee_velocity_posture":
+            return None
+        return PostureAction(self.action.posture_joints, self.action.posture_range)
 
     @property
     def puck_relative(self) -> bool:
@@ -381,9 +406,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     residual = None
     if raw.get("residual") is not None:
         residual = _residual_section(raw["residual"], machine_state, warm_start, algorithm_kwargs)
-    action = _section("action", raw.get("action") or {}, ActionConfig)
-    if action.interface not in ACTION_INTERFACES:
-        raise ConfigError(f"action.interface must be one of {ACTION_INTERFACES}, got {action.interface!r}")
+    action = _action_section(raw.get("action") or {}, robot)
     if algorithm in JAX_ALGORITHMS and (warm_start is not None or residual is not None or init_from is not None):
         what = "warm_start" if warm_start is not None else "residual" if residual is not None else "init_from"
         raise ConfigError(f"algorithm {algorithm} with {what}: that start writes torch weights, and an SBX learner's "
@@ -391,9 +414,10 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if action.interface != "atacom" and (warm_start is not None or residual is not None):
         raise ConfigError(f"action.interface {action.interface!r} with {'warm_start' if warm_start else 'residual'}: "
                           "the scripted agent acts in the ATACOM action space; use interface atacom")
-    if action.interface == "ee_velocity" and observe_command:
-        raise ConfigError("action.interface ee_velocity with observe_command: the command observation describes "
-                          "the ATACOM action, which an EE-velocity learner does not choose; drop observe_command")
+    if action.interface != "atacom" and observe_command:
+        raise ConfigError(f"action.interface {action.interface} with observe_command: the command observation "
+                          "describes the ATACOM action, which an EE-velocity learner does not choose; drop "
+                          "observe_command")
     episode = _section("episode", raw.get("episode") or {}, EpisodeConfig)
     reward_weights = None
     if raw.get("reward_weights") is not None:
@@ -599,6 +623,35 @@ def _algorithm_kwargs(value: Any, algorithm: str) -> dict[str, Any]:
                               f"{arch!r}")
         kwargs["policy_kwargs"] = policy_kwargs
     return kwargs
+
+
+def _action_section(value: Any, robot: str) -> ActionConfig:
+    """The ``action`` section: its interface, speed and (``ee_velocity_posture`` only) the posture joints of
+    ``robot`` and range."""
+    value = dict(_mapping("action", value))
+    posture = {key: value.pop(key) for key in POSTURE_KEYS if key in value}
+    action = _section("action", value, ActionConfig)
+    if action.interface not in ACTION_INTERFACES:
+        raise ConfigError(f"action.interface must be one of {ACTION_INTERFACES}, got {action.interface!r}")
+    if action.interface != "ee_velocity_posture":
+        if posture:
+            raise ConfigError(f"action.{next(iter(posture))} belongs to the ee_velocity_posture interface, not "
+                              f"{action.interface!r}")
+        return action
+    n_joints = robot_spec(robot).n_joints
+    joints = posture.get("posture_joints", list(DEFAULT_POSTURE_JOINTS))
+    if not isinstance(joints, list | tuple) or not joints:
+        raise ConfigError(f"action.posture_joints must be a non-empty list of 0-based joint indices, got {joints!r}")
+    for joint in joints:
+        if isinstance(joint, bool) or not isinstance(joint, int) or not 0 <= joint < n_joints:
+            raise ConfigError(f"action.posture_joints: {joint!r} is not a joint of the {robot} (0-based indices 0 to "
+                              f"{n_joints - 1})")
+    if len(set(joints)) != len(joints):
+        raise ConfigError(f"action.posture_joints must name each joint once, got {list(joints)!r}")
+    posture_range = _positive_float("action.posture_range", posture.get("posture_range", DEFAULT_POSTURE_RANGE))
+    if not math.isfinite(posture_range):
+        raise ConfigError(f"action.posture_range must be a finite number > 0 (rad), got {posture_range!r}")
+    return replace(action, posture_joints=tuple(joints), posture_range=posture_range)
 
 
 def _section(name: str, value: Any, cls: type) -> Any:

@@ -23,7 +23,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
-from control.atacom import AtacomConfig, AtacomController
+from control.atacom import AtacomConfig, AtacomController, PostureAction
 from policies.learned import CheckpointError, ObservationSpec, write_checkpoint
 
 #: the torch activation classes the checkpoint format can name
@@ -118,7 +118,7 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
                      residual_scale: float | None = None, ee_speed_max: float | None = None,
-                     puck_relative: bool = False) -> Path:
+                     puck_relative: bool = False, ee_posture: PostureAction | None = None) -> Path:
     """Write the deterministic actor of a trained SAC ``model`` as a skill checkpoint directory ``out_dir``.
 
     ``skill`` is the agent state it plays (``defend``, ...), ``robot`` and ``atacom_config`` the task env's robot and
@@ -129,7 +129,8 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
     None for a plain skill, the scale of a residual one (a model trained in ``ResidualAction`` with that scale: it
     observes the scripted action last), ``ee_speed_max`` None for an actor of ATACOM actions, the speed of a model
     trained with the EE-velocity action (``EeVelocityAction``: 2 actions), ``puck_relative`` whether it observes the
-    puck relative to the EE (the env's ``observe_puck_relative``). Refuses (CheckpointError) a model whose
+    puck relative to the EE (the env's ``observe_puck_relative``), ``ee_posture`` (with ``ee_speed_max``) the
+    posture part of an ``ee_velocity_posture`` action (2 + k actions). Refuses (CheckpointError) a model whose
     spaces do not match the learning layout (with those blocks) and the action dimension.
     """
     if not isinstance(atacom_config, AtacomConfig):
@@ -144,14 +145,19 @@ def export_sac_actor(model: SAC, out_dir: str | Path, skill: str, robot: str, at
         what = " with the scripted action" if scripted_size else ""
         raise CheckpointError(f"the model observes {model.observation_space}, the learning layout of {robot}{what} "
                               f"has shape ({expected_obs},)")
-    action_dim = controller.action_dim if ee_speed_max is None else 2
+    if ee_posture is not None and ee_speed_max is None:
+        raise CheckpointError("ee_posture is a part of the EE-velocity action: give ee_speed_max too")
+    action_dim = (controller.action_dim if ee_speed_max is None
+                  else 2 if ee_posture is None else 2 + ee_posture.size)
     space = model.action_space
     if (not isinstance(space, spaces.Box) or space.shape != (action_dim,) or not np.all(space.low == -1.0)
             or not np.all(space.high == 1.0)):
-        interface = "ATACOM" if ee_speed_max is None else "EE-velocity"
+        interface = "ATACOM" if ee_speed_max is None else "EE-velocity" if ee_posture is None \
+            else "EE-velocity-posture"
         raise CheckpointError(f"the model acts in {space}, the {interface} action space is Box(-1, 1, "
                               f"({action_dim},))")
     return write_checkpoint(out_dir, skill=skill, robot=robot, atacom_config=atacom_config, hidden_sizes=hidden,
                             activation=activation, tensors=tensors, training=training, evaluation=evaluation,
                             observed_weights=observed_weights, observe_command=observe_command,
-                            residual_scale=residual_scale, ee_speed_max=ee_speed_max, puck_relative=puck_relative)
+                            residual_scale=residual_scale, ee_speed_max=ee_speed_max, puck_relative=puck_relative,
+                            ee_posture=ee_posture)

@@ -120,7 +120,8 @@ def build_vec_env(config: TrainConfig) -> VecEnv:
     if config.residual is None:
         make = functools.partial(make_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
                                  config.reward_scale, observe_command=config.observe_command,
-                                 ee_speed_max=config.ee_speed_max, judge_steps=config.judge_steps)
+                                 ee_speed_max=config.ee_speed_max, judge_steps=config.judge_steps,
+                                 ee_posture=config.ee_posture)
     else:
         make = functools.partial(make_residual_training_env, config.skill, env_kwargs, dict(config.atacom_overrides),
                                  config.reward_scale, config.observe_command, config.residual.agent,
@@ -185,7 +186,7 @@ def return_evaluation(config: TrainConfig) -> ReturnEvaluation | None:
     make = functools.partial(make_training_env, config.skill,
                              {**config.env, "robot": config.robot, "realism": config.evaluation.realism},
                              dict(config.atacom_overrides), 1.0, observe_command=config.observe_command,
-                             ee_speed_max=config.ee_speed_max)
+                             ee_speed_max=config.ee_speed_max, ee_posture=config.ee_posture)
     return ReturnEvaluation(make, coefficients)
 
 
@@ -550,7 +551,8 @@ def train(config: TrainConfig, seed: int, out_dir: str | Path, steps: int | None
                                         machine=machine, returns=return_evaluation(config),
                                         residual_scale=residual_scale(config), ee_speed_max=config.ee_speed_max,
                                         puck_relative=config.puck_relative,
-                                        brake_after_contact=config.episode.end_at_hit)
+                                        brake_after_contact=config.episode.end_at_hit,
+                                        ee_posture=config.ee_posture)
         checkpoint_dir = out / "checkpoints"
         checkpoint = RunCheckpointCallback(out, config.checkpoint.every_steps, config.checkpoint.replay_buffer,
                                            None if teacher is None else lambda: teacher.save_state(checkpoint_dir))
@@ -621,4 +623,4 @@ def export_run(run_dir: str | Path, out_dir: str | Path, which: str = "best") ->
     skill = config.machine_state or config.skill
     return export_sac_actor(model, out_dir, skill, config.robot, config.atacom, training, evaluation,
                             observed_coefficients(config), config.observe_command, residual_scale(config),
-                            config.ee_speed_max, config.puck_relative)
+                            config.ee_speed_max, config.puck_relative, ee_posture=config.ee_posture)

@@ -19,6 +19,7 @@ from stable_baselines3.common.monitor import Monitor
 from arena.tasks.base import TaskEnv
 from arena.tasks.ranges import TaskRanges
 from arena.tasks.rewards import normalise_weights
+from control.atacom import PostureAction
 from control.atacom.envs import EeVelocityAction, make_atacom_env
 from curricula.opponents import version_opponents
 
@@ -78,11 +79,13 @@ class ScaleReward(gym.RewardWrapper):
 def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
                       atacom_config: Mapping[str, Any] | str | None = None, reward_scale: float = 1.0,
                       monitor_file: str | None = None, observe_command: bool = False,
-                      ee_speed_max: float | None = None, judge_steps: int | None = None) -> gym.Env:
+                      ee_speed_max: float | None = None, judge_steps: int | None = None,
+                      ee_posture: PostureAction | None = None) -> gym.Env:
     """``ScaleReward(Monitor(CurriculumWrapper(AtacomAction(task env))))``: the env of one training copy (without
     ScaleReward when ``reward_scale`` is 1; with ``observe_command`` a ``CommandObservation`` around the
     ``AtacomAction``; with ``judge_steps`` a :class:`JudgedHit` above them, episodes ending at the first hit; with
-    ``ee_speed_max`` the learner's action is a planar EE velocity up to that speed, an ``EeVelocityAction`` on top).
+    ``ee_speed_max`` the learner's action is a planar EE velocity up to that speed, an ``EeVelocityAction`` on top,
+    and with ``ee_posture`` too the posture target of the ``ee_velocity_posture`` interface).
 
     ``env_kwargs`` go to the task env (robot, observation, realism, observe_weights, ...; ``opponents``: version
     names or files, a pool of frozen agents for robot 2, see :mod:`curricula.opponents`); the Monitor records the
@@ -95,8 +98,10 @@ def make_training_env(task: str, env_kwargs: Mapping[str, Any] | None = None,
     env = make_atacom_env(task, atacom_config, observe_command, **kwargs)
     if judge_steps is not None:
         env = JudgedHit(env, judge_steps)
+    if ee_posture is not None and ee_speed_max is None:
+        raise ValueError("ee_posture is a part of the EE-velocity action: give ee_speed_max too")
     if ee_speed_max is not None:
-        env = EeVelocityAction(env, ee_speed_max)
+        env = EeVelocityAction(env, ee_speed_max, ee_posture)
     monitor = Monitor(CurriculumWrapper(env), filename=monitor_file, info_keywords=("is_success",))
     return ScaleReward(monitor, reward_scale) if reward_scale != 1.0 else monitor
 

@@ -38,7 +38,7 @@ import numpy as np
 from arena.kinematics import RobotModel
 from arena.specs import CONTROL_DT, ROBOTS, robot_spec
 from arena.tasks.observations import LearningLayout
-from control.atacom import AtacomConfig, AtacomController
+from control.atacom import AtacomConfig, AtacomController, PostureAction
 from control.atacom.config import validate_config_values
 from control.params import REQUIRED, check_fields, choice, flag, number, param, text
 from policies.geometry import R_CONTACT
@@ -79,10 +79,14 @@ _OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight
 #: keys a manifest written before residual skills lacks (their defaults: plain, no scripted action observed), and
 #: the action interface, written for an EE-velocity actor only (without it the actor's action is the ATACOM action)
 _OPTIONAL_MANIFEST_KEYS = ("kind", "residual_scale", "action")
-#: the actor's action interfaces: the ATACOM action itself, or a planar EE velocity the controller maps
-#: (AtacomController.ee_velocity_action), whose fastest speed (m/s) is bounded by this
-ACTION_INTERFACES = ("atacom", "ee_velocity")
+#: the actor's action interfaces: the ATACOM action itself, a planar EE velocity the controller maps
+#: (AtacomController.ee_velocity_action), whose fastest speed (m/s) is bounded by this, or that velocity with a
+#: null-space posture target (AtacomController.ee_velocity_posture_action)
+ACTION_INTERFACES = ("atacom", "ee_velocity", "ee_velocity_posture")
 MAX_EE_SPEED = 5.0
+#: the action keys of the EE-velocity interfaces (beyond ``interface``), and of the posture one alone
+_EE_ACTION_KEYS = ("speed_max", "posture_joints", "posture_range")
+_POSTURE_KEYS = ("posture_joints", "posture_range")
 _OPTIONAL_OBSERVATION_KEYS = ("scripted_action_size", "puck_relative")
 _NETWORK_KEYS = ("hidden_sizes", "activation", "squashing")
 _WEIGHTS_KEYS = ("file", "sha256")
@@ -170,12 +174,18 @@ class SkillManifest:
     #: the actor's action is a planar EE velocity up to this speed (m/s), mapped by the controller; None: the
     #: actor's action is the ATACOM action
     ee_speed_max: float | None = None
+    #: with ``ee_speed_max``: the posture part of an ``ee_velocity_posture`` actor's action (action_dim 2 + k)
+    ee_posture: PostureAction | None = None
 
     def atacom_action(self, action: np.ndarray, controller: AtacomController) -> np.ndarray:
         """The ATACOM action of the actor's ``action``: itself, or for an EE-velocity actor the controller's
-        mapping of that EE velocity at its command state (:meth:`AtacomController.ee_velocity_action`)."""
+        mapping of that EE velocity (and posture target) at its command state
+        (:meth:`AtacomController.ee_velocity_action`, :meth:`AtacomController.ee_velocity_posture_action`)."""
         if self.ee_speed_max is None:
             return action
+        if self.ee_posture is not None:
+            return controller.ee_velocity_posture_action(action, self.ee_speed_max, self.ee_posture.joints,
+                                                         self.ee_posture.range)
         return controller.ee_velocity_action(action, self.ee_speed_max)
 
     @property
@@ -201,7 +211,11 @@ class SkillManifest:
     def to_json(self) -> dict[str, Any]:
         residual = {"residual_scale": self.residual_scale} if self.kind == RESIDUAL else {}
         action = ({} if self.ee_speed_max is None
-                  else {"action": {"interface": "ee_velocity", "speed_max": self.ee_speed_max}})
+                  else {"action": {"interface": "ee_velocity", "speed_max": self.ee_speed_max}}
+                  if self.ee_posture is None
+                  else {"action": {"interface": "ee_velocity_posture", "speed_max": self.ee_speed_max,
+                                   "posture_joints": list(self.ee_posture.joints),
+                                   "posture_range": self.ee_posture.range}})
         return {"format": FORMAT, "format_version": FORMAT_VERSION, "skill": self.skill, "robot": self.robot,
                 "kind": self.kind, **residual, **action, "observation": self.observation.to_json(),
                 "action_dim": self.action_dim,
@@ -240,7 +254,7 @@ class SkillManifest:
             residual_scale = float(residual_scale)
         elif "residual_scale" in raw:
             raise bad(f"residual_scale belongs to residual checkpoints; this one is {kind!r}")
-        ee_speed_max = _ee_speed_max(raw.get("action"), kind, action_dim, bad)
+        ee_speed_max, ee_posture = _ee_action(raw.get("action"), kind, action_dim, robot, bad)
 
         obs = raw["observation"]
         _exact_keys(obs, _OBSERVATION_KEYS, "observation", bad, _OPTIONAL_OBSERVATION_KEYS)
@@ -313,7 +327,8 @@ class SkillManifest:
                                                scripted_action_size=scripted_size, puck_relative=puck_relative),
                    action_dim=action_dim, atacom_config=atacom_config, hidden_sizes=hidden_sizes,
                    activation=network["activation"], weights_sha256=weights["sha256"], training=raw["training"],
-                   evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale, ee_speed_max=ee_speed_max)
+                   evaluation=raw["evaluation"], kind=kind, residual_scale=residual_scale, ee_speed_max=ee_speed_max,
+                   ee_posture=ee_posture)
 
     def check_use(self, skill: str, controller: AtacomController, source: str, kind: str = PLAIN) -> None:
         """Refuse to play this checkpoint as a ``kind`` skill ``skill`` through ``controller``: another kind, skill
@@ -348,23 +363,48 @@ class SkillManifest:
                       "(arena.tasks.observations)")
 
 
-def _ee_speed_max(action: Any, kind: str, action_dim: int, bad: Any) -> float | None:
-    """The EE speed of a manifest's ``action`` entry (None: the ATACOM action, also when the entry is absent)."""
+def _ee_action(action: Any, kind: str, action_dim: int, robot: str, bad: Any
+               ) -> tuple[float | None, PostureAction | None]:
+    """The EE speed and posture part of a manifest's ``action`` entry (None, None: the ATACOM action, also when the
+    entry is absent; a speed and None: the ee_velocity interface)."""
     if action is None:
-        return None
-    _exact_keys(action, ("interface",), "action", bad, ("speed_max",))
-    if action["interface"] not in ACTION_INTERFACES:
-        raise bad(f"action.interface must be one of {list(ACTION_INTERFACES)}, got {action['interface']!r}")
-    if action["interface"] == "atacom":
-        if "speed_max" in action:
-            raise bad("action.speed_max belongs to the ee_velocity interface")
-        return None
+        return None, None
+    _exact_keys(action, ("interface",), "action", bad, _EE_ACTION_KEYS)
+    interface = action["interface"]
+    if interface not in ACTION_INTERFACES:
+        raise bad(f"action.interface must be one of {list(ACTION_INTERFACES)}, got {interface!r}")
+    if interface == "atacom" and "speed_max" in action:
+        raise bad("action.speed_max belongs to the ee_velocity interface")
+    if interface != "ee_velocity_posture":
+        stray = [key for key in _POSTURE_KEYS if key in action]
+        if stray:
+            raise bad(f"action.{stray[0]} belongs to the ee_velocity_posture interface, not {interface!r}")
+    if interface == "atacom":
+        return None, None
     speed = action.get("speed_max")
     if isinstance(speed, bool) or not isinstance(speed, int | float) or not 0.0 < speed <= MAX_EE_SPEED:
         raise bad(f"action.speed_max must be a number in (0, {MAX_EE_SPEED}], got {speed!r}")
-    if kind != PLAIN or action_dim != 2:
-        raise bad(f"an ee_velocity actor is plain with action_dim 2, got {kind} with action_dim {action_dim}")
-    return float(speed)
+    posture = None
+    if interface == "ee_velocity_posture":
+        missing = [key for key in _POSTURE_KEYS if key not in action]
+        if missing:
+            raise bad(f"an ee_velocity_posture action lacks action.{missing[0]}")
+        n_joints = robot_spec(robot).n_joints
+        joints = action["posture_joints"]
+        if (not isinstance(joints, list) or not joints
+                or not all(isinstance(j, int) and not isinstance(j, bool) and 0 <= j < n_joints for j in joints)
+                or len(set(joints)) != len(joints)):
+            raise bad(f"action.posture_joints must list distinct joints of the {robot} (0-based, below {n_joints}), "
+                      f"got {joints!r}")
+        span = action["posture_range"]
+        if isinstance(span, bool) or not isinstance(span, int | float) or not (math.isfinite(span) and span > 0.0):
+            raise bad(f"action.posture_range must be a finite number > 0, got {span!r}")
+        posture = PostureAction(tuple(joints), float(span))
+    expected = 2 if posture is None else 2 + posture.size
+    if kind != PLAIN or action_dim != expected:
+        raise bad(f"an {interface} actor is plain with action_dim {expected}, got {kind} with action_dim "
+                  f"{action_dim}")
+    return float(speed), posture
 
 
 def _exact_keys(value: Any, keys: tuple[str, ...], where: str, bad: Any, optional: tuple[str, ...] = ()) -> None:
@@ -406,7 +446,7 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
                      training: Mapping[str, Any], evaluation: Mapping[str, Any],
                      observed_weights: Mapping[str, float] | None = None, observe_command: bool = False,
                      residual_scale: float | None = None, ee_speed_max: float | None = None,
-                     puck_relative: bool = False) -> Path:
+                     puck_relative: bool = False, ee_posture: PostureAction | None = None) -> Path:
     """Write a skill checkpoint directory (created if needed; its two files are replaced) and return it.
 
     ``tensors`` are the actor's arrays named as :meth:`SkillManifest.tensor_shapes` lists them; ``observed_weights``
@@ -414,8 +454,10 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
     order, fed at play time; ``observe_command``: the actor observes the controller's command observation (2 n +
     action dimension entries); ``residual_scale``: None for a plain checkpoint, a number for a residual one (the
     actor observes the scripted action last and its action is added with this factor); ``ee_speed_max``: None for
-    an actor of ATACOM actions, the speed of an EE-velocity actor (action_dim 2); ``puck_relative``: the actor
-    observes the puck relative to the EE. The manifest is validated before anything is written, then read back.
+    an actor of ATACOM actions, the speed of an EE-velocity actor (action_dim 2); ``ee_posture`` (with
+    ``ee_speed_max``): the posture part of an ``ee_velocity_posture`` actor (action_dim 2 + k); ``puck_relative``:
+    the actor observes the puck relative to the EE. The manifest is validated before anything is written, then read
+    back.
     """
     from safetensors.numpy import save
 
@@ -423,6 +465,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
     if "mu.bias" not in arrays or arrays["mu.bias"].ndim != 1:
         raise CheckpointError(f"the tensors to write need a 1-D mu.bias (the action dimension), got {sorted(arrays)}")
     action_dim = int(arrays["mu.bias"].shape[0])
+    if ee_posture is not None and ee_speed_max is None:
+        raise CheckpointError("ee_posture is a part of the EE-velocity action: give ee_speed_max too")
     try:
         record = json.loads(json.dumps({"training": dict(training), "evaluation": dict(evaluation)},
                                        default=_json_value, allow_nan=False))
@@ -439,7 +483,8 @@ def write_checkpoint(out_dir: str | Path, *, skill: str, robot: str, atacom_conf
                              activation=activation, weights_sha256=hashlib.sha256(weights).hexdigest(),
                              training=record["training"], evaluation=record["evaluation"], kind=kind,
                              residual_scale=residual_scale,
-                             ee_speed_max=None if ee_speed_max is None else float(ee_speed_max))
+                             ee_speed_max=None if ee_speed_max is None else float(ee_speed_max),
+                             ee_posture=ee_posture)
     raw = manifest.to_json()
     SkillManifest.from_json(raw, "the manifest to write")
     _check_tensors(manifest, arrays, "the tensors to write")

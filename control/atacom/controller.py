@@ -62,6 +62,37 @@ class StepInfo:
 
 _EYE3 = np.eye(3)
 
+#: the joints (0-based) and the range (rad) of the null-space posture target an ``ee_velocity_posture`` learner
+#: chooses by default: q2, q4 and q6, the joints a fast strike moves most (docs/experiments/strike-reach.md)
+DEFAULT_POSTURE_JOINTS = (1, 3, 5)
+DEFAULT_POSTURE_RANGE = 0.6
+
+
+@dataclass(frozen=True)
+class PostureAction:
+    """The posture part of an ``ee_velocity_posture`` action (:meth:`AtacomController.ee_velocity_posture_action`):
+    its entries p in [-1, 1]^k move the null-space target of the joints ``joints`` (0-based, distinct) to
+    q0 + ``range`` * p (rad); the other joints keep q0."""
+
+    joints: tuple[int, ...] = DEFAULT_POSTURE_JOINTS
+    range: float = DEFAULT_POSTURE_RANGE
+
+    def __post_init__(self) -> None:
+        joints = tuple(self.joints)
+        if not joints or not all(isinstance(j, int | np.integer) and not isinstance(j, bool) and j >= 0
+                                 for j in joints) or len(set(joints)) != len(joints):
+            raise ValueError(f"posture joints must be distinct joint indices >= 0, got {self.joints!r}")
+        if not (isinstance(self.range, int | float) and not isinstance(self.range, bool) and np.isfinite(self.range)
+                and self.range > 0.0):
+            raise ValueError(f"posture range must be a finite number > 0, got {self.range!r}")
+        object.__setattr__(self, "joints", tuple(int(j) for j in joints))
+        object.__setattr__(self, "range", float(self.range))
+
+    @property
+    def size(self) -> int:
+        """The action entries it adds to the planar EE velocity."""
+        return len(self.joints)
+
 
 def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> np.ndarray:
     """np.clip without its dispatch overhead (several microseconds per call on these 7- to 22-vectors)."""
@@ -80,6 +111,16 @@ def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
         else:  # soft_corner: 1 / max(exp(-beta mu), tol) - 1
             alpha = np.minimum(e, 1.0 / tol) - 1.0
     return _clip(alpha, tol, 1.0 / tol)
+
+
+def _planar_velocity(a: np.ndarray, speed_max: float) -> np.ndarray:
+    """The EE velocity of a learner's action pair (finite): ``speed_max * clip(a, -1, 1)``, its norm capped at
+    ``speed_max``."""
+    v = _clip(a, -1.0, 1.0) * speed_max
+    speed = float(np.hypot(v[0], v[1]))
+    if speed > speed_max:
+        v *= speed_max / speed
+    return v
 
 
 def tangent_scale(u_aux: np.ndarray, u_tan: np.ndarray, low: np.ndarray, high: np.ndarray) -> float:
@@ -572,11 +613,26 @@ class AtacomController:
         if not np.isfinite(a).all():
             self.warnings["nonfinite_action"] += 1
             a = np.zeros(2)
-        v = _clip(a, -1.0, 1.0) * speed_max
-        speed = float(np.hypot(v[0], v[1]))
-        if speed > speed_max:
-            v *= speed_max / speed
-        return self.project_ee_velocity(self._q, self._dq, v)
+        return self.project_ee_velocity(self._q, self._dq, _planar_velocity(a, speed_max))
+
+    def ee_velocity_posture_action(self, action: np.ndarray, speed_max: float, posture_joints: tuple[int, ...],
+                                   posture_range: float) -> np.ndarray:
+        """A learner's planar EE velocity and posture action as an ATACOM action: ``action`` = [v_x, v_y, p_1..p_k]
+        in [-1, 1]^(2 + k) (clipped), k = len(``posture_joints``). The first two entries are the EE velocity as in
+        :meth:`ee_velocity_action`; the null-space target of :meth:`project_ee_velocity` is q0 with joint
+        ``posture_joints[i]`` moved by ``posture_range * p_i`` (rad), clipped into ATACOM's joint position bounds,
+        so that the learner chooses the redundant posture the arm strikes from. A non-finite action asks for rest
+        (zero velocity, the target q0). The training env's wrapper (``EeVelocityAction`` with a posture) and every
+        agent that plays such a policy map it here."""
+        joints = list(posture_joints)
+        a = np.asarray(action, dtype=float).reshape(2 + len(joints))
+        if not np.isfinite(a).all():
+            self.warnings["nonfinite_action"] += 1
+            a = np.zeros(a.shape)
+        posture = self.spec.q0.copy()
+        posture[joints] += posture_range * _clip(a[2:], -1.0, 1.0)
+        posture = _clip(posture, self.q_low, self.q_high)
+        return self.project_ee_velocity(self._q, self._dq, _planar_velocity(a[:2], speed_max), posture=posture)
 
     def brake_action(self) -> np.ndarray:
         """The ATACOM action toward zero EE velocity at the command state: how a judged hit plays on after the hit

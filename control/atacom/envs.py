@@ -19,7 +19,7 @@ import numpy as np
 
 from arena.tasks import TASK_NAMES
 from arena.tasks.base import TaskEnv
-from control.atacom import AtacomConfig, AtacomController, load_atacom_config
+from control.atacom import AtacomConfig, AtacomController, PostureAction, load_atacom_config
 
 
 class AtacomAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
@@ -107,18 +107,30 @@ class EeVelocityAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     turns it into the ATACOM action nearest to it, which the controller makes safe as every other action. The
     learner then controls two numbers with a direct meaning instead of a tangent-space coordinate whose meaning
     changes with the arm's posture (thesis §5.1.1, the end-effector-centric action, here inside the constraints).
+
+    With ``posture`` (the ``ee_velocity_posture`` interface) the action is [a, p] in [-1, 1]^(2 + k): p moves the
+    null-space posture target of ``posture.joints`` to q0 + ``posture.range`` * p
+    (:meth:`AtacomController.ee_velocity_posture_action`), so the learner also chooses the redundant posture.
     """
 
-    def __init__(self, env: gym.Env, speed_max: float = DEFAULT_EE_SPEED_MAX) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, speed_max=speed_max)
+    def __init__(self, env: gym.Env, speed_max: float = DEFAULT_EE_SPEED_MAX,
+                 posture: PostureAction | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, speed_max=speed_max, posture=posture)
         gym.ActionWrapper.__init__(self, env)
         if not speed_max > 0.0:
             raise ValueError(f"speed_max must be > 0, got {speed_max!r}")
         self.speed_max = float(speed_max)
+        self.posture = posture
         self.controller: AtacomController = env.get_wrapper_attr("controller")
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        if posture is not None and max(posture.joints) >= self.controller.n:
+            raise ValueError(f"posture joints {list(posture.joints)} must be below the {self.controller.robot}'s "
+                             f"{self.controller.n} joints")
+        size = 2 if posture is None else 2 + posture.size
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
 
     def action(self, action: np.ndarray) -> np.ndarray:
-        """The ATACOM action of the desired EE velocity ``speed_max * action``."""
-        return self.controller.ee_velocity_action(action, self.speed_max)
-
+        """The ATACOM action of the desired EE velocity ``speed_max * action`` (and posture target)."""
+        if self.posture is None:
+            return self.controller.ee_velocity_action(action, self.speed_max)
+        return self.controller.ee_velocity_posture_action(action, self.speed_max, self.posture.joints,
+                                                          self.posture.range)

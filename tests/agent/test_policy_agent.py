@@ -137,6 +137,28 @@ def test_skill_agent_plays_an_ee_velocity_checkpoint_as_the_training_env_plays_i
     _plays_as_the_training_env(agent, raw, env, model, n_joints=3)
 
 
+def test_skill_agent_plays_an_ee_velocity_posture_checkpoint_as_the_training_env_plays_its_model(tmp_path):
+    """An actor of planar EE velocities and posture targets (EeVelocityAction with a posture) is exported with its
+    posture in the manifest, and the skill agent maps its action through its own controller as the training env
+    does: the same states; PolicyAgent refuses a posture without a speed."""
+    from control.atacom import PostureAction
+
+    cfg = load_atacom_config(None)
+    posture = PostureAction((1, 3, 5), 0.6)
+    env = EeVelocityAction(make_atacom_env("hit", atacom_config=cfg, robot="iiwa14", observation="learning"), 1.5,
+                           posture)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, seed=1, device="cpu", buffer_size=10)
+    path = export_sac_actor(model, tmp_path / "c", "hit", "iiwa14", cfg, {}, {}, ee_speed_max=1.5, ee_posture=posture)
+    manifest = read_manifest(path)
+    assert (manifest.ee_speed_max, manifest.ee_posture, manifest.action_dim) == (1.5, posture, 5)
+    raw = gym.make("AirHockey/Hit-v0", robot="iiwa14", observation="challenge").unwrapped
+    agent = build_skill_agent(raw.env_info(), str(path))
+    assert agent.ee_posture == posture
+    _plays_as_the_training_env(agent, raw, env, model, n_joints=7)
+    with pytest.raises(ValueError, match="ee_posture is a part of the EE-velocity action: give ee_speed_max too"):
+        PolicyAgent(lambda obs: np.zeros(5), "iiwa14", cfg, ee_posture=posture)
+
+
 @pytest.mark.parametrize(("factory", "checkpoint", "task", "robot"), [
     ("scratch_defend_agent", "SCRATCH_DEFEND_CHECKPOINT", "Defend", "iiwa14"),
     ("planar3_hit_agent", "PLANAR3_HIT_CHECKPOINT", "Hit", "planar3")])

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import arena.tasks  # noqa: F401  (registers the ids)
-from control.atacom import AtacomController, load_atacom_config
+from control.atacom import AtacomController, PostureAction, load_atacom_config
 from control.atacom.envs import AtacomAction, EeVelocityAction, make_atacom_env
 
 TASKS = ["hit", "defend", "prepare", "counter_attack"]
@@ -129,6 +129,86 @@ def test_ee_velocity_caps_the_speed_and_takes_non_finite_actions_as_rest():
     assert controller.warnings["nonfinite_action"] == 1
     with pytest.raises(ValueError, match="speed_max must be > 0"):
         EeVelocityAction(make_atacom_env("hit", robot="planar3"), speed_max=0.0)
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version:UserWarning")
+def test_check_env_ee_velocity_posture():
+    env = EeVelocityAction(make_atacom_env("hit", robot="iiwa14"), speed_max=1.5, posture=PostureAction((1, 3, 5), 0.6))
+    gym_check_env(env, skip_render_check=True)
+    sb3_check_env(env, warn=False)
+    assert env.action_space.shape == (5,)
+    assert np.all(env.action_space.low == -1.0) and np.all(env.action_space.high == 1.0)
+    env.close()
+    with pytest.raises(ValueError, match=r"posture joints \[1, 3, 5\] must be below the planar3's 3 joints"):
+        EeVelocityAction(make_atacom_env("hit", robot="planar3"), posture=PostureAction())
+    for bad, message in [(((1, 1), 0.6), "distinct joint indices"), (((-1,), 0.6), "distinct joint indices"),
+                         (((), 0.6), "distinct joint indices"), (((1,), 0.0), "finite number > 0"),
+                         (((1,), float("nan")), "finite number > 0")]:
+        with pytest.raises(ValueError, match=message):
+            PostureAction(*bad)
+
+
+def _posture_run(p: np.ndarray, steps: int = 60) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The iiwa14 hit env with the EE velocity 0 and the posture entries ``p`` on q2, q4, q6 (range 0.6) for
+    ``steps`` steps: q at the start and the end, the EE's start and end (world x, y), no penalty on the way."""
+    env = EeVelocityAction(make_atacom_env("hit", robot="iiwa14"), speed_max=1.5,
+                           posture=PostureAction((1, 3, 5), 0.6))
+    task = env.unwrapped
+    env.reset(seed=0)
+    q_start, ee_start = task.joint_state()[0].copy(), task.world.ee_position(1, "world")[:2].copy()
+    for _ in range(steps):
+        *_, info = env.step(np.array([0.0, 0.0, *p]))
+        assert info["penalty"]["points"] == 0.0
+    q_end, ee_end = task.joint_state()[0].copy(), task.world.ee_position(1, "world")[:2].copy()
+    env.close()
+    return q_start, q_end, ee_start, ee_end
+
+
+def test_the_posture_entries_pull_the_chosen_joints_toward_q0_plus_the_offset():
+    """With the EE velocity 0 the posture entries p = 1 pull q2, q4, q6 toward q0 + 0.6 through the EE's null
+    space: each moves most of the way there, the posture error shrinks and the mallet stays where it was; with
+    p = 0 (the target q0) the arm stays at q0."""
+    chosen = [1, 3, 5]
+    q_start, q_end, ee_start, ee_end = _posture_run(np.ones(3))
+    q0 = AtacomController("iiwa14").spec.q0
+    np.testing.assert_allclose(q_start, q0, atol=1e-3)
+    target = q0.copy()
+    target[chosen] += 0.6
+    moved = q_end[chosen] - q_start[chosen]
+    assert np.all(moved > 0.3), moved
+    assert np.linalg.norm(q_end - target) < 0.4 * np.linalg.norm(q_start - target)
+    assert np.linalg.norm(ee_end - ee_start) < 0.03
+    q_start, q_end, *_ = _posture_run(np.zeros(3))
+    assert np.abs(q_end - q_start).max() < 0.01
+
+
+def test_the_posture_action_is_the_projection_toward_its_clipped_target_and_rests_when_non_finite():
+    env = EeVelocityAction(make_atacom_env("hit", robot="iiwa14"), speed_max=1.0, posture=PostureAction((1, 3), 0.6))
+    env.reset(seed=2)
+    controller = env.controller
+    q, dq = controller.command_state
+    q0 = controller.spec.q0
+    # the velocity as ee_velocity's (clipped, norm capped); p = -1 on q4 would pass its ATACOM bound: clipped to it
+    target = q0.copy()
+    target[1] += 0.6 * 0.5
+    target[3] = controller.q_low[3]
+    assert q0[3] - 0.6 < controller.q_low[3]
+    diagonal = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    np.testing.assert_array_equal(env.action(np.array([3.0, 3.0, 0.5, -1.0])),
+                                  controller.project_ee_velocity(q, dq, diagonal, posture=target))
+    np.testing.assert_array_equal(env.action(np.array([1.0, 1.0, 0.5, -4.0])),
+                                  controller.project_ee_velocity(q, dq, diagonal, posture=target))
+    # p = 0 is the ee_velocity action
+    np.testing.assert_array_equal(env.action(np.array([0.3, -0.2, 0.0, 0.0])),
+                                  controller.ee_velocity_action(np.array([0.3, -0.2]), 1.0))
+    # a non-finite entry anywhere: rest, toward q0
+    rest = controller.project_ee_velocity(q, dq, np.zeros(2))
+    assert not np.array_equal(rest, env.action(np.array([0.0, 0.0, 1.0, 1.0])))
+    np.testing.assert_array_equal(env.action(np.array([0.5, 0.0, np.inf, 0.0])), rest)
+    np.testing.assert_array_equal(env.action(np.array([np.nan, 0.0, 0.0, 0.0])), rest)
+    assert controller.warnings["nonfinite_action"] == 2
+    with pytest.raises(ValueError):
+        env.action(np.zeros(3))  # the action has 2 + k entries
 
 
 def test_the_puck_relative_block_is_the_puck_minus_the_ee_scaled():

@@ -70,7 +70,34 @@ def test_atacom_defaults_to_the_agents_controller_and_overrides_update_it():
     ({"observe_command": "yes"}, "observe_command must be true or false"),
     ({"warm_start": {"realisms": ["ideal", "stormy"]}}, r"warm_start\.realisms must be a list of realism profiles"),
     ({"machine_state": "attack"}, "machine_state must be null or one of"),
-    ({"action": {"interface": "joint_torque"}}, r"action\.interface must be one of \('atacom', 'ee_velocity'\)"),
+    ({"action": {"interface": "joint_torque"}},
+     r"action\.interface must be one of \('atacom', 'ee_velocity', 'ee_velocity_posture'\)"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_joints": [1, 7]}},
+     r"action\.posture_joints: 7 is not a joint of the iiwa14 \(0-based indices 0 to 6\)"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_joints": [-1]}},
+     r"action\.posture_joints: -1 is not a joint of the iiwa14"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_joints": [3, 1, 3]}},
+     r"action\.posture_joints must name each joint once, got \[3, 1, 3\]"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_joints": []}},
+     r"action\.posture_joints must be a non-empty list"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_joints": 3}},
+     r"action\.posture_joints must be a non-empty list"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_range": 0}},
+     r"action\.posture_range must be a number > 0, got 0"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_range": -0.6}},
+     r"action\.posture_range must be a number > 0"),
+    ({"action": {"interface": "ee_velocity_posture", "posture_range": float("inf")}},
+     r"action\.posture_range must be a finite number > 0"),
+    ({"action": {"interface": "ee_velocity", "posture_range": 0.6}},
+     r"action\.posture_range belongs to the ee_velocity_posture interface, not 'ee_velocity'"),
+    ({"action": {"posture_joints": [1]}},
+     r"action\.posture_joints belongs to the ee_velocity_posture interface, not 'atacom'"),
+    ({"action": {"interface": "ee_velocity_posture"}, "robot": "planar3"},
+     r"action\.posture_joints: 3 is not a joint of the planar3"),
+    ({"action": {"interface": "ee_velocity_posture"}, "observe_command": True},
+     "ee_velocity_posture with observe_command"),
+    ({"action": {"interface": "ee_velocity_posture"}, "warm_start": {}},
+     "ee_velocity_posture' with warm_start: the scripted agent"),
     ({"action": {"speed_max": 0}}, r"action\.speed_max must be a number > 0"),
     ({"action": {"interface": "ee_velocity"}, "warm_start": {}}, "ee_velocity' with warm_start: the scripted agent"),
     ({"action": {"interface": "ee_velocity"}, "observe_command": True}, "ee_velocity with observe_command"),
@@ -115,6 +142,26 @@ def test_the_learner_interface_episode_end_and_reward_weights_take_their_default
     assert chosen.base_weights == {"ee_puck_distance": 2.0, "defend_stop": 1.0}
     # judge_steps alone does not end episodes at the hit
     assert config_from_mapping({**MINIMAL, "episode": {"judge_steps": 80}}).judge_steps is None
+
+
+def test_the_posture_interface_takes_its_keys_and_defaults():
+    """ee_velocity_posture: the speed as ee_velocity, the posture joints and range given or the defaults; the other
+    interfaces have no posture."""
+    from control.atacom import DEFAULT_POSTURE_JOINTS, DEFAULT_POSTURE_RANGE, PostureAction
+
+    chosen = config_from_mapping({**MINIMAL, "action": {"interface": "ee_velocity_posture", "speed_max": 2.0,
+                                                        "posture_joints": [3, 5], "posture_range": 0.4}})
+    assert chosen.action.posture_joints == (3, 5) and chosen.action.posture_range == 0.4
+    assert (chosen.ee_speed_max, chosen.ee_posture) == (2.0, PostureAction((3, 5), 0.4))
+    default = config_from_mapping({**MINIMAL, "action": {"interface": "ee_velocity_posture"}})
+    assert default.ee_speed_max == 1.5
+    assert default.ee_posture == PostureAction(DEFAULT_POSTURE_JOINTS, DEFAULT_POSTURE_RANGE)
+    assert (DEFAULT_POSTURE_JOINTS, DEFAULT_POSTURE_RANGE) == ((1, 3, 5), 0.6)
+    planar = config_from_mapping({**MINIMAL, "robot": "planar3",
+                                  "action": {"interface": "ee_velocity_posture", "posture_joints": [0, 2]}})
+    assert planar.ee_posture == PostureAction((0, 2), 0.6)
+    for interface in ("atacom", "ee_velocity"):
+        assert config_from_mapping({**MINIMAL, "action": {"interface": interface}}).ee_posture is None
 
 
 def test_train_freq_list_becomes_the_tuple_sb3_takes():

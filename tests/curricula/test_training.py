@@ -404,3 +404,31 @@ def test_a_run_on_episodes_that_end_at_the_hit_is_evaluated_braking_after_the_co
                "checkpoint": {"every_steps": 256, "replay_buffer": False}}
         train(config_from_mapping(raw, name="judged"), seed=0, out_dir=tmp_path / str(end_at_hit), progress=False)
     assert built == [True, False]
+
+
+def test_an_ee_velocity_posture_run_trains_exports_and_plays_its_checkpoint(tmp_path):
+    """action.interface ee_velocity_posture: a tiny iiwa14 hit run trains a model of 2 + 3 actions, its evaluation
+    plays it through the posture mapping, and the exported checkpoint records the interface and plays an
+    episode of the hit task as a skill agent."""
+    from arena.tasks.evaluation import evaluate
+    from control.atacom import PostureAction
+    from policies.learned import read_manifest
+
+    raw = {**SMOKE, "skill": "hit", "total_steps": 256,
+           "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 256}]},
+           "algorithm_kwargs": {**SMOKE["algorithm_kwargs"], "learning_starts": 64},
+           "action": {"interface": "ee_velocity_posture", "speed_max": 1.5, "posture_joints": [1, 3, 5],
+                      "posture_range": 0.6},
+           "evaluation": {"episodes": 1, "seed": 5, "every_steps": 256},
+           "checkpoint": {"every_steps": 256, "replay_buffer": False}}
+    run = tmp_path / "posture"
+    assert train(config_from_mapping(raw, name="posture"), seed=0, out_dir=run, progress=False).end_steps == 256
+    evaluations = [json.loads(line) for line in (run / "evaluations.jsonl").read_text().splitlines()]
+    assert [(e["num_timesteps"], e["episodes"]) for e in evaluations] == [(256, 1)]
+    out = tmp_path / "hit"
+    assert export_main([str(run), "--out", str(out)]) == 0
+    manifest = read_manifest(out)
+    assert (manifest.action_dim, manifest.ee_speed_max, manifest.ee_posture) == (5, 1.5, PostureAction((1, 3, 5), 0.6))
+    result = evaluate("agent.policy_agent:build_skill_agent", "hit", episodes=1, robot="iiwa14", seed=7,
+                      progress=False, agent_kwargs={"checkpoint": str(out)})
+    assert result["episodes"] == 1

@@ -175,7 +175,27 @@ def _spoil_weights(path: Path) -> None:
     (lambda p: (p / WEIGHTS_FILE).unlink(), r"lacks actor\.safetensors"),
     (lambda p: shutil.rmtree(p), r"not found"),
     (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "joint_torque"})),
-     r"action\.interface must be one of \['atacom', 'ee_velocity'\]"),
+     r"action\.interface must be one of \['atacom', 'ee_velocity', 'ee_velocity_posture'\]"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity", "speed_max": 1.5,
+                                                            "posture_range": 0.6})),
+     r"action\.posture_range belongs to the ee_velocity_posture interface, not 'ee_velocity'"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "atacom", "posture_joints": [1]})),
+     r"action\.posture_joints belongs to the ee_velocity_posture interface, not 'atacom'"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity_posture", "speed_max": 1.5,
+                                                            "posture_range": 0.6})),
+     r"an ee_velocity_posture action lacks action\.posture_joints"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity_posture", "speed_max": 1.5,
+                                                            "posture_joints": [1, 7], "posture_range": 0.6})),
+     r"action\.posture_joints must list distinct joints of the iiwa14 \(0-based, below 7\), got \[1, 7\]"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity_posture", "speed_max": 1.5,
+                                                            "posture_joints": [3, 3], "posture_range": 0.6})),
+     r"action\.posture_joints must list distinct joints"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity_posture", "speed_max": 1.5,
+                                                            "posture_joints": [1, 3, 5], "posture_range": 0})),
+     r"action\.posture_range must be a finite number > 0, got 0"),
+    (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity_posture", "speed_max": 1.5,
+                                                            "posture_joints": [1, 3, 5], "posture_range": 0.6})),
+     r"an ee_velocity_posture actor is plain with action_dim 5, got plain with action_dim 7"),
     (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity", "speed_max": 9.0})),
      r"action\.speed_max must be a number in \(0, 5\.0\]"),
     (lambda p: _edit_manifest(p, lambda m: m.update(action={"interface": "ee_velocity", "speed_max": 1.5})),
@@ -214,6 +234,49 @@ def test_an_ee_velocity_skill_plays_its_actor_through_the_agents_controller(tmp_
     _edit_manifest(plain, lambda m: m.update(action={"interface": "atacom"}))
     with pytest.raises(CheckpointError, match="action dimension 2, the controller's is 7"):
         LearnedSkill("defend", LearnedSkillParams(str(plain)), ctrl, ROOT)
+
+
+def test_an_ee_velocity_posture_skill_round_trips_and_plays_through_the_agents_controller(tmp_path):
+    """A freshly built actor of the ee_velocity_posture interface exports with its speed and posture in the
+    manifest and reads back; its learned skill hands the agent's controller the projection of its velocity and
+    posture target, and a few real env steps of it send finite (2, 7) commands inside the constraints."""
+    from control.atacom import PostureAction
+
+    posture = PostureAction((1, 3, 5), 0.6)
+    env = EeVelocityAction(make_atacom_env("defend", atacom_config=agent_atacom_config(), robot="iiwa14",
+                                           observation="learning"), 1.5, posture)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu", buffer_size=10)
+    with pytest.raises(CheckpointError, match=r"the EE-velocity action space is Box\(-1, 1, \(2,\)\)"):
+        export_sac_actor(model, tmp_path / "flat", "defend", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
+                         ee_speed_max=1.5)
+    path = export_sac_actor(model, tmp_path / "ee", "defend", "iiwa14", agent_atacom_config(), TRAINING, EVALUATION,
+                            ee_speed_max=1.5, ee_posture=posture)
+    manifest, tensors = read_checkpoint(path)
+    assert (manifest.ee_speed_max, manifest.ee_posture, manifest.action_dim) == (1.5, posture, 5)
+    assert json.loads((path / MANIFEST_FILE).read_text())["action"] == {
+        "interface": "ee_velocity_posture", "speed_max": 1.5, "posture_joints": [1, 3, 5], "posture_range": 0.6}
+    assert tensors["mu.bias"].shape == (5,)
+    ctrl = AtacomController("iiwa14", agent_atacom_config())
+    skill = LearnedSkill("defend", LearnedSkillParams(str(path)), ctrl, ROOT)
+    obs, _ = env.reset(seed=3)
+    task = env.unwrapped
+    q, dq = task.joint_state()
+    ctrl.reset(q, dq)
+    skill.start(_context(task.last_raw_observation, ctrl))
+    reference = AtacomController("iiwa14", agent_atacom_config())
+    reference.reset(q, dq)
+    action = skill.act(_context(task.last_raw_observation, ctrl))
+    expected = model.predict(obs, deterministic=True)[0]
+    np.testing.assert_allclose(action, reference.ee_velocity_posture_action(expected, 1.5, (1, 3, 5), 0.6),
+                               atol=1e-5)
+    assert not np.allclose(action, reference.ee_velocity_action(expected[:2], 1.5), atol=1e-5)
+    for _ in range(10):
+        command = ctrl.step(action, *task.joint_state())
+        assert command.shape == (2, 7) and np.isfinite(command).all()
+        *_, info = task.step(command.reshape(-1))
+        assert info["penalty"]["points"] == 0.0
+        action = skill.act(_context(task.last_raw_observation, ctrl))
+        assert action.shape == (ctrl.action_dim,) and np.isfinite(action).all()
 
 
 def test_zip_and_pickle_files_are_refused_without_being_run(exported, controller, tmp_path):
