@@ -322,17 +322,19 @@ def test_a_residual_with_a_teacher_is_refused():
 def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     """Every config of curricula/configs/scratch trains from scratch: no warm start, residual or teacher, and no
     init_from but the counter-attack's, which starts from the defend trained by scratch/defend.yaml (as the seed
-    started its counter-attack from its defend policy; issue 30 and its lever runs). A lever of an SBX learner loads
-    where the optional jax extra is installed."""
+    started its counter-attack from its defend policy; issue 30 and its lever runs), except an SBX learner's, which
+    cannot load torch weights and starts from nothing. A lever of an SBX learner loads where the optional jax extra
+    is installed."""
     import yaml
 
     from curricula.config import JAX_ALGORITHMS
 
-    if yaml.safe_load(path.read_text()).get("algorithm") in JAX_ALGORITHMS:
+    jax_learner = yaml.safe_load(path.read_text()).get("algorithm") in JAX_ALGORITHMS
+    if jax_learner:
         pytest.importorskip("sbx")
     config = load_config(path)
     assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
-    if path.stem.startswith("counter_attack"):
+    if path.stem.startswith("counter_attack") and not jax_learner:
         assert config.init_from.as_posix().endswith("runs/scratch/defend-s0/best/model.zip")
         assert "scratch/defend.yaml" in path.read_text()  # the comment gives the defend run's command
     else:
