@@ -28,10 +28,11 @@ class HitEnv(TaskEnv):
 
     task = "hit"
     # ee_puck_distance (the approach reward, Eq. 5.1), strike_point_distance (the approach to where a hit aims at the
-    # goal), counter_miss (the miss distance at the far rim, Eq. 5.6) and shot_aim (the shot's aim as it leaves) are
-    # off by default: the seed's hit weighs the other four
+    # goal), counter_miss (the miss distance at the far rim, Eq. 5.6), shot_aim (the shot's aim as it leaves) and
+    # counter_hit (the seed's speed reward at the hit, Eq. 5.5: what a fast strike is paid) are off by default: the
+    # seed's hit weighs the other four
     features = ("ee_progress", "puck_progress", "ee_speed", "goal", "ee_puck_distance", "strike_point_distance",
-                "counter_miss", "shot_aim", "constraint")
+                "counter_miss", "shot_aim", "counter_hit", "constraint")
     default_weights = {"ee_progress": 1.0, "puck_progress": 1.0, "ee_speed": 1.0, "goal": 1.0}
 
     @classmethod

@@ -208,7 +208,7 @@ def test_a_teacher_section_takes_its_defaults_and_the_evaluation_observes_its_ta
     assert observed_coefficients(config) == {"ee_progress": 0.0, "puck_progress": 0.0, "ee_speed": 0.0,
                                              "goal": 1 / 2 ** 0.5, "ee_puck_distance": 0.0,
                                              "strike_point_distance": 0.0, "counter_miss": 0.0,
-                                             "shot_aim": 0.0, "constraint": 1 / 2 ** 0.5}
+                                             "shot_aim": 0.0, "counter_hit": 0.0, "constraint": 1 / 2 ** 0.5}
     smooth = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.25}}})
     assert smooth.teacher.smoothing.mix == 0.25 and smooth.teacher.smoothing.episodes is None
     both = config_from_mapping({**HIT_TEACHER, "teacher": {**TEACHER, "smoothing": {"mix": 0.5, "episodes": 4}}})

@@ -72,6 +72,17 @@ def test_shot_aim_is_paid_once_on_the_step_after_the_hit():
     assert rec[paid[0]][1] == pytest.approx(100.0)
 
 
+def test_the_hit_task_offers_the_speed_reward_at_weight_zero_and_pays_it_once_at_the_hit():
+    assert make("AirHockey/Hit-v0").coefficients["counter_hit"] == 0.0
+    env = make("AirHockey/Hit-v0", reward_weights={"counter_hit": 1.0})
+    rec = run_from(env, (-0.6, 0.0), (-2.0, 0.0, 0.0), steps=60)
+    hit_steps = [k for k, r in enumerate(rec) if r[4]["hit"]]
+    paid = [k for k, r in enumerate(rec) if r[4]["reward_features"]["counter_hit"] != 0.0]
+    assert len(hit_steps) == 1 and paid == hit_steps
+    # 100 + 50 |v|^3 with the puck's speed on that step: more than the constant part for a puck that moves
+    assert rec[paid[0]][4]["reward_features"]["counter_hit"] > 100.0
+
+
 def test_defend_and_counter_features():
     v = np.array([0.6, 0.8])  # |v| = 1
     assert rewards.defend_hit(ctx(first_hit=True, puck_velocity=v)) == pytest.approx(700.0)

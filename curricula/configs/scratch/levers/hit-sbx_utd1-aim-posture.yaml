@@ -1,0 +1,30 @@
+# Lever: the strike's posture on the planar3 hit's learner (issue 31). levers/hit-aim-posture.yaml with SBX's JAX
+# SAC at one update per env step (the learner of row 25, faster per CPU-minute there).
+#   airhockey train hit --config curricula/configs/scratch/levers/hit-sbx_utd1-aim-posture.yaml --seed 0 --out runs/scratch/HQ-s0
+skill: hit
+robot: iiwa14
+algorithm: SBX_SAC
+algorithm_kwargs:
+  learning_rate: 0.0003
+  buffer_size: 500000
+  learning_starts: 5000
+  batch_size: 256
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto_0.1
+  policy_kwargs: {net_arch: [128, 128]}
+env: {realism: ideal, observe_weights: false, horizon: 150}
+action: {interface: ee_velocity_posture, speed_max: 1.5, posture_joints: [1, 3, 5], posture_range: 0.6}
+episode: {end_at_hit: true, judge_steps: 150}
+reward_weights: {ee_puck_distance: 1.0, puck_progress: 1.0, goal: 0.05, shot_aim: 0.5}
+reward_scale: 1.0
+n_envs: 1
+vec_env: dummy
+total_steps: 2000000
+torch_threads: 1
+schedule:
+  classes: {hard: {}}
+  phases: [{hold: hard, steps: 2000000, reward_stage: 3}]
+evaluation: {episodes: 100, seed: 10000, every_steps: 50000, realism: ideal}
+checkpoint: {every_steps: 25000, replay_buffer: true}
