@@ -28,7 +28,7 @@ Keys (docs/training.md has the full table)::
     curriculum_update_steps: 1000  # how often the schedule's point is sent to the env copies
     evaluation: {episodes: 100, seed: 10000, every_steps: 25000, realism: ideal}
     checkpoint: {every_steps: 25000, replay_buffer: true}
-    init_from: null                # an SB3 checkpoint .zip (e.g. a defend run's best model) to start the policy from
+    init_from: null                # a checkpoint .zip of the same learner (a defend run's best model) to start from
                                    # (and, with warm_start, to start the cloning from)
     warm_start: null               # {agent: baseline, episodes: 200, ...}: behaviour cloning (and DAgger) before SAC
     teacher: null                  # the automatic curriculum over reward coefficients (curricula.teacher_callback):
@@ -384,7 +384,7 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     init_from = raw.get("init_from")
     if init_from is not None:
         if not isinstance(init_from, str):
-            raise ConfigError(f"init_from must be a path to an SB3 checkpoint .zip, got {init_from!r}")
+            raise ConfigError(f"init_from must be a path to a checkpoint .zip, got {init_from!r}")
         init_from = (base_dir / init_from).resolve()
     evaluation = _section("evaluation", raw.get("evaluation") or {}, EvaluationConfig)
     if evaluation.realism not in PROFILES:
@@ -407,8 +407,9 @@ def config_from_mapping(raw: Any, base_dir: Path = Path("."), name: str = "") ->
     if raw.get("residual") is not None:
         residual = _residual_section(raw["residual"], machine_state, warm_start, algorithm_kwargs)
     action = _action_section(raw.get("action") or {}, robot)
-    if algorithm in JAX_ALGORITHMS and (warm_start is not None or residual is not None or init_from is not None):
-        what = "warm_start" if warm_start is not None else "residual" if residual is not None else "init_from"
+    # init_from works for both: a torch run starts from a torch checkpoint, an SBX run from an SBX one
+    if algorithm in JAX_ALGORITHMS and (warm_start is not None or residual is not None):
+        what = "warm_start" if warm_start is not None else "residual"
         raise ConfigError(f"algorithm {algorithm} with {what}: that start writes torch weights, and an SBX learner's "
                           "networks are JAX ones; use SAC or TQC")
     if action.interface != "atacom" and (warm_start is not None or residual is not None):

@@ -241,11 +241,51 @@ def make_logger(log_dir: Path, keep_until: int | None) -> Logger:
                                  TensorBoardOutputFormat(str(log_dir))])
 
 
+def _load_sbx_init_weights(model: Any, path: Path) -> None:
+    """An SBX learner's start from another SBX run's checkpoint: the actor's parameters and the critics' (online and
+    target), which must match this model's shapes; the optimiser states and the entropy coefficient start fresh, as
+    the torch path's do. An SBX checkpoint pickles its policy, so only a run of this lab's should be given."""
+    import zipfile
+
+    import jax
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            torch_weights = "policy.pth" in archive.namelist()
+    except (OSError, zipfile.BadZipFile) as exc:
+        raise ConfigError(f"init_from: cannot read {path} as a checkpoint: {exc}") from None
+    if torch_weights:  # SBX would load it as a fresh random policy without a word
+        raise ConfigError(f"init_from: {path} holds torch weights (an SB3 run's); an SBX learner starts only from an "
+                          "SBX run of the same learner")
+    try:
+        theirs = type(model).load(path, device="cpu").policy
+    except Exception as exc:  # a torch checkpoint, another learner's or not a zip: say which and why
+        raise ConfigError(f"init_from: cannot read {path} as a {type(model).__name__} checkpoint of SBX: "
+                          f"{type(exc).__name__}: {exc}") from None
+    own = model.policy
+    for name in ("actor_state", "qf_state"):
+        if not hasattr(theirs, name):
+            raise ConfigError(f"init_from: {path} holds no {name} (not an SBX SAC/TQC policy)")
+    pairs = [("actor", own.actor_state.params, theirs.actor_state.params),
+             ("critics", own.qf_state.params, theirs.qf_state.params)]
+    for what, mine, other in pairs:
+        mine_shapes = jax.tree_util.tree_map(lambda a: tuple(a.shape), mine)
+        other_shapes = jax.tree_util.tree_map(lambda a: tuple(a.shape), other)
+        if mine_shapes != other_shapes:
+            raise ConfigError(f"init_from: {path} has another {what} network; the observation size, action size and "
+                              "net_arch must match")
+    own.actor_state = own.actor_state.replace(params=theirs.actor_state.params)
+    own.qf_state = own.qf_state.replace(params=theirs.qf_state.params, target_params=theirs.qf_state.target_params)
+
+
 def _load_init_weights(model: SAC, path: Path) -> None:
     """Start the policy (actor and critics) from another run's checkpoint: its tensors only (no pickled objects
     are loaded), which must match this model's network shapes."""
     if not path.exists():
         raise ConfigError(f"init_from: {path} does not exist")
+    if type(model).__module__.startswith("sbx."):
+        _load_sbx_init_weights(model, path)
+        return
     try:
         _, params, _ = load_from_zip_file(path, load_data=False, device=model.device)
     except Exception as exc:  # a file that is not an SB3 zip: say which and why

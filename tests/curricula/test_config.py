@@ -323,20 +323,28 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     """Every config of curricula/configs/scratch trains from scratch: no warm start, residual or teacher, and no
     init_from but the counter-attack's, which starts from the defend trained by scratch/defend.yaml (as the seed
     started its counter-attack from its defend policy; issue 30 and its lever runs), except an SBX learner's, which
-    cannot load torch weights and starts from nothing. A lever of an SBX learner loads where the optional jax extra
-    is installed."""
+    cannot load torch weights: it starts from nothing or, in the from_hit lever, from the SBX hit trained by
+    levers/hit-sbx_utd1-aim-posture.yaml. A lever of an SBX learner loads where the optional jax extra is
+    installed."""
     import yaml
 
     from curricula.config import JAX_ALGORITHMS
 
-    jax_learner = yaml.safe_load(path.read_text()).get("algorithm") in JAX_ALGORITHMS
+    raw = yaml.safe_load(path.read_text())
+    jax_learner = raw.get("algorithm") in JAX_ALGORITHMS
+    # the written path: resolving it follows a runs/ folder that links outside the work tree
     if jax_learner:
         pytest.importorskip("sbx")
     config = load_config(path)
     assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
     if path.stem.startswith("counter_attack") and not jax_learner:
-        assert config.init_from.as_posix().endswith("runs/scratch/defend-s0/best/model.zip")
+        assert raw["init_from"].endswith("/runs/scratch/defend-s0/best/model.zip")
+        assert config.init_from == (path.parent / raw["init_from"]).resolve()
         assert "scratch/defend.yaml" in path.read_text()  # the comment gives the defend run's command
+    elif path.stem.endswith("from_hit"):
+        assert jax_learner and raw["init_from"].endswith("/runs/scratch/HQ-s0/best/model.zip")
+        assert config.init_from == (path.parent / raw["init_from"]).resolve()
+        assert "levers/hit-sbx_utd1-aim-posture.yaml" in path.read_text()
     else:
         assert config.init_from is None
     assert config.ee_speed_max == 1.5

@@ -8,7 +8,9 @@ import dataclasses
 import json
 import shutil
 
+import numpy as np
 import pytest
+from stable_baselines3 import SAC
 
 from curricula.cli import build_plot_parser, build_train_parser, export_main, plot_main, train_main
 from curricula.config import ConfigError, config_from_mapping
@@ -365,9 +367,12 @@ def test_a_tqc_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(t
 def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(tmp_path):
     """algorithm SBX_SAC (the optional jax extra; skipped where sbx is not installed): the run trains and resumes
     like an SB3 one, and its Flax actor exports to the same weights-only checkpoint, whose numpy actor acts as the
-    model's deterministic predict; a torch-weight start is refused for it."""
+    model's deterministic predict. It starts from another SBX run (init_from: actor and critics, online and target),
+    and refuses a torch run's checkpoint and another network."""
     sbx = pytest.importorskip("sbx")
+    import jax
 
+    jax_leaves = jax.tree_util.tree_leaves
     raw = {**SMOKE, "algorithm": "SBX_SAC", "total_steps": 496,  # multiples of train_freq 16
            "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 496}]},
            "evaluation": {"episodes": 1, "seed": 5, "every_steps": 400},
@@ -378,8 +383,31 @@ def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(
     resumed = train(config, seed=0, out_dir=out, progress=False, resume=True, steps=752)
     assert (resumed.start_steps, resumed.end_steps) == (496, 752)
     _best_exports_as_its_model(out, tmp_path / "c", sbx.SAC.load(out / "best" / "model.zip"), "SBX_SAC")
-    with pytest.raises(ConfigError, match="algorithm SBX_SAC with init_from: that start writes torch weights"):
-        config_from_mapping({**raw, "init_from": "model.zip"}, name="sbx")
+    source = out / "best" / "model.zip"
+    # 16 steps, all before learning_starts: no update moves the loaded weights before the first checkpoint
+    start = {**raw, "total_steps": 16, "init_from": str(source),
+             "schedule": {"classes": {"hard": {}}, "phases": [{"hold": "hard", "steps": 16}]},
+             "checkpoint": {"every_steps": 16, "replay_buffer": False}}
+    started_run = train(config_from_mapping(start, name="sbx"), seed=3, out_dir=tmp_path / "from", progress=False)
+    assert started_run.end_steps == 16
+    started = sbx.SAC.load(tmp_path / "from" / "checkpoints" / "model_16_steps.zip").policy
+    loaded = sbx.SAC.load(source).policy
+    for state in ("actor_state", "qf_state"):
+        mine_leaves = jax_leaves(getattr(started, state).params)
+        their_leaves = jax_leaves(getattr(loaded, state).params)
+        assert len(mine_leaves) == len(their_leaves) > 0
+        for mine, theirs in zip(mine_leaves, their_leaves, strict=True):
+            np.testing.assert_array_equal(mine, theirs)
+    np.testing.assert_array_equal(jax_leaves(started.qf_state.target_params)[0],
+                                  jax_leaves(loaded.qf_state.target_params)[0])
+    other_net = {**start, "algorithm_kwargs": {**raw["algorithm_kwargs"], "policy_kwargs": {"net_arch": [4]}}}
+    with pytest.raises(ConfigError, match="has another actor network"):
+        train(config_from_mapping(other_net, name="sbx"), seed=0, out_dir=tmp_path / "o1", progress=False)
+    torch_zip = tmp_path / "torch.zip"
+    SAC("MlpPolicy", "Pendulum-v1", device="cpu").save(torch_zip)
+    with pytest.raises(ConfigError, match="holds torch weights"):
+        train(config_from_mapping({**start, "init_from": str(torch_zip)}, name="sbx"), seed=0, out_dir=tmp_path / "o2",
+              progress=False)
 
 
 def test_a_run_on_episodes_that_end_at_the_hit_is_evaluated_braking_after_the_contact(tmp_path, monkeypatch):
