@@ -27,5 +27,5 @@ params:
 checkpoints:
   - {path: policies/checkpoints/scratch/defend/manifest.json, sha256: 81e1279342548dcf4224e05804e16edadc7d8c9750f175a0897dc4ad5ff19613}
   - {path: policies/checkpoints/scratch/counter_attack/manifest.json, sha256: 2f1ec7dc5e98bcfa93933db925fcc73192e0480a544e5fbf4dd2fbb1744e2a6b}
-  - {path: policies/checkpoints/scratch/hit/manifest.json, sha256: 8d3148d08e79fb778e2cb31514d5e7774ba5d107e678b3a242e49f37ccb22933}
+  - {path: policies/checkpoints/scratch/hit/manifest.json, sha256: 8d8c319bbf8c5d5167db72fb19bd4b1d6c64ce66e3849ae25dde6a0635551769}
   - {path: policies/checkpoints/scratch/prepare/manifest.json, sha256: 30cc32c971481fa07d1ff4b92d9ca41ebcf1d85d041a9b68c5bd9dad2850151c}

@@ -310,9 +310,11 @@ def test_altered_or_foreign_learned_checkpoints_are_refused_before_a_game(tmp_pa
 
 
 def test_the_scratch_version_plays_only_skills_trained_from_scratch() -> None:
-    """Every learned state of the version scratch plays a plain EE-velocity checkpoint whose recorded training
-    config has no warm start, residual or teacher; the only init_from is the counter-attack's, the best model of a
-    run of the from-scratch defend recipe (issue 30: a counter-attack started from a from-scratch defend counts)."""
+    """Every learned state of the version scratch plays a plain EE-velocity checkpoint (a planar velocity, with or
+    without the null-space posture targets) whose recorded training config has no warm start, residual or teacher;
+    the only init_from is the counter-attack's: the best model of a from-scratch run (the defend recipe's, or the
+    posture hit's; issue 30: a counter-attack started from a from-scratch skill counts, as the seed's started from
+    its defend)."""
     from policies.learned import PLAIN, read_manifest
 
     version = registered_versions()["scratch"]
@@ -321,12 +323,14 @@ def test_the_scratch_version_plays_only_skills_trained_from_scratch() -> None:
     for state, entry in learned.items():
         manifest = read_manifest(PROJECT_ROOT / entry["checkpoint"])
         config = manifest.training["config"]
-        assert (manifest.skill, manifest.kind, manifest.action_dim) == (state, PLAIN, 2)
+        action = config["action"]
+        posture_size = len(action["posture_joints"]) if action["interface"] == "ee_velocity_posture" else 0
+        assert action["interface"] in ("ee_velocity", "ee_velocity_posture")
+        assert (manifest.skill, manifest.kind, manifest.action_dim) == (state, PLAIN, 2 + posture_size)
         assert [config.get(key) for key in ("warm_start", "residual", "teacher")] == [None] * 3
-        assert config["action"]["interface"] == "ee_velocity"
         assert config["episode"]["end_at_hit"] == (state != "defend") == (entry.get("done_rule") == "hit")
         init_from = config.get("init_from")
         if state == "counter_attack":
-            assert init_from.endswith("scratch/defend-s0/best/model.zip")
+            assert init_from.endswith(("scratch/defend-s0/best/model.zip", "scratch/HQ-s0/best/model.zip"))
         else:
             assert init_from is None
