@@ -347,7 +347,8 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
         assert "levers/hit-sbx_utd1-aim-posture.yaml" in path.read_text()
     else:
         assert config.init_from is None
-    assert config.ee_speed_max == 1.5
+    # the fast strike's levers raise the EE speed ceiling (issue 31); every other recipe keeps 1.5 m/s
+    assert config.ee_speed_max == (2.5 if "fast_strike" in path.stem else 1.5)
 
 
 def test_train_without_a_config_reads_the_from_scratch_recipe_where_a_skill_has_one():
