@@ -259,7 +259,7 @@ def _load_sbx_init_weights(model: Any, path: Path) -> None:
                           "SBX run of the same learner")
     try:
         theirs = type(model).load(path, device="cpu").policy
-    except Exception as exc:  # a torch checkpoint, another learner's or not a zip: say which and why
+    except Exception as exc:  # another learner's archive or a broken one: say which and why
         raise ConfigError(f"init_from: cannot read {path} as a {type(model).__name__} checkpoint of SBX: "
                           f"{type(exc).__name__}: {exc}") from None
     own = model.policy

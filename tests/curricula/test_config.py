@@ -332,11 +332,11 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
 
     raw = yaml.safe_load(path.read_text())
     jax_learner = raw.get("algorithm") in JAX_ALGORITHMS
-    # the written path: resolving it follows a runs/ folder that links outside the work tree
     if jax_learner:
         pytest.importorskip("sbx")
     config = load_config(path)
     assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
+    # init_from is checked as written: resolving it follows a runs/ folder that links outside the work tree
     if path.stem.startswith("counter_attack") and not jax_learner:
         assert raw["init_from"].endswith("/runs/scratch/defend-s0/best/model.zip")
         assert config.init_from == (path.parent / raw["init_from"]).resolve()

@@ -392,14 +392,12 @@ def test_an_sbx_run_trains_resumes_and_exports_an_actor_that_plays_as_its_model(
     assert started_run.end_steps == 16
     started = sbx.SAC.load(tmp_path / "from" / "checkpoints" / "model_16_steps.zip").policy
     loaded = sbx.SAC.load(source).policy
-    for state in ("actor_state", "qf_state"):
-        mine_leaves = jax_leaves(getattr(started, state).params)
-        their_leaves = jax_leaves(getattr(loaded, state).params)
+    for state, tree in (("actor_state", "params"), ("qf_state", "params"), ("qf_state", "target_params")):
+        mine_leaves = jax_leaves(getattr(getattr(started, state), tree))
+        their_leaves = jax_leaves(getattr(getattr(loaded, state), tree))
         assert len(mine_leaves) == len(their_leaves) > 0
         for mine, theirs in zip(mine_leaves, their_leaves, strict=True):
             np.testing.assert_array_equal(mine, theirs)
-    np.testing.assert_array_equal(jax_leaves(started.qf_state.target_params)[0],
-                                  jax_leaves(loaded.qf_state.target_params)[0])
     other_net = {**start, "algorithm_kwargs": {**raw["algorithm_kwargs"], "policy_kwargs": {"net_arch": [4]}}}
     with pytest.raises(ConfigError, match="has another actor network"):
         train(config_from_mapping(other_net, name="sbx"), seed=0, out_dir=tmp_path / "o1", progress=False)
