@@ -1,5 +1,5 @@
 # Issue 33, question 3 (the seed's Fig. 6.3): which teacher helps the hit? The seven teachers of hit-teachers.yaml
-# on the from-scratch iiwa14 hit recipe (curricula/configs/scratch/hit.yaml: EE-velocity action, episodes that end
+# on the from-scratch iiwa14 hit recipe of row 21 (curricula/configs/scratch/levers/hit-planar.yaml: EE-velocity action, episodes that end
 # at the judged hit, reward_scale 1, 3 s training episodes), 3 seeds each, 300k steps, control `none`.
 # The teacher weighs the thesis's four hit features (§5.4; the only ones a teacher may weigh today, see
 # curricula/config.py's teacher section): ee_progress, puck_progress, ee_speed, goal, as hyperspherical angles.
@@ -15,7 +15,7 @@
 # 0.2. 21 runs x 300k steps; at the recipe's measured ~115 env steps/s per run (340k in 49 minutes beside another
 # run), and the teacher's second evaluation pass (the return on the target coefficients, about as long as the
 # evaluation), about 50 minutes a run: about 9 h 10 min on 2 cores (11 rounds), 50 min on 21.
-config: ../configs/scratch/hit.yaml
+config: ../configs/scratch/levers/hit-planar.yaml
 steps: 300000
 seeds: [0, 1, 2]
 out: ../../runs/hit-teachers-scratch

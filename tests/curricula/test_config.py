@@ -318,14 +318,23 @@ def test_a_residual_with_a_teacher_is_refused():
         config_from_mapping({**HIT_TEACHER, "machine_state": "hit", "residual": {}})
 
 
+#: the run folders a from-scratch config may start from (init_from), each with the config that trains it from
+#: nothing and its learner (an SBX learner loads only an SBX run's weights): as the seed started its counter-attack
+#: from its defend policy, a counter-attack starts from a from-scratch defend or hit run (issue 30)
+FROM_SCRATCH_STARTS = {
+    "defend-s0": ("scratch/defend.yaml", "SAC"),
+    "hit-s0": ("scratch/hit.yaml", "SAC"),
+    "HQ-s0": ("levers/hit-sbx_utd1-aim-posture.yaml", "SBX_SAC"),
+}
+
+
 @pytest.mark.parametrize("path", sorted((CONFIGS / "scratch").rglob("*.yaml")), ids=lambda p: p.stem)
 def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     """Every config of curricula/configs/scratch trains from scratch: no warm start, residual or teacher, and no
-    init_from but the counter-attack's, which starts from the defend trained by scratch/defend.yaml (as the seed
-    started its counter-attack from its defend policy; issue 30 and its lever runs), except an SBX learner's, which
-    cannot load torch weights: it starts from nothing or, in the from_hit lever, from the SBX hit trained by
-    levers/hit-sbx_utd1-aim-posture.yaml. A lever of an SBX learner loads where the optional jax extra is
-    installed."""
+    init_from but one that starts from a run of another from-scratch config of the same learner (FROM_SCRATCH_STARTS:
+    a counter-attack from the defend or the hit, the fast strike's levers from the hit), whose command its comment
+    gives. A lever of an SBX learner loads where the optional jax
+    extra is installed."""
     import yaml
 
     from curricula.config import JAX_ALGORITHMS
@@ -337,14 +346,13 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     config = load_config(path)
     assert (config.warm_start, config.residual, config.teacher) == (None, None, None)
     # init_from is checked as written: resolving it follows a runs/ folder that links outside the work tree
-    if path.stem.startswith("counter_attack") and not jax_learner:
-        assert raw["init_from"].endswith("/runs/scratch/defend-s0/best/model.zip")
+    if raw.get("init_from") is not None:
+        run = raw["init_from"].removesuffix("/best/model.zip").rpartition("/runs/scratch/")[2]
+        assert run in FROM_SCRATCH_STARTS, raw["init_from"]
+        start_config, start_algorithm = FROM_SCRATCH_STARTS[run]
+        assert raw["algorithm"] == start_algorithm
         assert config.init_from == (path.parent / raw["init_from"]).resolve()
-        assert "scratch/defend.yaml" in path.read_text()  # the comment gives the defend run's command
-    elif path.stem.endswith("from_hit"):
-        assert jax_learner and raw["init_from"].endswith("/runs/scratch/HQ-s0/best/model.zip")
-        assert config.init_from == (path.parent / raw["init_from"]).resolve()
-        assert "levers/hit-sbx_utd1-aim-posture.yaml" in path.read_text()
+        assert start_config in path.read_text()  # the comment gives the start run's command
     else:
         assert config.init_from is None
     # the fast strike's levers raise the EE speed ceiling (issue 31); every other recipe keeps 1.5 m/s

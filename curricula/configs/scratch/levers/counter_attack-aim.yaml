@@ -1,4 +1,4 @@
-# Lever: the shot's aim. scratch/counter_attack.yaml with the dense aim term shot_aim (100 * min(1, alpha/eps) on the
+# Lever: the shot's aim. levers/counter_attack-from_defend.yaml with the dense aim term shot_aim (100 * min(1, alpha/eps) on the
 # step after the hit, docs/tasks.md) at weight 2 beside the seed's five at 1: 70-90 % of the recipe's shots go wide.
 #   airhockey train counter_attack --config curricula/configs/scratch/levers/counter_attack-aim.yaml --seed 0 --out runs/scratch/CA-s0
 # It starts from the defend trained by scratch/defend.yaml (seed 0, runs/scratch/defend-s0), as the recipe does.

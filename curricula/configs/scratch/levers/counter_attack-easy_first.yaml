@@ -1,4 +1,4 @@
-# Lever: an initial-state curriculum, easy pucks first. scratch/counter_attack.yaml (row 23) with the classes of
+# Lever: an initial-state curriculum, easy pucks first. levers/counter_attack-from_defend.yaml (row 23) with the classes of
 # schedules/counter-attack.yaml: slower, straighter pucks from further away for 75k steps, then the medium class,
 # then the task's own distribution from 200k. Evaluation is on the task's own distribution throughout.
 #   airhockey train counter_attack --config curricula/configs/scratch/levers/counter_attack-easy_first.yaml --seed 0 --out runs/scratch/CE-s0

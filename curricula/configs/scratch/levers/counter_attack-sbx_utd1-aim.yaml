@@ -1,4 +1,4 @@
-# Lever: the planar3 hit's learner on the counter-attack. scratch/counter_attack.yaml (row 23) with SBX's JAX SAC at
+# Lever: the planar3 hit's learner on the counter-attack. levers/counter_attack-from_defend.yaml (row 23) with SBX's JAX SAC at
 # one update per env step and the aim term shot_aim at 2 (row 26), the combination that took the planar3 hit past
 # 0.70 (row 25). From scratch: an SBX learner cannot start from the torch defend (init_from).
 #   airhockey train counter_attack --config curricula/configs/scratch/levers/counter_attack-sbx_utd1-aim.yaml --seed 0 --out runs/scratch/CS-s0

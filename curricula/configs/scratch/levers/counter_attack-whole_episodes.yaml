@@ -1,4 +1,4 @@
-# Lever: two touches. scratch/counter_attack.yaml (row 23) on whole 5 s episodes (env.horizon 250) instead of episodes
+# Lever: two touches. levers/counter_attack-from_defend.yaml (row 23) on whole 5 s episodes (env.horizon 250) instead of episodes
 # that end at the first hit: the defend start stops the puck, and the goal (after our hit, any number of touches
 # later) still pays, so the policy may stop the puck and then shoot it, as the scripted counter-attack
 # (block_and_shoot) and the baseline's machine (defend, then hit: 0.66 on this task) do. One-touch shots off a puck

@@ -1,4 +1,4 @@
-# Lever: the shot's aim on the iiwa14 hit. scratch/hit.yaml with the dense aim term shot_aim at weight 0.5 (as in
+# Lever: the shot's aim on the iiwa14 hit. levers/hit-planar.yaml with the dense aim term shot_aim at weight 0.5 (as in
 # levers/hit_planar3-sbx_utd1-aim.yaml, where it lifted the planar3 hit from 0.13 to 0.84 at 200k), SB3's SAC.
 #   airhockey train hit --config curricula/configs/scratch/levers/hit-aim.yaml --seed 0 --out runs/scratch/H-s0
 skill: hit
