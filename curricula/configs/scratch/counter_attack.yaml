@@ -4,10 +4,11 @@
 # or demonstration is in the loop. The hit's learner (SB3 SAC, one update every 2 steps), action (posture) and
 # observation, so its weights load; the counter-attack task's reward (approach, Eq. 5.5's hit 100 + 50|v|^3, goal,
 # far-rim miss, conceded goal) with the shot's aim term shot_aim at 2, reward_scale 0.1, on episodes that end at the
-# hit, judged by playing on with the arm braking (§5.1-5.2). Row 36 is this recipe on SBX.
+# hit, judged by playing on with the arm braking (§5.1-5.2). Row 36 is this recipe on SBX. 0.268 and 0.346 in the
+# version scratch's machine (2 seeds, bests at 425k and 325k).
 #   airhockey train hit --config curricula/configs/scratch/hit.yaml --seed 0 --out runs/scratch/hit-s0 --steps 300000
 #   airhockey train counter_attack --config curricula/configs/scratch/counter_attack.yaml --seed 0 \
-#     --out runs/scratch/counter_attack-s0 --steps 250000
+#     --out runs/scratch/counter_attack-s0 --steps 450000
 skill: counter_attack
 robot: iiwa14
 algorithm: SAC
