@@ -1,8 +1,8 @@
 # Issue 33, question 2 (the seed's Fig. 6.2): does starting the counter-attack from a defend policy help? The recipe
-# curricula/configs/scratch/levers/counter_attack-from_defend.yaml started from the from-scratch defend's best model (its init_from:
-# runs/scratch/defend-s0/best/model.zip, seed 0 of curricula/configs/scratch/defend.yaml) against the same recipe
-# from scratch (init_from null, the control), 3 seeds each, 400k steps: the recipe from the defend rose to 0.20 by
-# 100k and stayed at 0.13-0.25 to 700k (docs/training.md, "Counter-attack, from the scratch defend").
+# curricula/configs/scratch/levers/counter_attack-from_defend.yaml started from the from-scratch defend's best model
+# (its init_from: runs/scratch/defend-s0/best/model.zip, seed 0 of curricula/configs/scratch/defend.yaml) against
+# the same recipe from scratch (init_from null, the control), 3 seeds each, 400k steps: the recipe from the defend
+# rose to 0.20 by 100k and stayed at 0.13-0.25 to 700k (docs/training.md, "Counter-attack, from the scratch defend").
 # The defend run must exist first (its best model is the start of from_defend):
 #   airhockey train defend --seed 0 --out runs/scratch/defend-s0 --steps 750000      # the recipe's best was at 750k
 #   airhockey experiment curricula/experiments/counter-init.yaml

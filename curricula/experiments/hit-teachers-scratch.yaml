@@ -1,6 +1,7 @@
 # Issue 33, question 3 (the seed's Fig. 6.3): which teacher helps the hit? The seven teachers of hit-teachers.yaml
-# on the from-scratch iiwa14 hit recipe of row 21 (curricula/configs/scratch/levers/hit-planar.yaml: EE-velocity action, episodes that end
-# at the judged hit, reward_scale 1, 3 s training episodes), 3 seeds each, 300k steps, control `none`.
+# on the from-scratch iiwa14 hit recipe of row 21 (curricula/configs/scratch/levers/hit-planar.yaml: EE-velocity
+# action, episodes that end at the judged hit, reward_scale 1, 3 s training episodes), 3 seeds each, 300k steps,
+# control `none`.
 # The teacher weighs the thesis's four hit features (§5.4; the only ones a teacher may weigh today, see
 # curricula/config.py's teacher section): ee_progress, puck_progress, ee_speed, goal, as hyperspherical angles.
 # Its target (what `none` trains on throughout, and what every arm is evaluated and exported observing) is the

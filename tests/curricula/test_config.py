@@ -333,8 +333,7 @@ def test_the_from_scratch_configs_load_and_start_from_nothing(path):
     """Every config of curricula/configs/scratch trains from scratch: no warm start, residual or teacher, and no
     init_from but one that starts from a run of another from-scratch config of the same learner (FROM_SCRATCH_STARTS:
     a counter-attack from the defend or the hit, the fast strike's levers from the hit), whose command its comment
-    gives. A lever of an SBX learner loads where the optional jax
-    extra is installed."""
+    gives. A lever of an SBX learner loads where the optional jax extra is installed."""
     import yaml
 
     from curricula.config import JAX_ALGORITHMS

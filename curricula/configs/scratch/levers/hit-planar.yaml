@@ -2,7 +2,9 @@
 # `airhockey train hit` until the posture hit, scratch/hit.yaml, replaced it): scratch/hit_planar3.yaml's EE-velocity
 # action, episodes that end at the hit, judged; approach + puck progress + goal at 0.05, reward_scale 1, on the iiwa14
 # with the shipped ATACOM defaults, against the hit task's scripted moving opponent.
-#   airhockey train hit --config curricula/configs/scratch/levers/hit-planar.yaml --seed 0 --out runs/scratch/hit-s0
+# (Its runs were runs/scratch/hit-sS; a new one goes elsewhere: runs/scratch/hit-s0 is the default hit's, the start
+# of the default counter-attack, whose posture action this recipe lacks.)
+#   airhockey train hit --config curricula/configs/scratch/levers/hit-planar.yaml --seed 0 --out runs/scratch/HPL-s0
 skill: hit
 robot: iiwa14
 algorithm: SAC
