@@ -15,8 +15,10 @@ arm is measured at equal budgets.
   generator is seeded from the bootstrap seed and the arm's label, so an arm's interval does not move when other
   arms are added.
 - **Verdict**: :data:`HELPS` when the interval lies above 0, :data:`HURTS` when below, else
-  :data:`NO_DIFFERENCE`. With 3 seeds the bootstrap has few distinct resamples (10 means per arm): an interval that
-  excludes 0 needs every seed of one arm apart from every seed of the other, more or less.
+  :data:`NO_DIFFERENCE`; :data:`TOO_FEW_SEEDS` while either side has one seed (a resample of one value is that
+  value, so the interval is a point and says nothing of the spread between seeds). With 3 seeds the bootstrap has
+  few distinct resamples (10 means per arm): an interval that excludes 0 needs every seed of one arm apart from
+  every seed of the other, more or less.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ DEFAULT_RESAMPLES = 10_000
 DEFAULT_BOOTSTRAP_SEED = 0
 #: the verdicts of an arm against the control
 HELPS, HURTS, NO_DIFFERENCE = "helps", "hurts", "no difference at this budget"
+#: the verdict while the arm or the control has a single seed
+TOO_FEW_SEEDS = "one seed: no verdict"
 #: the control's own verdict (it is not compared with itself), and an arm's while the control has no runs
 CONTROL, NO_CONTROL = "control", "no control runs yet"
 
@@ -127,7 +131,8 @@ def verdict(low: float, high: float) -> str:
 def bootstrap_difference(arm: Sequence[float], control: Sequence[float], rng: np.random.Generator,
                          resamples: int = DEFAULT_RESAMPLES) -> Difference:
     """mean(``arm``) - mean(``control``) with the percentile bootstrap 95 % interval: each resample draws both
-    samples' values with replacement, within each sample."""
+    samples' values with replacement, within each sample. The verdict is :data:`TOO_FEW_SEEDS` while either
+    sample has one value."""
     if not arm or not control:
         raise StatisticsError("a bootstrap difference needs at least one value on each side")
     if resamples < 1:
@@ -136,7 +141,8 @@ def bootstrap_difference(arm: Sequence[float], control: Sequence[float], rng: np
     a_means = a[rng.integers(0, a.size, size=(resamples, a.size))].mean(axis=1)
     c_means = c[rng.integers(0, c.size, size=(resamples, c.size))].mean(axis=1)
     low, high = (float(v) for v in np.percentile(a_means - c_means, [2.5, 97.5]))
-    return Difference(float(a.mean() - c.mean()), low, high, verdict(low, high))
+    decided = verdict(low, high) if min(a.size, c.size) >= 2 else TOO_FEW_SEEDS
+    return Difference(float(a.mean() - c.mean()), low, high, decided)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from curricula.experiment_stats import (
     HURTS,
     NO_CONTROL,
     NO_DIFFERENCE,
+    TOO_FEW_SEEDS,
     RunCurve,
     StatisticsError,
     area_under_success,
@@ -119,12 +120,17 @@ def test_the_bootstrap_is_seeded_per_arm_and_the_json_form_is_plain(experiment_f
     assert as_json["arms"][0]["final_difference"].keys() == {"value", "low", "high", "verdict"}
 
 
-def test_one_seed_per_arm_gives_the_difference_itself_and_helps(tmp_path):
+def test_one_seed_per_arm_gives_the_difference_itself_and_no_verdict(tmp_path):
     control = [read_run_curve(_run_folder(tmp_path / "c", [0, 1]), 0)]
     better = [read_run_curve(_run_folder(tmp_path / "b", [2, 3]), 0)]
     stats = compute_statistics({"c": control, "b": better}, control="c", resamples=50)
     d = stats.arm("b").final_difference
-    assert (d.value, d.low, d.high, d.verdict) == (0.5, 0.5, 0.5, HELPS)
+    assert (d.value, d.low, d.high, d.verdict) == (0.5, 0.5, 0.5, TOO_FEW_SEEDS)
+    # a second seed on each side, both apart from the control's: now the interval decides
+    control.append(read_run_curve(_run_folder(tmp_path / "c1", [0, 1]), 1))
+    better.append(read_run_curve(_run_folder(tmp_path / "b1", [2, 3]), 1))
+    d = compute_statistics({"c": control, "b": better}, control="c", resamples=50).arm("b").final_difference
+    assert (d.value, d.verdict) == (0.5, HELPS)
 
 
 def test_arms_without_runs_are_pending_and_bad_inputs_are_refused(experiment_folders):
