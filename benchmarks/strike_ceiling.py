@@ -5,17 +5,18 @@
                                         [--json PATH]
 
 For each target speed (m/s, the puck's speed after the strike) the version's scripted hit skill is set to it
-(:func:`strike_overrides`): ``shot_speed``, the puck speed the shot's timing assumes, is the target, and ``hit_speed``,
-the stroke's EE speed, is the target times the version's own ratio of the two (the baseline's 0.8 / 1.1: the stroke
-speed that sends a still puck off at the speed its timing assumes). ``--hit`` adds other hit-skill overrides (e.g. a
-longer run-up, ``backoff``) at every speed. Every speed plays the same seeded hit-task episodes (iiwa14, the moving
-opponent, ``--realism``) through ``benchmarks/hit_outcomes.py``'s ``classify``, so the figures are the ones it prints:
-the delivered shot speed (the puck's speed 3 control steps after our first contact: median, p90, max and the share at
-or above 1.5 m/s), our mallet's median speed over the step of that contact, the share of those shots on target (they
-reach the goal mouth if nothing touches them), hit success (scored, with its 95 % Wilson interval), the outcomes and
-the penalty points by kind. Where the arm cannot strike that fast (joint-velocity bounds, ATACOM's constraints), the
-mallet and the puck stay below the target: the table shows it as it is. ``--workers`` plays the speeds in parallel
-processes.
+(:func:`strike_overrides`): ``shot_speed``, the puck speed the shot's timing assumes, is the target, and
+``hit_speed``, the stroke's EE speed, is the target times the version's own ratio of the two (the baseline's 0.8 /
+1.1: the stroke speed that sends a still puck off at the speed its timing assumes); for a planned strike (``strike:
+planned``, the ``striker`` version) ``planned_speed`` in the same way (the striker's 2.5 / 2.6). ``--hit`` adds other
+hit-skill overrides (e.g. a longer run-up, ``backoff``) at every speed. Every speed plays the same seeded hit-task
+episodes (iiwa14, the moving opponent, ``--realism``) through ``benchmarks/hit_outcomes.py``'s ``classify``, so the
+figures are the ones it prints: the delivered shot speed (the puck's speed 3 control steps after our first contact:
+median, p90, max and the share at or above 1.5 m/s), our mallet's median speed over the step of that contact, the
+share of those shots on target (they reach the goal mouth if nothing touches them), hit success (scored, with its 95 %
+Wilson interval), the outcomes and the penalty points by kind. Where the arm cannot strike that fast (joint-velocity
+bounds, ATACOM's constraints), the mallet and the puck stay below the target: the table shows it as it is.
+``--workers`` plays the speeds in parallel processes.
 """
 
 from __future__ import annotations
@@ -50,20 +51,27 @@ from control.params import ParamError  # noqa: E402
 DEFAULT_SPEEDS = (1.0, 1.5, 2.0, 2.5, 3.0, 3.5)
 
 
-def stroke_ratio(agent: str) -> float:
-    """The version's stroke speed per assumed puck speed (``hit_speed / shot_speed`` of its hit skill); the version
-    must be a hierarchical one (its scripted hit is what is set)."""
+def stroke_parameter(agent: str) -> str:
+    """The hit-skill parameter that sets the version's stroke speed: ``hit_speed`` for the line stroke,
+    ``planned_speed`` for the planned strike (``strike: planned``); the version must be a hierarchical one (its
+    scripted hit is what is set)."""
     version = resolve_participant(agent)
     if version.factory != HIERARCHICAL_FACTORY:
         raise ValueError(f"{agent!r} plays {version.factory}, not the hierarchical agent: it has no scripted hit")
-    hit = validate_params(version.params).skills["hit"]
-    return hit.hit_speed / hit.shot_speed
+    return "planned_speed" if validate_params(version.params).skills["hit"].strike == "planned" else "hit_speed"
 
 
-def strike_overrides(target: float, ratio: float) -> dict[str, float]:
+def stroke_ratio(agent: str) -> float:
+    """The version's stroke speed per assumed puck speed (:func:`stroke_parameter` / ``shot_speed`` of its hit
+    skill)."""
+    hit = validate_params(resolve_participant(agent).params).skills["hit"]
+    return getattr(hit, stroke_parameter(agent)) / hit.shot_speed
+
+
+def strike_overrides(target: float, ratio: float, stroke: str = "hit_speed") -> dict[str, float]:
     """The hit skill's overrides that set its strike to ``target`` m/s: ``shot_speed`` (what its timing assumes) the
-    target, ``hit_speed`` (the stroke's EE speed) ``ratio`` times it."""
-    return {"hit_speed": ratio * target, "shot_speed": target}
+    target, the stroke's EE speed (the parameter ``stroke``) ``ratio`` times it."""
+    return {stroke: ratio * target, "shot_speed": target}
 
 
 def ceiling_row(target: float, hit: dict[str, Any], run: HitRun) -> dict[str, Any]:
@@ -100,10 +108,10 @@ def strike_ceiling(agent: str = "baseline", speeds: Sequence[float] = DEFAULT_SP
                    params: dict[str, Any] | None = None, workers: int = 1) -> list[dict[str, Any]]:
     """The curve: :func:`ceiling_row` per target speed, in the order of ``speeds``, each over the same ``episodes``
     of ``seed``; ``hit`` (other hit-skill overrides) and ``params`` (any section) apply at every speed."""
-    ratio = stroke_ratio(agent)
+    ratio, stroke = stroke_ratio(agent), stroke_parameter(agent)
     jobs = []
     for target in speeds:
-        overrides = {**(hit or {}), **strike_overrides(target, ratio)}
+        overrides = {**(hit or {}), **strike_overrides(target, ratio, stroke)}
         try:  # an out-of-range speed fails here with the parameter's name, not in a worker
             validate_params({"skills": {"hit": overrides}})
         except ParamError as exc:

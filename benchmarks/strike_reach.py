@@ -38,7 +38,6 @@ import json
 import math
 import sys
 import time
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,20 +45,28 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from scipy.optimize import linprog, minimize
+from scipy.optimize import minimize
 
 if not __package__:  # run as a script: benchmarks/arena.py would shadow the arena package, so the root goes first
     sys.path[0] = str(Path(__file__).resolve().parents[1])
 
 from arena.frames import Frame  # noqa: E402
-from arena.kinematics import RobotModel, inverse_kinematics  # noqa: E402
+from arena.kinematics import inverse_kinematics  # noqa: E402
 from arena.mjcf import scene_xml  # noqa: E402
 from arena.specs import CONTROL_DT, robot_spec  # noqa: E402
-from control.atacom.config import AtacomConfig, load_atacom_config  # noqa: E402
-from control.atacom.rows import ConstraintRows  # noqa: E402
 from policies.geometry import GOAL, R_CONTACT  # noqa: E402
+from policies.strike import (  # noqa: E402, F401  (re-exported: the bounds and the LP live in policies.strike)
+    MIRROR,
+    ROBOT,
+    ArmKinematics,
+    KinState,
+    ReachBounds,
+    SpeedLimit,
+    max_ee_speed,
+    reach_bounds,
+    velocity_box,
+)
 
-ROBOT = "iiwa14"
 #: the hit task's puck start region in the world frame (arena.tasks.ranges.HIT_IIWA: x in [-0.7, -0.2], |y| <= 0.39105)
 WORLD_X_RANGE = (-0.7, -0.2)
 Y_MAX = 0.39
@@ -69,138 +76,8 @@ MAX_REQUEST = 3.0
 APPROACH_GAIN, APPROACH_SPEED = 5.0, 1.0
 #: the damping of project_ee_velocity's pseudo-inverse (it only matters at a singularity)
 PINV_DAMPING = 1e-8
-#: y -> -y maps q to MIRROR * q (joints 1, 3, 5, 7 turn about z)
-MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 #: the puck speeds issue 31 asks of a trained strike (m/s): median, p90
 TARGET_PUCK_SPEEDS = (2.0, 2.5)
-
-
-@dataclass(frozen=True)
-class ReachBounds:
-    """The bounds ATACOM enforces on the iiwa14, as the reach computation uses them."""
-
-    #: ATACOM's joint-velocity bound: vel_fraction x LIMIT_FRACTION x joint_vel_limit (rad/s)
-    v_bar: np.ndarray
-    #: ATACOM's joint position rows: centre and half range (LIMIT_FRACTION x limit - joint_pos_margin)
-    q_center: np.ndarray
-    q_half: np.ndarray
-    safety_kp: float
-    zeta_joint: float
-    link_min: float
-    zeta_link: float
-    height: float
-    ee_x_upper: float | None
-    zeta_ee: float
-    posture_gain: float
-    height_gain: float
-    q0: np.ndarray
-
-    @property
-    def q_low(self) -> np.ndarray:
-        return self.q_center - self.q_half
-
-    @property
-    def q_high(self) -> np.ndarray:
-        return self.q_center + self.q_half
-
-
-def reach_bounds(cfg: AtacomConfig | None = None) -> ReachBounds:
-    """The bounds of the shipped ATACOM config (or ``cfg``), read from the controller's own constraint rows."""
-    cfg = cfg if cfg is not None else load_atacom_config()
-    rows = ConstraintRows(RobotModel(ROBOT, gravity=False), cfg)
-    return ReachBounds(v_bar=rows.v_bar.copy(), q_center=rows.q_center.copy(), q_half=rows.q_half.copy(),
-                       safety_kp=cfg.safety_kp, zeta_joint=cfg.zeta_joint, link_min=rows.link_min,
-                       zeta_link=cfg.zeta_link, height=rows.height, ee_x_upper=cfg.ee_x_upper, zeta_ee=cfg.zeta_ee,
-                       posture_gain=cfg.posture_gain, height_gain=cfg.height_gain, q0=robot_spec(ROBOT).q0.copy())
-
-
-@dataclass(frozen=True)
-class KinState:
-    """EE position and Jacobian, elbow/wrist heights and their Jacobians' z rows at one posture."""
-
-    ee: np.ndarray
-    J: np.ndarray
-    link_z: np.ndarray
-    J_link: np.ndarray
-
-
-class ArmKinematics:
-    """:class:`arena.kinematics.RobotModel` queries at q, the last postures kept (SLSQP asks for the same q in its
-    objective, its constraints and their finite differences)."""
-
-    def __init__(self, size: int = 64) -> None:
-        self.model = RobotModel(ROBOT, gravity=False)
-        self.n = self.model.n
-        self._size = size
-        self._cache: OrderedDict[bytes, KinState] = OrderedDict()
-
-    def at(self, q: np.ndarray) -> KinState:
-        q = np.ascontiguousarray(q, dtype=float)
-        key = q.tobytes()
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
-        m = self.model
-        m.set_state(q)
-        state = KinState(ee=m.ee_position(), J=m.jacobian(), link_z=m.link_heights(),
-                         J_link=np.array([m.jacobian(b)[2] for b in m.link_ids]))
-        self._cache[key] = state
-        if len(self._cache) > self._size:
-            self._cache.popitem(last=False)
-        return state
-
-
-def velocity_box(b: ReachBounds, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The joint velocities ATACOM allows at q: |dq| <= v_bar, and toward a joint limit the tighter of the safety
-    net (safety_kp x distance) and the joint row's viability (zeta (x^2 - 1) + 2 x dq / delta <= 0)."""
-    q = np.asarray(q, dtype=float)
-    x = (q - b.q_center) / b.q_half
-    hi = np.minimum(b.v_bar, b.safety_kp * (b.q_high - q))
-    lo = np.maximum(-b.v_bar, b.safety_kp * (b.q_low - q))
-    ax = np.maximum(np.abs(x), 1e-12)
-    viable = b.zeta_joint * b.q_half * (1.0 - x * x) / (2.0 * ax)
-    hi = np.where(x > 0.0, np.minimum(hi, viable), hi)
-    lo = np.where(x < 0.0, np.maximum(lo, -viable), lo)
-    return np.minimum(lo, 0.0), np.maximum(hi, 0.0)
-
-
-@dataclass(frozen=True)
-class SpeedLimit:
-    """The LP's answer at one posture: the speed along d, its joint velocities and the joints at a bound."""
-
-    speed: float
-    dq: np.ndarray
-    binding: tuple[int, ...]
-
-
-def max_ee_speed(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, d: np.ndarray) -> SpeedLimit:
-    """max s s.t. J_xy dq = s d, J_z dq = 0, dq in :func:`velocity_box` and the elbow/wrist rows' viability
-    (-J_link_z dq <= zeta_link (z - link_min)); speed 0 where the posture breaks a link row."""
-    st = kin.at(q)
-    n = kin.n
-    lo, hi = velocity_box(b, q)
-    c = np.zeros(n + 1)
-    c[-1] = -1.0
-    A_eq = np.zeros((3, n + 1))
-    A_eq[:, :n] = st.J
-    A_eq[:2, n] = -np.asarray(d, dtype=float)
-    A_ub = np.zeros((len(st.link_z), n + 1))
-    A_ub[:, :n] = -st.J_link
-    b_ub = b.zeta_link * (st.link_z - b.link_min)
-    if (b_ub < 0.0).any():
-        return SpeedLimit(0.0, np.zeros(n), ())
-    # a joint that moves neither the EE nor the links (joint 7 turns the striker about its own axis) is held at 0,
-    # so that it is not reported at a bound it does not need
-    idle = (np.abs(st.J).max(axis=0) < 1e-12) & (np.abs(st.J_link).max(axis=0) < 1e-12)
-    lo, hi = np.where(idle, 0.0, lo), np.where(idle, 0.0, hi)
-    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=np.zeros(3),
-                  bounds=[*zip(lo, hi, strict=True), (0.0, None)], method="highs")
-    if res.status != 0:
-        return SpeedLimit(0.0, np.zeros(n), ())
-    dq = np.clip(res.x[:n], lo, hi)
-    scale = np.maximum(np.maximum(hi, -lo), 1e-12)
-    binding = tuple(int(i) + 1 for i in np.flatnonzero((np.minimum(hi - dq, dq - lo) < 1e-7 * scale) & ~idle))
-    return SpeedLimit(float(res.x[n]), dq, binding)
 
 
 def resolved_rate(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, v_xy: np.ndarray) -> np.ndarray:
@@ -426,11 +303,13 @@ class ContactPoint:
     ee: np.ndarray
 
 
-def contact_points(b: ReachBounds, nx: int = 6, ny: int = 7) -> list[ContactPoint]:
-    """The grid of puck centres in the hit zone (``nx`` x ``ny``, the ends included), y fastest."""
+def contact_points(b: ReachBounds, nx: int = 6, ny: int = 7, x_range: tuple[float, float] = WORLD_X_RANGE,
+                   y_range: tuple[float, float] = (-Y_MAX, Y_MAX)) -> list[ContactPoint]:
+    """The grid of puck centres (``nx`` x ``ny``, the ends included, y fastest; world x in ``x_range``, y in
+    ``y_range``: by default the hit zone)."""
     frame = Frame(1)
-    xs = np.linspace(*WORLD_X_RANGE, nx) if nx > 1 else np.array([float(np.mean(WORLD_X_RANGE))])
-    ys = np.linspace(-Y_MAX, Y_MAX, ny) if ny > 1 else np.array([0.0])
+    xs = np.linspace(*x_range, nx) if nx > 1 else np.array([float(np.mean(x_range))])
+    ys = np.linspace(*y_range, ny) if ny > 1 else np.array([float(np.mean(y_range))])
     points = []
     for xw in xs:
         for yw in ys:
@@ -498,13 +377,11 @@ def grid_neighbours(points: Sequence[ContactPoint]) -> list[tuple[list[int], int
     return out
 
 
-def strike_reach(nx: int = 6, ny: int = 7, starts: int = 8, seed: int = 0) -> dict[str, Any]:
-    """The reach of every grid point and the summary (JSON-ready; see the module docstring)."""
-    b = reach_bounds()
-    kin = ArmKinematics()
-    e = contact_restitution()
-    rng = np.random.default_rng(seed)
-    points = contact_points(b, nx, ny)
+def best_postures(kin: ArmKinematics, b: ReachBounds, points: Sequence[ContactPoint], starts: int,
+                  rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
+    """Per point: the script posture, the best posture found (:func:`refine_posture` from the script posture and
+    ``starts`` seeded IK starts, then from the grid neighbours' and the mirror point's best postures) and its LP
+    speed along the point's direction."""
     around = grid_neighbours(points)
     script_q = [settled_posture(kin, b, p.ee) for p in points]
     best_q = list(script_q)
@@ -531,6 +408,18 @@ def strike_reach(nx: int = 6, ny: int = 7, starts: int = 8, seed: int = 0) -> di
             if mirror is not None and best_speed[mirror] > best_speed[i] + 1e-9:
                 candidates.append(MIRROR * best_q[mirror])
             improve(i, candidates)
+    return script_q, best_q, best_speed
+
+
+def strike_reach(nx: int = 6, ny: int = 7, starts: int = 8, seed: int = 0) -> dict[str, Any]:
+    """The reach of every grid point and the summary (JSON-ready; see the module docstring)."""
+    b = reach_bounds()
+    kin = ArmKinematics()
+    e = contact_restitution()
+    rng = np.random.default_rng(seed)
+    points = contact_points(b, nx, ny)
+    around = grid_neighbours(points)
+    script_q, best_q, best_speed = best_postures(kin, b, points, starts, rng)
 
     # the postures nearest to the script posture that allow issue 31's puck speeds: from the best posture, the
     # script posture and points between them, then (two sweeps) from the neighbours' and the mirror's answers

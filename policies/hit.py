@@ -9,11 +9,19 @@ from typing import ClassVar
 
 import numpy as np
 
-from control.params import check_fields, flag, integer, number, param
+from arena.specs import CONTROL_DT
+from control.params import check_fields, choice, flag, integer, number, param
 from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_reach, move, norm, unit
 from policies.opponent import OpponentTracker
 from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
+from policies.strike import JointStroke, StrikePlanner, reach_bounds
+
+#: the planned stroke's accelerations stay within this share of ATACOM's joint-acceleration bound (the rest is the
+#: tracking's margin; a clipped acceleration bends the stroke off its line)
+ACCELERATION_SHARE = 0.9
+#: [m] the planned stroke's path shifts across the shot by at most this to follow the puck's latest prediction
+STROKE_CORRECTION = 0.08
 
 
 @dataclass(frozen=True)
@@ -56,6 +64,21 @@ class HitParams:
     closing_tolerance: float = param(0.02, number(0.0, 1.0), "[m] ... if it is within this of the shot line")
     incoming_gain: float = param(0.45, number(0.0, 2.0), "a puck coming at the mallet leaves faster: shot_speed - "
                                                          "this x its velocity along the shot")
+    strike: str = param("line", choice("line", "planned"),
+                        "line: resolved-rate stroke at hit_speed from the settled posture; planned: a joint-space "
+                        "stroke into the fastest posture at the contact (policies.strike)")
+    planned_speed: float = param(1.8, number(0.2, 3.0), "[m/s] planned strike: the mallet's speed along the shot at "
+                                                        "contact, at most planned_fraction of the posture's limit")
+    planned_fraction: float = param(0.85, number(0.1, 1.0),
+                                    "planned strike: share of the posture's joint-velocity limit the stroke uses")
+    planned_posture_gain: float = param(5.0, number(0.0, 30.0),
+                                        "[1/s] planned strike: the approach's null-space pull toward the stroke's "
+                                        "start posture")
+    planned_posture_tolerance: float = param(0.15, number(0.01, 3.0),
+                                             "[rad] planned strike: the stroke starts once every joint is this close "
+                                             "to the start posture (or after approach_patience steps)")
+    planned_tracking: float = param(15.0, number(1.0, 100.0),
+                                    "[1/s] planned strike: bandwidth of the joint-space tracking of the stroke")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -87,6 +110,12 @@ class HitSkill(Skill):
         self.phase = "approach"
         self.shot: Shot | None = None
         self.phase_steps = 0
+        #: the planned strike's planner (built on first use, from the controller's bounds) and current stroke
+        self._planner: StrikePlanner | None = None
+        self.stroke: JointStroke | None = None
+        #: the planned stroke's contact point and direction (robot frame)
+        self._stroke_aim: tuple[np.ndarray, np.ndarray] | None = None
+        self._approach_posture: np.ndarray | None = None
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
@@ -171,6 +200,92 @@ class HitSkill(Skill):
         """The approach is over: the stroke starts (a subclass may record ``trigger``, what made it start)."""
         self.phase, self.phase_steps = "strike", 0
 
+    # ------------------------------------------------------------------------------------------ planned strike
+    def planner(self, ctx: SkillContext) -> StrikePlanner:
+        """The planned strike's planner, with the bounds of the agent's own controller."""
+        if self._planner is None:
+            self._planner = StrikePlanner(reach_bounds(ctx.ctrl.cfg))
+        return self._planner
+
+    def _planned_speed(self, lp_speed: float) -> float:
+        return min(self.p.planned_speed, self.p.planned_fraction * lp_speed)
+
+    def _planned_backoff(self, ctx: SkillContext, p: np.ndarray) -> tuple[float, np.ndarray]:
+        """The planned stroke's run-up for a puck at ``p`` (it accelerates uniformly over ``backoff`` at the planned
+        speed's pace: duration 2 backoff / speed) and the approach's null-space target: the table's posture for
+        ``p`` moved back along its joint velocities by half the stroke's duration (cheap: no IK, no LP)."""
+        q_tab, dq_tab, lp = self.planner(ctx).table.nearest(p)
+        speed = self._planned_speed(lp)
+        duration = 2.0 * self.p.backoff / max(speed, 1e-3)
+        scale = speed / lp if lp > 0.0 else 0.0
+        return self.p.backoff, q_tab - 0.5 * duration * scale * dq_tab
+
+    def _plan_stroke(self, ctx: SkillContext) -> JointStroke:
+        """The stroke from the command state: contact where the puck will be when the mallet arrives, along the aimed
+        direction there, into the table's posture moved onto that point at the LP's joint velocities scaled to the
+        speed. The duration is the shortest from 2 distance / speed (uniform acceleration) to 2.8 distance / speed
+        (beyond 3 the cubic backs up first) whose accelerations stay within ``ACCELERATION_SHARE`` of ATACOM's
+        bound; where none does, the slowest of them at a speed scaled down until it does."""
+        planner = self.planner(ctx)
+        pos, vel = ctx.puck.state()
+        ee = ctx.ee[:2]
+        budget = ACCELERATION_SHARE * ctx.ctrl.acc_bar
+        duration = 2.0 * self.p.backoff / max(self.p.planned_speed, 1e-3)
+        stroke = None
+        for _ in range(3):  # the contact time and the contact point depend on each other
+            p = ctx.puck.predict(min(duration, 1.0)).position
+            d = self._aim(p, vel)
+            contact = p - d * R_CONTACT
+            q_c, limit = planner.contact_posture(p, contact, d)
+            speed = self._planned_speed(limit.speed)
+            distance = max(norm(contact - ee), 0.02)
+            for _ in range(6):
+                for factor in (2.0, 2.2, 2.4, 2.6, 2.8):
+                    duration = float(np.clip(factor * distance / max(speed, 1e-3), 0.08, 1.0))
+                    stroke = planner.stroke(ctx.q, ctx.dq, q_c, limit, speed, duration)
+                    if stroke.peak_acceleration_ratio(budget) <= 1.0:
+                        break
+                else:
+                    speed *= 0.9
+                    continue
+                break
+        assert stroke is not None
+        self._stroke_aim = (contact.copy(), d.copy())
+        return stroke
+
+    def _track_stroke(self, ctx: SkillContext) -> np.ndarray:
+        """The ATACOM action that follows the stroke, as a resolved acceleration: in task space the EE tracks the
+        stroke's EE path (at the table height: a joint-space cubic rises a few mm, into ATACOM's height band, which
+        then bends the stroke), in the null space the joints track the stroke's posture; feed-forward plus PD on the
+        command state's error at ``planned_tracking``, projected by the controller (which keeps every constraint)."""
+        assert self.stroke is not None
+        t = (self.phase_steps - 1) * CONTROL_DT
+        q_ref, dq_ref, ddq_ref = self.stroke.reference(t)
+        if t >= self.stroke.duration:  # past the contact: keep the contact velocity (the follow phase brakes)
+            q_ref = self.stroke.q_contact + self.stroke.dq_contact * (t - self.stroke.duration)
+            dq_ref, ddq_ref = self.stroke.dq_contact, np.zeros_like(ddq_ref)
+        w = self.p.planned_tracking
+        ref = self.planner(ctx).kin.at(q_ref)
+        pos, jac, bias = ctx.ctrl.rows.cartesian(ctx.q, ctx.dq)
+        J = jac[0]
+        p_ref = np.array([ref.ee[0], ref.ee[1], ctx.ctrl.rows.height])
+        remaining = self.stroke.duration - t
+        if remaining > 0.0 and self._stroke_aim is not None:
+            # the puck as seen now: shift the path across the shot so that it still meets the puck's contact point
+            # (the line stroke's lateral_gain does the same); along the shot the timing stays as planned
+            contact, d = self._stroke_aim
+            offset = ctx.puck.predict(remaining).position - d * R_CONTACT - contact
+            across = offset - d * float(offset @ d)
+            p_ref[:2] += np.clip(across, -STROKE_CORRECTION, STROKE_CORRECTION)
+        v_ref = ref.J @ dq_ref
+        a_ref = ref.J @ ddq_ref + bias[0]
+        v_ref[2] = a_ref[2] = 0.0
+        a_des = a_ref + w * w * (p_ref - pos[0]) + 2.0 * w * (v_ref - J @ ctx.dq)
+        J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-8 * np.eye(3))
+        joint = ddq_ref + w * w * (q_ref - ctx.q) + 2.0 * w * (dq_ref - ctx.dq)
+        ddq = J_pinv @ (a_des - bias[0]) + joint - J_pinv @ (J @ joint)
+        return ctx.ctrl.project_joint_acceleration(ctx.q, ctx.dq, ddq)
+
     def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
         """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``max_wait`` s of
         approach, less when that is out of reach (a puck near a side rim: the clamped
@@ -222,6 +337,11 @@ class HitSkill(Skill):
             # do not run through the puck on the way to the pre-hit point (a mallet in front of it, after a prepare
             # or a defend, would knock it toward our own goal): go around it
             way_target = detour(ee, p, pre)
+            posture_ok = True
+            if self.p.strike == "planned":
+                _, self._approach_posture = self._planned_backoff(ctx, p)
+                posture_ok = (float(np.abs(ctx.q - self._approach_posture).max()) < self.p.planned_posture_tolerance
+                              or self.phase_steps > self.p.approach_patience)
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
             slow = norm(ctx.ee_velocity) < 0.5
@@ -231,10 +351,24 @@ class HitSkill(Skill):
                        and float(vel @ (ee - pos)) > 0.0)
             closing = closing and lateral < self.p.closing_tolerance
             late = self.phase_steps > self.p.approach_patience and lateral < self.p.late_factor * self.p.align_tolerance
-            aligned = lateral < self.p.align_tolerance and slow and clear_ok
+            aligned = lateral < self.p.align_tolerance and slow and clear_ok and posture_ok
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
                 self._start_strike(StrikeTrigger(aligned, closing, late, clear))
+                if self.p.strike == "planned":
+                    self.stroke = self._plan_stroke(ctx)
+                    self.phase_steps = 1
+                    return self._track_stroke(ctx)
+            if self.p.strike == "planned":
+                return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed, posture=self._approach_posture,
+                            posture_gain=self.p.planned_posture_gain)
             return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed)
+        if self.phase == "strike" and self.p.strike == "planned" and self.stroke is not None:
+            moving_away = float(vel @ self._direction(pos)) > 0.5 * self.stroke.speed
+            past = (self.phase_steps - 1) * CONTROL_DT > self.stroke.duration + 0.06
+            if moving_away or past or ee[0] > self.p.strike_x_max:
+                self.phase, self.phase_steps = "follow", 0
+            else:
+                return self._track_stroke(ctx)
         if self.phase == "strike":
             # contact time at the stroke speed
             t_c = max(0.0, norm(pos - ee) - R_CONTACT) / self.p.hit_speed
@@ -252,5 +386,8 @@ class HitSkill(Skill):
         # follow-through: brake and hold
         if self.phase_steps > 12:
             self._done = True
+        if self.p.strike == "planned" and self.phase_steps <= 6:
+            # the planned stroke leaves at up to 2 m/s with the joints near their bounds: brake in joint space
+            return ctx.ctrl.project_joint_acceleration(ctx.q, ctx.dq, -ctx.dq / 0.06)
         return move(ctx, ee, gain=1.0, v_max=0.2)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.strike_ceiling import strike_ceiling, strike_overrides, stroke_ratio
+from benchmarks.strike_ceiling import strike_ceiling, strike_overrides, stroke_parameter, stroke_ratio
 from policies.hit import HitParams
 
 
@@ -17,6 +17,13 @@ def test_stroke_ratio_is_the_versions_own() -> None:
 
 def test_overrides_of_a_target() -> None:
     assert strike_overrides(2.0, 0.5) == {"hit_speed": 1.0, "shot_speed": 2.0}
+    assert strike_overrides(2.0, 0.5, "planned_speed") == {"planned_speed": 1.0, "shot_speed": 2.0}
+
+
+def test_the_planned_strike_is_set_by_its_own_speed() -> None:
+    # the striker's planned strike: planned_speed 2.5 for the timing's 2.6
+    assert stroke_parameter("striker") == "planned_speed" and stroke_parameter("baseline") == "hit_speed"
+    assert stroke_ratio("striker") == pytest.approx(2.5 / 2.6)
 
 
 def test_a_version_without_a_script_is_refused() -> None:
