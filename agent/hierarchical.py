@@ -209,6 +209,8 @@ class HierarchicalAgent:
                 self.skills[state] = build_learned_skill(state, learned, self.ctrl, PROJECT_ROOT, scripted)
             else:
                 self.skills[state] = scripted_skill(state, params)
+        for skill in self.skills.values():
+            skill.bind(self.ctrl)
         #: state sequence of the episode (for traces and tests)
         self.trace: list[str] = []
         #: the ATACOM action of the last draw_action (what the skill handed the controller; recorded by warm starts)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import collections
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -151,6 +152,14 @@ def strike_physics(records: list[dict]) -> str:
         out.append(f"{what} = {coef[0]:.3f} {coef[1]:+.3f} * v_{'along' if unit == 'm/s' else 'across'} "
                    f"(residual std {np.std(y - design @ coef):.3f} {unit})")
     return f"strike physics ({len(a)} direct strikes): " + "; ".join(out)
+
+
+def step_time_quantiles(seconds: Sequence[float]) -> dict[str, float]:
+    """p50, p99 and max of the agent's step times, in ms (nan without steps)."""
+    if not seconds:
+        return {"p50": math.nan, "p99": math.nan, "max": math.nan}
+    ms = 1000.0 * np.asarray(seconds, dtype=float)
+    return {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
 
 
 def merged_params(base: dict, overrides: dict) -> dict:
@@ -300,12 +309,15 @@ def main() -> None:
         print(f"shot speeds: no shots; penalty points {charged}")
     print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(run.strikes.items())))
     print(strike_physics(run.contacts))
+    step_ms = step_time_quantiles(run.step_seconds)
+    print(f"agent step time (draw_action, {len(run.step_seconds)} steps): p50 {step_ms['p50']:.3f}, p99 "
+          f"{step_ms['p99']:.3f}, max {step_ms['max']:.2f} ms (a property of this machine and its load)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
                        "params": params, "outcomes": dict(run.outcomes), "puck_speed_median": median,
                        "first_strikes": run.strikes, "shot_speed": quantiles, "shots_on_target": on_target,
-                       "mallet_speed_median": mallet,
+                       "mallet_speed_median": mallet, "step_time_ms": step_ms,
                        "penalty_points": points}, fh, indent=2)
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ Two modes:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -66,6 +66,10 @@ class CounterAttackSkill(Skill):
         self.shoot = shoot if shoot is not None else HitSkill()
         #: block_and_shoot's phase: "block", then "shoot"
         self.phase = "block"
+
+    def bind(self, ctrl: Any) -> None:
+        self.block.bind(ctrl)
+        self.shoot.bind(ctrl)
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -201,10 +201,21 @@ class HitSkill(Skill):
         self.phase, self.phase_steps = "strike", 0
 
     # ------------------------------------------------------------------------------------------ planned strike
+    def bind(self, ctrl: Any) -> None:
+        """A planned strike builds its planner with the controller's bounds here, and plans one stroke to warm up
+        (the first IK and LP of a process cost several ms more than later ones)."""
+        if self.p.strike == "planned" and self._planner is None:
+            self._planner = StrikePlanner(reach_bounds(ctrl.cfg))
+            puck = np.array([0.95, 0.1])
+            d = unit(GOAL - puck)
+            self._planner.contact_posture(puck, puck - d * R_CONTACT, d)
+
     def planner(self, ctx: SkillContext) -> StrikePlanner:
-        """The planned strike's planner, with the bounds of the agent's own controller."""
+        """The planned strike's planner, with the bounds of the agent's own controller (built by :meth:`bind`, or
+        here on first use)."""
         if self._planner is None:
-            self._planner = StrikePlanner(reach_bounds(ctx.ctrl.cfg))
+            self.bind(ctx.ctrl)
+        assert self._planner is not None
         return self._planner
 
     def _planned_speed(self, lp_speed: float) -> float:
@@ -231,9 +242,12 @@ class HitSkill(Skill):
         ee = ctx.ee[:2]
         budget = ACCELERATION_SHARE * ctx.ctrl.acc_bar
         duration = 2.0 * self.p.backoff / max(self.p.planned_speed, 1e-3)
-        stroke = None
+        stroke, p_planned = None, None
         for _ in range(3):  # the contact time and the contact point depend on each other
             p = ctx.puck.predict(min(duration, 1.0)).position
+            if p_planned is not None and norm(p - p_planned) < 0.002:
+                break  # the contact point stands (a still puck): the plan is done (each round costs an IK and an LP)
+            p_planned = p
             d = self._aim(p, vel)
             contact = p - d * R_CONTACT
             q_c, limit = planner.contact_posture(p, contact, d)

@@ -52,6 +52,10 @@ class Skill:
         self.steps = 0
         self._done = False
 
+    def bind(self, ctrl: Any) -> None:
+        """Called once by the agent with its controller (``control.atacom.AtacomController``) before any episode: a
+        skill that precomputes from the controller's bounds does it here, not in a timed step. Default: nothing."""
+
     def start(self, ctx: SkillContext) -> None:
         """Called when the strategy switches to this skill."""
         self.steps = 0

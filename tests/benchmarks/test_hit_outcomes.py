@@ -6,7 +6,13 @@ from __future__ import annotations
 import pytest
 
 from arena.tasks.evaluation import evaluate
-from benchmarks.hit_outcomes import FAST_SHOT_SPEED, classify, penalty_points, shot_speed_quantiles
+from benchmarks.hit_outcomes import (
+    FAST_SHOT_SPEED,
+    classify,
+    penalty_points,
+    shot_speed_quantiles,
+    step_time_quantiles,
+)
 
 
 def test_quantiles_of_known_speeds() -> None:
@@ -16,6 +22,12 @@ def test_quantiles_of_known_speeds() -> None:
                  "fast_share": 9 / 11}
     # the bar counts a shot at exactly the bar's speed
     assert shot_speed_quantiles([1.5, 1.0], fast=1.5)["fast_share"] == 0.5
+
+
+def test_step_time_quantiles_in_ms() -> None:
+    q = step_time_quantiles([0.001 * v for v in range(101)])  # 0 ... 100 ms
+    assert q == {"p50": pytest.approx(50.0), "p99": pytest.approx(99.0), "max": pytest.approx(100.0)}
+    assert all(v != v for v in step_time_quantiles([]).values())  # nan without steps
 
 
 def test_quantiles_without_shots() -> None:
