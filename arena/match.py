@@ -409,8 +409,13 @@ class MatchResult:
 
 def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS, seed: int = 0,
                realism: str | RealismProfile = "ideal", record: bool = False,
-               interpolation_orders: tuple[int | None, int | None] = (3, 3)) -> MatchResult:
-    """Play one game of ``steps`` control steps between two players (agent 1 at -x, agent 2 at +x)."""
+               interpolation_orders: tuple[int | None, int | None] = (3, 3),
+               step_time_limit: float | None = STEP_TIME_LIMIT_S) -> MatchResult:
+    """Play one game of ``steps`` control steps between two players (agent 1 at -x, agent 2 at +x).
+
+    ``step_time_limit`` (s): an action that took longer is replaced by the previous command (the reference's 20 ms
+    rule; it is still charged). None turns the replacement off, so that play does not depend on the machine's load
+    (tests of behaviour); the step times are charged either way."""
     if steps <= 0:
         raise ValueError(f"steps must be positive, got {steps}")
     rng = np.random.default_rng(seed)
@@ -454,7 +459,7 @@ def play_match(players: tuple[Player, Player], steps: int = DEFAULT_MATCH_STEPS,
             if failures:
                 raise Forfeit(failures)
             for i, (action, seconds) in enumerate(answers):
-                if seconds > STEP_TIME_LIMIT_S and last_actions[i] is not None:
+                if step_time_limit is not None and seconds > step_time_limit and last_actions[i] is not None:
                     # The 20 ms rule: the previous command again, with its velocity row zeroed (still charged).
                     overruns[i] += 1
                     action = last_actions[i].copy()

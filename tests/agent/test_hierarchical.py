@@ -141,7 +141,9 @@ def _play_the_statue(env_info: dict, seed: int) -> _StatueMatch:
     """The baseline (agent 1) against the statue, in this process."""
     agent = build_agent(env_info)
     player = _Recorder(agent)
-    result = play_match((player, LocalPlayer(HoldAgent(env_info))), steps=STATUE_STEPS, seed=seed)
+    # without the 20 ms replacement: on a loaded machine it would change the play this test checks
+    result = play_match((player, LocalPlayer(HoldAgent(env_info))), steps=STATUE_STEPS, seed=seed,
+                        step_time_limit=None)
     assert result.forfeit is None, result.forfeit_reason
     assert set(player.states) <= set(STATES)
     strategy = agent.params.strategy  # the dwell and fault times of this agent's own config

@@ -119,6 +119,11 @@ def test_a_step_over_twenty_milliseconds_repeats_the_last_command_and_is_charged
     assert result.overruns[0] == 19 and result.overruns[1] == 0  # the first step has no previous command
     assert result.violations[0]["computation_time"]["points"] == 2.0  # mean above 20 ms
     assert result.penalty_points[1] == 0.0
+    # without the replacement the slow commands are played, and still charged
+    unlimited = play_match((LocalPlayer(HoldAgent(delay_s=0.025)), LocalPlayer(HoldAgent())), steps=20, seed=0,
+                           step_time_limit=None)
+    assert unlimited.overruns == [0, 0] and "overrun" not in [e["kind"] for e in unlimited.events]
+    assert unlimited.violations[0]["computation_time"]["points"] == 2.0
 
 
 @pytest.mark.parametrize("agent, kind", [(HoldAgent(fail_at=5), "exception"), (HoldAgent(nan_at=5), "invalid")])
