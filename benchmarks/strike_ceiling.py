@@ -125,7 +125,7 @@ def strike_ceiling(agent: str = "baseline", speeds: Sequence[float] = DEFAULT_SP
 
 def table(rows: Sequence[dict[str, Any]]) -> str:
     """The curve as a plain-text table, one line per target speed."""
-    lines = [f"{'target':>6} {'hit_speed':>9} {'mallet':>6} {'shots':>5} {'median':>6} {'p90':>5} {'max':>5} "
+    lines = [f"{'target':>6} {'stroke':>9} {'mallet':>6} {'shots':>5} {'median':>6} {'p90':>5} {'max':>5} "
              f"{'>=1.5':>5} {'on tgt':>6} {'success':>7}  penalty points"]
     for r in rows:
         q = r["shot_speed"]
@@ -134,7 +134,8 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
             return "-" if v is None else f"{v:.{digits}f}"
 
         points = ", ".join(f"{k} {v:g}" for k, v in r["penalty_points"].items() if v or k == "total")
-        lines.append(f"{r['target']:>6.2f} {r['hit']['hit_speed']:>9.3f} {fig(r['mallet_speed_median']):>6} "
+        stroke = r["hit"].get("hit_speed", r["hit"].get("planned_speed"))  # the line stroke's, or the planned one's
+        lines.append(f"{r['target']:>6.2f} {fig(stroke, 3):>9} {fig(r['mallet_speed_median']):>6} "
                      f"{q['shots']:>5d} {fig(q['median']):>6} "
                      f"{fig(q['p90']):>5} {fig(q['max']):>5} {fig(q['fast_share'], 3):>5} "
                      f"{fig(r['shots_on_target'], 3):>6} {r['success_rate']:>7.3f}  {points}")
@@ -166,14 +167,14 @@ def main() -> None:
     wall = time.perf_counter() - start
     print(f"{args.agent}: scripted strike ceiling, hit task ({args.episodes} episodes per speed, seed {args.seed}, "
           f"{args.realism}, stroke ratio {stroke_ratio(args.agent):.4f}); {wall:.0f} s")
-    print(table(rows))
-    if args.json:
+    if args.json:  # first: a long run's figures are kept whatever the printing does
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         with open(args.json, "w") as fh:
             json.dump({"agent": args.agent, "episodes": args.episodes, "seed": args.seed, "realism": args.realism,
                        "hit": hit, "params": params, "stroke_ratio": stroke_ratio(args.agent), "wall_s": wall,
                        "targets": rows}, fh, indent=2)
             fh.write("\n")
+    print(table(rows))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.strike_ceiling import strike_ceiling, strike_overrides, stroke_parameter, stroke_ratio
+from benchmarks.strike_ceiling import strike_ceiling, strike_overrides, stroke_parameter, stroke_ratio, table
 from policies.hit import HitParams
 
 
@@ -49,3 +49,10 @@ def test_the_speed_reaches_the_skill() -> None:
         assert 0.0 <= row["success_rate"] <= 1.0
         assert row["penalty_points"]["total"] >= 0.0
     assert rows[0]["shot_speed"] != rows[1]["shot_speed"]
+
+
+def test_a_planned_strike_curve_sets_and_prints_its_own_stroke_speed() -> None:
+    rows = strike_ceiling("striker", speeds=(1.5,), episodes=1)
+    assert rows[0]["hit"] == {"planned_speed": pytest.approx(1.5 * 2.5 / 2.6), "shot_speed": 1.5}
+    line = table(rows).splitlines()[1]
+    assert line.split()[:2] == ["1.50", f"{1.5 * 2.5 / 2.6:.3f}"]
