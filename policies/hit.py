@@ -67,9 +67,9 @@ class HitParams:
     strike: str = param("line", choice("line", "planned"),
                         "line: resolved-rate stroke at hit_speed from the settled posture; planned: a joint-space "
                         "stroke into the fastest posture at the contact (policies.strike)")
-    planned_speed: float = param(1.8, number(0.2, 3.0), "[m/s] planned strike: the mallet's speed along the shot at "
+    planned_speed: float = param(2.5, number(0.2, 3.0), "[m/s] planned strike: the mallet's speed along the shot at "
                                                         "contact, at most planned_fraction of the posture's limit")
-    planned_fraction: float = param(0.85, number(0.1, 1.0),
+    planned_fraction: float = param(0.95, number(0.1, 1.0),
                                     "planned strike: share of the posture's joint-velocity limit the stroke uses")
     planned_posture_gain: float = param(5.0, number(0.0, 30.0),
                                         "[1/s] planned strike: the approach's null-space pull toward the stroke's "

@@ -8,6 +8,6 @@ params:
   # the equality row holds the table height without bending it
   atacom_config: {height_mode: equality}
   skills:
-    hit: {strike: planned, planned_speed: 2.5, planned_fraction: 0.95, shot_speed: 2.6, compensation_scale: 1.0,
-          aim_offset: 0.03}
+    # the timing assumes the faster shot; aims nearer the centre; cancels all of the puck's motion across the shot
+    hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.03, compensation_scale: 1.0}
 checkpoints: []
