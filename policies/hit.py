@@ -66,7 +66,7 @@ class HitParams:
                                                          "this x its velocity along the shot")
     strike: str = param("line", choice("line", "planned"),
                         "line: resolved-rate stroke at hit_speed from the settled posture; planned: a joint-space "
-                        "stroke into the fastest posture at the contact (policies.strike)")
+                        "stroke into a fast posture at the contact (policies.strike)")
     planned_speed: float = param(2.5, number(0.2, 3.0), "[m/s] planned strike: the mallet's speed along the shot at "
                                                         "contact, at most planned_fraction of the posture's limit")
     planned_fraction: float = param(0.95, number(0.1, 1.0),

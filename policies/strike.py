@@ -7,9 +7,9 @@ allow up to 2.4 m/s along the shot (docs/experiments/strike-reach.md). This modu
 
 * the bounds (:class:`ReachBounds`, read from ATACOM's own constraint rows) and the linear program
   :func:`max_ee_speed` (max s subject to J_xy dq = s d, J_z dq = 0 and the joint-velocity box ATACOM allows);
-* :class:`StrikeTable`, the best posture per contact point of a grid over the hit zone, precomputed offline by
-  ``benchmarks/strike_postures.py`` (an SLSQP search, far too slow for a 20 ms step) and shipped in
-  ``policies/data/strike_postures.json``;
+* :class:`StrikeTable`, a fast posture per contact point of a grid over the hit zone (within 0.97 of the best, the
+  one nearest to the posture the controller settles in), precomputed offline by ``benchmarks/strike_postures.py``
+  (an SLSQP search, far too slow for a 20 ms step) and shipped in ``policies/data/strike_postures.json``;
 * :class:`StrikePlanner`: at a contact point and direction, the table's nearest posture moved onto the point (IK that
   keeps the null space), the LP's joint velocities there scaled to the wanted speed, and a cubic joint-space stroke
   (:class:`JointStroke`) from the current state to that posture and velocity at the contact time.
@@ -182,7 +182,7 @@ def move_posture_to(kin: ArmKinematics, b: ReachBounds, target: np.ndarray, q_se
 
 
 class StrikeTable:
-    """The best strike posture at each point of a grid of puck centres (robot frame), for the shot toward the
+    """A fast strike posture at each point of a grid of puck centres (robot frame), for the shot toward the
     opponent's goal centre: :meth:`nearest` gives the posture of the grid point nearest to a puck position."""
 
     def __init__(self, path: str | Path = STRIKE_TABLE) -> None:
