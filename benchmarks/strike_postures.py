@@ -31,9 +31,8 @@ from benchmarks.strike_reach import (  # noqa: E402
     _rounded,
     best_postures,
     contact_points,
-    grid_neighbours,
     max_ee_speed,
-    nearest_posture,
+    nearest_fast_postures,
     reach_bounds,
 )
 from policies.strike import STRIKE_TABLE  # noqa: E402
@@ -45,8 +44,8 @@ STEP = 0.05
 #: least the smaller of this (m/s) and FLOOR_SHARE of the best posture's. Nearest, so that the approach changes the
 #: posture little and neighbouring rows lie in one family (the best postures jump between families, and the
 #: approach then chases a target that jumps by up to 2 rad between neighbouring cells).
-SPEED_FLOOR = 2.0
-FLOOR_SHARE = 0.92
+SPEED_FLOOR = 2.3
+FLOOR_SHARE = 0.97
 
 
 def strike_postures(starts: int = 6, seed: int = 0, speed_floor: float = SPEED_FLOOR,
@@ -58,22 +57,8 @@ def strike_postures(starts: int = 6, seed: int = 0, speed_floor: float = SPEED_F
     ny = round((Y_RANGE[1] - Y_RANGE[0]) / STEP) + 1
     points = contact_points(b, nx, ny, X_RANGE, Y_RANGE)
     script_q, best_q, best_speed = best_postures(kin, b, points, starts, np.random.default_rng(seed))
-    chosen: list[np.ndarray | None] = [None] * len(points)
     floors = [min(speed_floor, floor_share * s) for s in best_speed]
-
-    def closer(i: int, candidates: Sequence[np.ndarray]) -> None:
-        q = nearest_posture(kin, b, points[i].ee, points[i].direction, script_q[i], floors[i], candidates)
-        current = chosen[i]
-        if q is not None and (current is None or np.linalg.norm(q - script_q[i])
-                              < np.linalg.norm(current - script_q[i]) - 1e-9):
-            chosen[i] = q
-
-    for i in range(len(points)):
-        closer(i, [best_q[i], *(script_q[i] + t * (best_q[i] - script_q[i]) for t in (0.25, 0.5, 0.75)),
-                   script_q[i]])
-    around = grid_neighbours(points)
-    for i in range(len(points)):  # one sweep from the neighbours' answers
-        closer(i, [q for q in (chosen[j] for j in around[i][0]) if q is not None])
+    chosen = nearest_fast_postures(kin, b, points, script_q, best_q, best_speed, floors, sweeps=1, mirror=False)
     rows = []
     for i, p in enumerate(points):
         q = chosen[i] if chosen[i] is not None else best_q[i]

@@ -411,6 +411,39 @@ def best_postures(kin: ArmKinematics, b: ReachBounds, points: Sequence[ContactPo
     return script_q, best_q, best_speed
 
 
+def nearest_fast_postures(kin: ArmKinematics, b: ReachBounds, points: Sequence[ContactPoint],
+                          script_q: Sequence[np.ndarray], best_q: Sequence[np.ndarray], best_speed: Sequence[float],
+                          floors: Sequence[float], sweeps: int, mirror: bool) -> list[np.ndarray | None]:
+    """Per point: the posture nearest to its script posture whose LP speed is at least ``floors[i]`` (None where
+    none is found, or where the best posture is slower than the floor). Searched from the best posture, the script
+    posture and three points between them, then in ``sweeps`` sweeps from the grid neighbours' answers (with
+    ``mirror``, the mirror point's too)."""
+    around = grid_neighbours(points)
+    found: list[np.ndarray | None] = [None] * len(points)
+
+    def closer(i: int, candidates: Sequence[np.ndarray]) -> None:
+        if best_speed[i] < floors[i] or not candidates:
+            return
+        p = points[i]
+        q = nearest_posture(kin, b, p.ee, p.direction, script_q[i], floors[i], candidates)
+        current = found[i]
+        if q is not None and (current is None or np.linalg.norm(q - script_q[i])
+                              < np.linalg.norm(current - script_q[i]) - 1e-9):
+            found[i] = q
+
+    for i in range(len(points)):
+        closer(i, [best_q[i], *(script_q[i] + t * (best_q[i] - script_q[i]) for t in (0.25, 0.5, 0.75)),
+                   script_q[i]])
+    for _ in range(sweeps):
+        for i in range(len(points)):
+            others, twin = around[i]
+            candidates = [q for q in (found[j] for j in others) if q is not None]
+            if mirror and twin is not None and found[twin] is not None:
+                candidates.append(MIRROR * found[twin])
+            closer(i, candidates)
+    return found
+
+
 def strike_reach(nx: int = 6, ny: int = 7, starts: int = 8, seed: int = 0) -> dict[str, Any]:
     """The reach of every grid point and the summary (JSON-ready; see the module docstring)."""
     b = reach_bounds()
@@ -418,38 +451,12 @@ def strike_reach(nx: int = 6, ny: int = 7, starts: int = 8, seed: int = 0) -> di
     e = contact_restitution()
     rng = np.random.default_rng(seed)
     points = contact_points(b, nx, ny)
-    around = grid_neighbours(points)
     script_q, best_q, best_speed = best_postures(kin, b, points, starts, rng)
 
-    # the postures nearest to the script posture that allow issue 31's puck speeds: from the best posture, the
-    # script posture and points between them, then (two sweeps) from the neighbours' and the mirror's answers
-    near: dict[float, list[np.ndarray | None]] = {}
-    for target in TARGET_PUCK_SPEEDS:
-        mallet = target / (1.0 + e)
-        found: list[np.ndarray | None] = [None] * len(points)
-
-        def closer(i: int, candidates: Sequence[np.ndarray], mallet: float = mallet,
-                   found: list[np.ndarray | None] = found) -> None:
-            if best_speed[i] < mallet or not candidates:
-                return
-            p = points[i]
-            q = nearest_posture(kin, b, p.ee, p.direction, script_q[i], mallet, candidates)
-            current = found[i]
-            if q is not None and (current is None or np.linalg.norm(q - script_q[i])
-                                  < np.linalg.norm(current - script_q[i]) - 1e-9):
-                found[i] = q
-
-        for i in range(len(points)):
-            closer(i, [best_q[i], *(script_q[i] + t * (best_q[i] - script_q[i]) for t in (0.25, 0.5, 0.75)),
-                       script_q[i]])
-        for _ in range(2):
-            for i in range(len(points)):
-                others, mirror = around[i]
-                candidates = [q for q in (found[j] for j in others) if q is not None]
-                if mirror is not None and found[mirror] is not None:
-                    candidates.append(MIRROR * found[mirror])
-                closer(i, candidates)
-        near[target] = found
+    # the postures nearest to the script posture that allow issue 31's puck speeds
+    near = {target: nearest_fast_postures(kin, b, points, script_q, best_q, best_speed,
+                                          [target / (1.0 + e)] * len(points), sweeps=2, mirror=True)
+            for target in TARGET_PUCK_SPEEDS}
 
     rows = []
     for i, p in enumerate(points):

@@ -15,11 +15,13 @@ from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_r
 from policies.opponent import OpponentTracker
 from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
-from policies.strike import JointStroke, StrikePlanner, reach_bounds
+from policies.strike import JointStroke, SpeedLimit, StrikePlanner, reach_bounds
 
 #: the planned stroke's accelerations stay within this share of ATACOM's joint-acceleration bound (the rest is the
 #: tracking's margin; a clipped acceleration bends the stroke off its line)
 ACCELERATION_SHARE = 0.9
+#: the planned stroke's durations tried, x distance / speed: 2 is uniform acceleration, beyond 3 the cubic backs up
+DURATION_FACTORS = (2.0, 2.2, 2.4, 2.6, 2.8)
 #: [m] the planned stroke's path shifts across the shot by at most this to follow the puck's latest prediction
 STROKE_CORRECTION = 0.08
 
@@ -115,7 +117,6 @@ class HitSkill(Skill):
         self.stroke: JointStroke | None = None
         #: the planned stroke's contact point and direction (robot frame)
         self._stroke_aim: tuple[np.ndarray, np.ndarray] | None = None
-        self._approach_posture: np.ndarray | None = None
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
@@ -221,24 +222,24 @@ class HitSkill(Skill):
     def _planned_speed(self, lp_speed: float) -> float:
         return min(self.p.planned_speed, self.p.planned_fraction * lp_speed)
 
-    def _planned_backoff(self, ctx: SkillContext, p: np.ndarray) -> tuple[float, np.ndarray]:
-        """The planned stroke's run-up for a puck at ``p`` (it accelerates uniformly over ``backoff`` at the planned
-        speed's pace: duration 2 backoff / speed) and the approach's null-space target: the table's posture for
-        ``p`` moved back along its joint velocities by half the stroke's duration (cheap: no IK, no LP)."""
+    def _approach_posture(self, ctx: SkillContext, p: np.ndarray) -> np.ndarray:
+        """The approach's null-space target for a puck at ``p``: the table's posture for ``p`` moved back along its
+        joint velocities by half the stroke's duration (the stroke accelerates uniformly over ``backoff``: duration
+        2 backoff / speed). Cheap: no IK, no LP."""
         q_tab, dq_tab, lp = self.planner(ctx).table.nearest(p)
         speed = self._planned_speed(lp)
         duration = 2.0 * self.p.backoff / max(speed, 1e-3)
         scale = speed / lp if lp > 0.0 else 0.0
-        return self.p.backoff, q_tab - 0.5 * duration * scale * dq_tab
+        return q_tab - 0.5 * duration * scale * dq_tab
 
     def _plan_stroke(self, ctx: SkillContext) -> JointStroke:
         """The stroke from the command state: contact where the puck will be when the mallet arrives, along the aimed
         direction there, into the table's posture moved onto that point at the LP's joint velocities scaled to the
         speed. The duration is the shortest from 2 distance / speed (uniform acceleration) to 2.8 distance / speed
-        (beyond 3 the cubic backs up first) whose accelerations stay within ``ACCELERATION_SHARE`` of ATACOM's
-        bound; where none does, the slowest of them at a speed scaled down until it does."""
+        (:data:`DURATION_FACTORS`) whose accelerations stay within ``ACCELERATION_SHARE`` of ATACOM's bound; where
+        none does, at a speed scaled down until one does."""
         planner = self.planner(ctx)
-        pos, vel = ctx.puck.state()
+        _, vel = ctx.puck.state()
         ee = ctx.ee[:2]
         budget = ACCELERATION_SHARE * ctx.ctrl.acc_bar
         duration = 2.0 * self.p.backoff / max(self.p.planned_speed, 1e-3)
@@ -253,18 +254,25 @@ class HitSkill(Skill):
             q_c, limit = planner.contact_posture(p, contact, d)
             speed = self._planned_speed(limit.speed)
             distance = max(norm(contact - ee), 0.02)
-            for _ in range(6):
-                for factor in (2.0, 2.2, 2.4, 2.6, 2.8):
-                    duration = float(np.clip(factor * distance / max(speed, 1e-3), 0.08, 1.0))
-                    stroke = planner.stroke(ctx.q, ctx.dq, q_c, limit, speed, duration)
-                    if stroke.peak_acceleration_ratio(budget) <= 1.0:
-                        break
-                else:
-                    speed *= 0.9
-                    continue
-                break
+            stroke = self._fitted_stroke(ctx, planner, q_c, limit, speed, distance, budget)
+            duration = stroke.duration
         assert stroke is not None
         self._stroke_aim = (contact.copy(), d.copy())
+        return stroke
+
+    @staticmethod
+    def _fitted_stroke(ctx: SkillContext, planner: StrikePlanner, q_c: np.ndarray, limit: SpeedLimit, speed: float,
+                       distance: float, budget: np.ndarray) -> JointStroke:
+        """The stroke of the shortest duration factor (x distance / speed) whose accelerations fit ``budget``;
+        where none does, the speed drops by 10 % and the factors are tried again (six times at most, then the last
+        stroke tried)."""
+        for _ in range(6):
+            for factor in DURATION_FACTORS:
+                duration = float(np.clip(factor * distance / max(speed, 1e-3), 0.08, 1.0))
+                stroke = planner.stroke(ctx.q, ctx.dq, q_c, limit, speed, duration)
+                if stroke.peak_acceleration_ratio(budget) <= 1.0:
+                    return stroke
+            speed *= 0.9
         return stroke
 
     def _track_stroke(self, ctx: SkillContext) -> np.ndarray:
@@ -272,7 +280,7 @@ class HitSkill(Skill):
         stroke's EE path (at the table height: a joint-space cubic rises a few mm, into ATACOM's height band, which
         then bends the stroke), in the null space the joints track the stroke's posture; feed-forward plus PD on the
         command state's error at ``planned_tracking``, projected by the controller (which keeps every constraint)."""
-        assert self.stroke is not None
+        assert self.stroke is not None and self._stroke_aim is not None
         t = (self.phase_steps - 1) * CONTROL_DT
         q_ref, dq_ref, ddq_ref = self.stroke.reference(t)
         if t >= self.stroke.duration:  # past the contact: keep the contact velocity (the follow phase brakes)
@@ -284,7 +292,7 @@ class HitSkill(Skill):
         J = jac[0]
         p_ref = np.array([ref.ee[0], ref.ee[1], ctx.ctrl.rows.height])
         remaining = self.stroke.duration - t
-        if remaining > 0.0 and self._stroke_aim is not None:
+        if remaining > 0.0:
             # the puck as seen now: shift the path across the shot so that it still meets the puck's contact point
             # (the line stroke's lateral_gain does the same); along the shot the timing stays as planned
             contact, d = self._stroke_aim
@@ -351,10 +359,10 @@ class HitSkill(Skill):
             # do not run through the puck on the way to the pre-hit point (a mallet in front of it, after a prepare
             # or a defend, would knock it toward our own goal): go around it
             way_target = detour(ee, p, pre)
-            posture_ok = True
+            posture_ok, approach_posture = True, None
             if self.p.strike == "planned":
-                _, self._approach_posture = self._planned_backoff(ctx, p)
-                posture_ok = (float(np.abs(ctx.q - self._approach_posture).max()) < self.p.planned_posture_tolerance
+                approach_posture = self._approach_posture(ctx, p)
+                posture_ok = (float(np.abs(ctx.q - approach_posture).max()) < self.p.planned_posture_tolerance
                               or self.phase_steps > self.p.approach_patience)
             behind = float((p - ee) @ d)
             lateral = abs(float((ee - p)[0] * d[1] - (ee - p)[1] * d[0]))
@@ -373,7 +381,7 @@ class HitSkill(Skill):
                     self.phase_steps = 1
                     return self._track_stroke(ctx)
             if self.p.strike == "planned":
-                return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed, posture=self._approach_posture,
+                return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed, posture=approach_posture,
                             posture_gain=self.p.planned_posture_gain)
             return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed)
         if self.phase == "strike" and self.p.strike == "planned" and self.stroke is not None:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linprog
 
-from arena.kinematics import RobotModel
+from arena.kinematics import RobotModel, inverse_kinematics
 from arena.specs import robot_spec
 from control.atacom.config import AtacomConfig, load_atacom_config
 from control.atacom.rows import ConstraintRows
@@ -165,22 +165,6 @@ def max_ee_speed(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, d: np.ndarra
     return SpeedLimit(float(res.x[n]), dq, binding)
 
 
-def move_posture_to(kin: ArmKinematics, b: ReachBounds, target: np.ndarray, q_seed: np.ndarray,
-                    iterations: int = 20, tolerance: float = 1e-5) -> tuple[np.ndarray, bool]:
-    """The posture nearest to ``q_seed`` (to first order) with the EE at ``target``: damped least-squares steps on
-    the EE error only, so the seed's redundant posture is kept; clipped into ATACOM's position bound. Returns
-    (q, converged)."""
-    q = np.clip(np.asarray(q_seed, dtype=float), b.q_low, b.q_high)
-    for _ in range(iterations):
-        st = kin.at(q)
-        err = np.asarray(target, dtype=float) - st.ee
-        if float(np.linalg.norm(err)) < tolerance:
-            return q, True
-        J = st.J
-        q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(3), err), b.q_low, b.q_high)
-    return q, bool(np.linalg.norm(np.asarray(target, dtype=float) - kin.at(q).ee) < 1e-3)
-
-
 class StrikeTable:
     """A fast strike posture at each point of a grid of puck centres (robot frame), for the shot toward the
     opponent's goal centre: :meth:`nearest` gives the posture of the grid point nearest to a puck position."""
@@ -215,9 +199,8 @@ class JointStroke:
     q_contact: np.ndarray
     dq_contact: np.ndarray
     duration: float
-    #: the EE speed along the shot at the contact (m/s), and the most the contact posture allows (the LP's)
+    #: the EE speed along the shot at the contact (m/s)
     speed: float
-    limit_speed: float
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, dq, ddq) of the path at time t (clamped to [0, duration])."""
@@ -252,7 +235,9 @@ class StrikePlanner:
         limit along ``d`` there."""
         q_seed, _, _ = self.table.nearest(puck)
         target = np.array([contact[0], contact[1], self.b.height])
-        q, _ = move_posture_to(self.kin, self.b, target, q_seed)
+        # position-only IK from the table's posture keeps its redundant posture (to first order)
+        q, _ = inverse_kinematics(self.kin.model, target, q_seed, iterations=20, damping=1e-6, tolerance=1e-5)
+        q = np.clip(q, self.b.q_low, self.b.q_high)
         return q, max_ee_speed(self.kin, self.b, q, np.asarray(d, dtype=float))
 
     def ee(self, q: np.ndarray) -> np.ndarray:
@@ -266,5 +251,4 @@ class StrikePlanner:
         speed = float(min(speed, limit.speed))
         dq_contact = limit.dq * (speed / limit.speed) if limit.speed > 0.0 else np.zeros_like(limit.dq)
         return JointStroke(np.asarray(q, dtype=float).copy(), np.asarray(dq, dtype=float).copy(),
-                           np.asarray(q_contact, dtype=float).copy(), dq_contact, float(duration), speed,
-                           float(limit.speed))
+                           np.asarray(q_contact, dtype=float).copy(), dq_contact, float(duration), speed)

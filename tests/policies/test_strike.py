@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 
+from arena.kinematics import inverse_kinematics
 from benchmarks.hit_outcomes import classify, penalty_points
 from control.atacom.config import load_atacom_config
 from control.params import ParamError, from_mapping
@@ -20,7 +21,6 @@ from policies.strike import (
     StrikePlanner,
     StrikeTable,
     max_ee_speed,
-    move_posture_to,
     reach_bounds,
 )
 
@@ -28,7 +28,7 @@ from policies.strike import (
 def test_the_stroke_meets_its_ends_and_its_peak_acceleration_is_at_an_end() -> None:
     rng = np.random.default_rng(0)
     q0, dq0, q1, dq1 = (rng.normal(size=7) for _ in range(4))
-    stroke = JointStroke(q0, dq0, q1, dq1, 0.25, 1.5, 2.0)
+    stroke = JointStroke(q0, dq0, q1, dq1, 0.25, 1.5)
     q, dq, _ = stroke.reference(0.0)
     assert np.allclose(q, q0) and np.allclose(dq, dq0)
     q, dq, _ = stroke.reference(0.25)
@@ -43,7 +43,7 @@ def test_the_stroke_meets_its_ends_and_its_peak_acceleration_is_at_an_end() -> N
     peaks = max(np.abs(stroke.reference(t)[2]).max() for t in np.linspace(0.0, 0.25, 101)) / 10.0
     assert stroke.peak_acceleration_ratio(bound) == pytest.approx(peaks, rel=1e-9)
     # from rest into a matched start (q1 - dq1 T / 2): uniform acceleration dq1 / T
-    uniform = JointStroke(q1 - 0.5 * 0.25 * dq1, np.zeros(7), q1, dq1, 0.25, 1.5, 2.0)
+    uniform = JointStroke(q1 - 0.5 * 0.25 * dq1, np.zeros(7), q1, dq1, 0.25, 1.5)
     assert np.allclose(uniform.reference(0.0)[2], dq1 / 0.25) and np.allclose(uniform.reference(0.2)[2], dq1 / 0.25)
 
 
@@ -78,7 +78,7 @@ def test_a_planned_contact_is_on_the_point_and_faster_than_the_settled_posture()
     st = kin.at(q)
     assert np.allclose(st.J @ limit.dq, [limit.speed * d[0], limit.speed * d[1], 0.0], atol=1e-6)
     # the posture the controller holds there (IK from q0 keeps q0's family) allows less than 1.2 m/s
-    settled, ok = move_posture_to(kin, bounds, np.r_[contact, bounds.height], bounds.q0)
+    settled, ok = inverse_kinematics(kin.model, np.r_[contact, bounds.height], bounds.q0, tolerance=1e-9)
     assert ok and max_ee_speed(kin, bounds, settled, d).speed < 1.2 < 1.5 < limit.speed
     stroke = planner.stroke(q - 0.1 * limit.dq, np.zeros(7), q, limit, 5.0, 0.2)
     assert stroke.speed == limit.speed  # never more than the posture allows
