@@ -129,10 +129,11 @@ def goal_threat(puck: PuckFilter, ee: np.ndarray) -> np.ndarray | None:
 
 def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, gain: float = 6.0,
          v_max: float = 1.0, x_max: float = REACH[1], posture: np.ndarray | None = None,
-         posture_gain: float | None = None) -> np.ndarray:
+         posture_gain: float | None = None, posture_scaling: bool | None = None) -> np.ndarray:
     """ATACOM action that drives the EE toward ``target`` (clamped into reach, far x bound ``x_max``) with a
     feed-forward velocity: a P law saturated at ``v_max``, made safe by the shared controller's projection;
-    ``posture`` / ``posture_gain``: the null-space target and gain (default the controller's q0 and gain)."""
+    ``posture`` / ``posture_gain`` / ``posture_scaling``: the null-space target, its gain and whether it yields at
+    the joint-velocity bound (default the controller's q0 and settings)."""
     target = clamp_reach(np.asarray(target, dtype=float), x_max)
     v = gain * (target - ctx.ee[:2])
     if v_ff is not None:
@@ -140,4 +141,5 @@ def move(ctx: SkillContext, target: np.ndarray, v_ff: np.ndarray | None = None, 
     speed = norm(v)
     if speed > v_max:
         v *= v_max / speed
-    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain)
+    return ctx.ctrl.project_ee_velocity(ctx.q, ctx.dq, v, posture=posture, posture_gain=posture_gain,
+                                        posture_scaling=posture_scaling)

@@ -24,6 +24,9 @@ ACCELERATION_SHARE = 0.9
 DURATION_FACTORS = (2.0, 2.2, 2.4, 2.6, 2.8)
 #: [m] the planned stroke's path shifts across the shot by at most this to follow the puck's latest prediction
 STROKE_CORRECTION = 0.08
+#: [m] the planned approach's posture pull yields to the EE motion this close to the puck (beyond contact), short of
+#: the pre-hit point (backoff 0.2 behind contact)
+NEAR_PUCK = 0.1
 
 
 @dataclass(frozen=True)
@@ -381,8 +384,12 @@ class HitSkill(Skill):
                     self.phase_steps = 1
                     return self._track_stroke(ctx)
             if self.p.strike == "planned":
+                # the pull into the stroke's start posture must not yield to the EE motion (ATACOM's
+                # posture_scaling): scaled, it leaves the posture unreached and hit success fell from 0.68 to 0.44;
+                # except going around the puck or near it, where the pull dragged the mallet into it (an own goal)
+                near_puck = way_target is not pre or norm(ee - p) < R_CONTACT + NEAR_PUCK
                 return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed, posture=approach_posture,
-                            posture_gain=self.p.planned_posture_gain)
+                            posture_gain=self.p.planned_posture_gain, posture_scaling=near_puck)
             return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed)
         if self.phase == "strike" and self.p.strike == "planned" and self.stroke is not None:
             moving_away = float(vel @ self._direction(pos)) > 0.5 * self.stroke.speed

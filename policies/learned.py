@@ -72,6 +72,8 @@ MAX_RESIDUAL_SCALE = 2.0
 MAX_MANIFEST_BYTES = 1 << 20
 _SKILL_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
+#: ATACOM settings added after the manifest format: a manifest without one was trained at its default
+LATER_ATACOM_KEYS = ("posture_scaling",)
 _MANIFEST_KEYS = ("format", "format_version", "skill", "robot", "observation", "action_dim", "atacom_config",
                   "network", "weights", "training", "evaluation")
 _OBSERVATION_KEYS = ("layout", "size", "low", "high", "observe_weights", "weight_names", "weight_values",
@@ -295,7 +297,8 @@ class SkillManifest:
             raise bad("observation.low must be below observation.high everywhere")
 
         cfg = raw["atacom_config"]
-        _exact_keys(cfg, tuple(f.name for f in fields(AtacomConfig)), "atacom_config", bad)
+        _exact_keys(cfg, tuple(f.name for f in fields(AtacomConfig) if f.name not in LATER_ATACOM_KEYS),
+                    "atacom_config", bad, optional=LATER_ATACOM_KEYS)
         try:
             atacom_config = replace(AtacomConfig(), **validate_config_values(cfg))
         except ValueError as exc:

@@ -5,8 +5,10 @@ factory: agent.hierarchical:build_agent
 interpolation_order: 3
 params:
   # the planned stroke is a resolved acceleration at up to 2 m/s; the height band's slack rows bend it off its line,
-  # the equality row holds the table height without bending it
-  atacom_config: {height_mode: equality}
+  # the equality row holds the table height without bending it. After a strike the posture lies up to 1.4 rad from
+  # q0: pulled back at the joint-velocity bound, it dragged the mallet off the puck (13 goals conceded to baseline in
+  # a 45,000-step game); posture_scaling lets the posture yield to the EE motion (0 conceded)
+  atacom_config: {height_mode: equality, posture_scaling: true}
   skills:
     # the timing assumes the faster shot; aims nearer the centre; cancels all of the puck's motion across the shot
     hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.03, compensation_scale: 1.0}

@@ -84,6 +84,9 @@ class AtacomConfig:
                                 "space (project_ee_velocity)")
     height_gain: float = param(10.0, number(0.0, _RATE),
                                "[1/s] gain that pulls the EE back to the desired height in project_ee_velocity")
+    posture_scaling: bool = param(False, flag(),
+                                  "project_ee_velocity scales the posture term down where the joints would pass "
+                                  "their velocity bound (the EE motion keeps priority); false: the rows clip both")
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -569,13 +569,15 @@ class AtacomController:
         return self._project_u(q, dq, u_desired)
 
     def project_ee_velocity(self, q: np.ndarray, dq: np.ndarray, v_xy_desired: np.ndarray,
-                            posture: np.ndarray | None = None, posture_gain: float | None = None) -> np.ndarray:
+                            posture: np.ndarray | None = None, posture_gain: float | None = None,
+                            posture_scaling: bool | None = None) -> np.ndarray:
         """The action that best reaches a desired planar EE velocity (robot frame, m/s) at the table height.
 
         Resolved-rate: dq_d = J^+ [v_x, v_y, k_h (h - z)] + (I - J^+ J) k_p (q_p - q) (posture term against elbow and
         wrist drift), reached with the time constant ``ee_velocity_time_constant``, then projected like
         :meth:`project_joint_acceleration`. ``posture`` (default q0) is the null-space target q_p, ``posture_gain``
-        (default the config's ``posture_gain``) its gain k_p in 1/s.
+        (default the config's ``posture_gain``) its gain k_p in 1/s; ``posture_scaling`` (default the config's)
+        whether the posture term yields to the EE motion at the joint-velocity bound.
         """
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
@@ -598,11 +600,27 @@ class AtacomController:
         if info != 0:  # not positive definite (cannot happen with the damping): the general inverse
             z = np.linalg.solve(J @ J.T + _PINV_DAMPING * _EYE3, rhs)
         # dq_d = J^+ v + (I - J^+ J) error
-        dq_desired = J.T @ (z[:, 0] - z[:, 1]) + error
+        if self.cfg.posture_scaling if posture_scaling is None else posture_scaling:
+            dq_desired = self._posture_within_bound(J.T @ z[:, 0], error - J.T @ z[:, 1])
+        else:
+            dq_desired = J.T @ (z[:, 0] - z[:, 1]) + error
         if self.acceleration_level:
             return self._project_u(q, dq, (dq_desired - dq) / (self.cfg.ee_velocity_time_constant * self.acc_bar),
                                    checked=True)
         return self._project_u(q, dq, dq_desired / self.vel_bar, checked=True)
+
+    def _posture_within_bound(self, task: np.ndarray, posture_term: np.ndarray) -> np.ndarray:
+        """``task + s posture_term`` with the largest s in [0, 1] that keeps every joint within the velocity bound
+        (the task's joint velocities scaled down too if they alone are beyond it). A posture far from its target
+        (after a planned strike, q - q0 reaches 1.4 rad) otherwise drives joints into the bound, where the rows clip
+        the EE motion with it: the mallet wandered 0.45 m off a puck coming at the goal centre."""
+        over = float(np.max(np.abs(task) / self.vel_bar))
+        if over > 1.0:
+            return task / over
+        moving = np.abs(posture_term) > 1e-12
+        room = (np.sign(posture_term[moving]) * self.vel_bar[moving] - task[moving]) / posture_term[moving]
+        scale = min(1.0, float(room.min())) if room.size else 1.0
+        return task + max(scale, 0.0) * posture_term
 
     def ee_velocity_action(self, action: np.ndarray, speed_max: float) -> np.ndarray:
         """A learner's planar EE velocity action as an ATACOM action: ``action`` in [-1, 1]^2 (clipped) asks for the

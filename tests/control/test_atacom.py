@@ -156,6 +156,28 @@ def test_skill_projections_move_the_right_way(ctrl: AtacomController) -> None:
     assert info.command[0] > 1.5 and np.abs(info.command[1:]).max() < 1.5
 
 
+def test_posture_scaling_keeps_the_ee_motion_while_a_far_posture_is_pulled() -> None:
+    """A posture 1.2 rad away, pulled hard, drives joints into the velocity bound: the rows then clip the EE motion
+    with it (mean error 0.043 m/s of the 0.3 asked, measured); with posture_scaling the posture term yields and the
+    EE moves as asked (0.008)."""
+    errors = {}
+    for scaling in (False, True):
+        c = AtacomController("iiwa14", load_atacom_config(None, posture_scaling=scaling))
+        q = ik(c, np.array([0.9, 0.0, H]))
+        c.reset(q, np.zeros(N))
+        posture = q + np.array([0.0, 1.0, 0.0, -1.2, 0.0, 1.2, 0.0])
+        worst = []
+        for step in range(40):
+            q_cmd, dq_cmd = c.command_state
+            a = c.project_ee_velocity(q_cmd, dq_cmd, np.array([0.0, 0.3]), posture=posture, posture_gain=30.0)
+            q, dq = c.step(a, q, dq_cmd)
+            if step > 10:
+                v = c.rows.cartesian(q, dq)[1][0] @ dq
+                worst.append(float(np.linalg.norm(v[:2] - (0.0, 0.3))))
+        errors[scaling] = float(np.mean(worst))
+    assert errors[False] > 0.03 and errors[True] < 0.015, errors
+
+
 @pytest.mark.skipif(not hasattr(mujoco, "mj_jacDot"), reason="mj_jacDot is newer than MuJoCo 3.1.1")
 def test_bias_acceleration_equals_mujoco_jac_dot(ctrl: AtacomController) -> None:
     """J_dot dq of the rows (from mj_rnePostConstraint's cacc, which MuJoCo 3.1.1 has) is mj_jacDot's J_dot times dq

@@ -121,6 +121,16 @@ def test_manifest_records_what_the_actor_was_trained_with(exported):
         "mu.weight": (7, 16), "mu.bias": (7,)}
 
 
+def test_a_manifest_older_than_a_later_atacom_setting_reads_as_trained_at_its_default(exported, tmp_path):
+    """The shipped manifests predate posture_scaling: without the key they read at its default (how they were
+    trained); with a value, that value."""
+    path = _copy(exported[1], tmp_path)
+    _edit_manifest(path, lambda m: m["atacom_config"].pop("posture_scaling"))
+    assert read_checkpoint(path)[0].atacom_config == agent_atacom_config()
+    _edit_manifest(path, lambda m: m["atacom_config"].update(posture_scaling=True))
+    assert read_checkpoint(path)[0].atacom_config.posture_scaling is True
+
+
 class _WeightsObservingEnv(gym.Env):
     """Only the spaces of a defend env trained with observe_weights (two coefficients observed): SAC is built on
     them, never run."""
