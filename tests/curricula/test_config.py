@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from agent.hierarchical import ATACOM_OVERRIDES, build_agent
+from agent.versions import resolve_participant
 from arena.world import AirHockeyWorld
 from control.atacom import load_atacom_config
 from curricula.config import ConfigError, config_from_mapping, load_config
@@ -291,6 +292,17 @@ def test_a_residual_section_takes_its_defaults_and_the_shipped_residual_configs_
         assert config.algorithm_kwargs == residual_sac and config.observe_command is True
         assert (config.total_steps, config.evaluation.episodes, config.evaluation.every_steps) == (100_000, 200, 10_000)
         assert config.schedule.at(0).reward_stage == 3 and config.atacom_overrides == dict(ATACOM_OVERRIDES)
+
+
+def test_the_strike_residual_trains_on_the_striker_under_its_controller_for_speed_aim_and_goal():
+    config = load_config(CONFIGS / "hit_strike_residual.yaml")
+    assert (config.skill, config.machine_state, config.residual.agent, config.residual.scale) == (
+        "hit", "hit", "striker", 0.2)
+    assert config.base_weights == {"goal": 1.0, "counter_hit": 1.0, "shot_aim": 2.0}
+    assert config.judge_steps is not None and config.schedule.at(0).reward_stage == 3
+    striker = resolve_participant("striker").params["atacom_config"]
+    assert config.atacom == load_atacom_config(None, **{**ATACOM_OVERRIDES, **striker})
+    assert config.atacom.posture_scaling is True and config.atacom.height_mode == "equality"
 
 
 @pytest.mark.parametrize(("change", "message"), [
