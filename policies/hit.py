@@ -387,7 +387,8 @@ class HitSkill(Skill):
                 # the pull into the stroke's start posture must not yield to the EE motion (ATACOM's
                 # posture_scaling): scaled, it leaves the posture unreached and hit success fell from 0.68 to 0.44;
                 # except going around the puck or near it, where the pull dragged the mallet into it (an own goal)
-                near_puck = way_target is not pre or norm(ee - p) < R_CONTACT + NEAR_PUCK
+                going_around = not np.array_equal(way_target, pre)  # detour heads for a waypoint
+                near_puck = going_around or norm(ee - p) < R_CONTACT + NEAR_PUCK
                 return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed, posture=approach_posture,
                             posture_gain=self.p.planned_posture_gain, posture_scaling=near_puck)
             return move(ctx, way_target, gain=5.0, v_max=self.p.approach_speed)
