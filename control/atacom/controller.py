@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
-from scipy.optimize import lsq_linear
 
 from arena.kinematics import RobotModel
 from arena.specs import CONTROL_DT, robot_spec
@@ -27,6 +26,8 @@ _MAX_RELEASE_ROUNDS = 3
 #: damping (m^2) of the EE Jacobian's pseudo-inverse and ridge of the skills' action least squares
 _PINV_DAMPING = 1e-8
 _PROJECTION_RIDGE = 1e-6
+#: ridge of the box-constrained fallback's least squares: makes its solution unique (least norm among the best fits)
+_BOX_RIDGE = 1e-3
 
 
 @dataclass
@@ -99,6 +100,57 @@ def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> n
     return np.minimum(np.maximum(x, low), high)
 
 
+def box_quadratic_minimum(H: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray,
+                          max_iterations: int = 100) -> np.ndarray:
+    """argmin 1/2 x^T H x - g^T x subject to low <= x <= high, for a symmetric positive definite H (a primal
+    active-set method: exact, in a few small solves; a variable with low == high is held there).
+
+    ATACOM's box-constrained fallback is such a problem in the joints alone once its free slack rates are
+    eliminated (:meth:`AtacomController._box_correction`). SciPy's BVLS on the full 27-variable problem took
+    0.3-0.8 ms a call against 0.06 ms (150 problems recorded in striker hit episodes), and in the striker's
+    approach 2 % of the steps need it: they made its step-time p99.
+    """
+    H = np.asarray(H, dtype=float)
+    g = np.asarray(g, dtype=float)
+    low = np.asarray(low, dtype=float)
+    high = np.asarray(high, dtype=float)
+    if (low > high).any():
+        raise ValueError("box_quadratic_minimum: low > high")
+    pinned = low == high
+    x = _clip(np.linalg.solve(H, g), low, high)  # a feasible start; the variables it clips start fixed
+    at_low, at_high = (x <= low), (x >= high)
+    tol = 1e-12 * max(1.0, float(np.abs(g).max()), float(np.abs(H).max()))
+    for _ in range(max_iterations):
+        fixed = at_low | at_high
+        free = ~fixed
+        target = x.copy()
+        if free.any():
+            H_ff = H[np.ix_(free, free)]
+            target[free] = np.linalg.solve(H_ff, g[free] - H[np.ix_(free, fixed)] @ x[fixed])
+        step = target - x
+        # the longest step toward the free subproblem's minimum that stays in the box
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(step < 0.0, (low - x) / step, np.where(step > 0.0, (high - x) / step, np.inf))
+        room[fixed] = np.inf
+        blocking = int(np.argmin(room))
+        if room[blocking] < 1.0:
+            x = x + max(room[blocking], 0.0) * step
+            if step[blocking] < 0.0:
+                x[blocking], at_low[blocking] = low[blocking], True
+            else:
+                x[blocking], at_high[blocking] = high[blocking], True
+            continue
+        x = target
+        # KKT: a variable held at a bound whose gradient points into the box is released
+        gradient = H @ x - g
+        pull = np.where(at_low & ~pinned, -gradient, 0.0) + np.where(at_high & ~pinned, gradient, 0.0)
+        worst = int(np.argmax(pull))
+        if pull[worst] <= tol:
+            return x
+        at_low[worst] = at_high[worst] = False
+    return x
+
+
 def slack_gain(mu: np.ndarray, cfg: AtacomConfig) -> np.ndarray:
     """alpha(mu) of the slack dynamics mu_dot = alpha(mu) u_mu: ~0 at mu = 0, increasing, within [tol, 1/tol]."""
     tol, beta = cfg.slack_tol, cfg.slack_beta
@@ -165,10 +217,6 @@ class AtacomController:
         self._J_u = np.zeros((self.n_slack + self.n_equality, width))
         self._slack_diag = (np.arange(self.n_slack), self.n + np.arange(self.n_slack))
         self._slack_flat = np.ravel_multi_index(self._slack_diag, self._J_u.shape)
-        # bounds of the box-constrained fallback solve: joint commands in the safety box, slack rates free
-        self._free = np.full(self.n_slack, np.inf)
-        # a small ridge makes the fallback's least-squares solution unique (least norm among the best fits)
-        self._ridge = 1e-3 * np.eye(width)
         # the structured solve (see _structured_solve): no equality rows, aligned basis
         self._structured = self.n_equality == 0 and self.cfg.basis_smoothing
         self._fused_rows = self.n_equality == 0 and self.acceleration_level
@@ -195,7 +243,7 @@ class AtacomController:
     def _warm_up(self) -> None:
         """Run each solve path once at q0, so that an episode's first step costs what the later ones do.
 
-        The first call of each LAPACK wrapper, MuJoCo function and of BVLS in a process costs more than the later
+        The first call of each LAPACK wrapper and MuJoCo function in a process costs more than the later
         ones (the first step after the constructor took 0.7 ms against 0.2 ms; docs/atacom.md). The warm-up leaves
         no trace: the counters, the pending projection and the last solve are cleared, and every result depends only
         on the arguments of the later calls.
@@ -451,13 +499,21 @@ class AtacomController:
 
     def _box_correction(self, J_u: np.ndarray, rhs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
         """The joint part of the w closest to J_u w = rhs (ridge-regularised) with the joint part inside [low, high]
-        and the slack rates free (BVLS)."""
-        # BVLS wants low < high: a joint past a limit has both bounds clipped to the same value, so it gets a sliver
-        # of width 1e-12, and the clip below pins it back to the bound
-        upper = np.maximum(high, low + 1e-12)
-        fit = lsq_linear(np.vstack([J_u, self._ridge]), np.r_[rhs, np.zeros(J_u.shape[1])],
-                         bounds=(np.r_[low, -self._free], np.r_[upper, self._free]), method="bvls")
-        return _clip(fit.x[: self.n], low, high)
+        and the slack rates free.
+
+        Each slack rate appears in its own row only (J_u's slack block is diagonal, alpha), so it can be solved for:
+        min_s (e + alpha s)^2 + r^2 s^2 = e^2 r^2 / (alpha^2 + r^2), with e that row's joint residual. What is left is
+        a box-constrained quadratic in the 7 joints (:func:`box_quadratic_minimum`), the same problem exactly.
+        """
+        n = self.n
+        r2 = _BOX_RIDGE * _BOX_RIDGE
+        alpha = J_u.ravel()[self._slack_flat]
+        weight = np.ones(J_u.shape[0])
+        weight[: self.n_slack] = r2 / (alpha * alpha + r2)
+        JG = J_u[:, :n]
+        H = JG.T @ (weight[:, None] * JG)
+        H.ravel()[:: n + 1] += r2
+        return _clip(box_quadratic_minimum(H, JG.T @ (weight * rhs), low, high), low, high)
 
     def _tangent_command(self, u_aux: np.ndarray, B: np.ndarray, action: np.ndarray, low: np.ndarray,
                          high: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:

@@ -13,12 +13,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, lsq_linear
 
 from arena.constraints import ConstraintList
 from arena.kinematics import RobotModel
 from arena.specs import IIWA14, PLANAR3
 from control.atacom import AtacomConfig, AtacomController, load_atacom_config
+from control.atacom.controller import box_quadratic_minimum
 from control.atacom.rows import ConstraintRows
 
 N = IIWA14.n_joints
@@ -113,6 +114,86 @@ def test_a_joint_past_its_limit_is_driven_back(joint: int) -> None:
         cmd = c.step(action, q, dq)
         assert np.isfinite(cmd).all() and cmd[1][joint] < 0.0 and cmd[0][joint] < q[joint]
     assert c.warnings["box_solve"] > 0
+
+
+def test_structured_solve_equals_the_general_path() -> None:
+    # the structured solve (one thin QR of [I; C]) must give the least-norm command and the aligned tangent basis of
+    # the general path's full QR of J_u^T, at states near the bounds too
+    fast = AtacomController("iiwa14", load_atacom_config())
+    general = AtacomController("iiwa14", load_atacom_config())
+    general._structured = False
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        q = fast.q_low + (fast.q_high - fast.q_low) * rng.uniform(0.05, 0.95, N)
+        dq = fast.vel_bar * rng.uniform(-0.95, 0.95, N)
+        action = rng.uniform(-1.0, 1.0, fast.action_dim)
+        a, b = fast.solve(q, dq, action), general.solve(q, dq, action)
+        np.testing.assert_allclose(a.u_aux, b.u_aux, atol=1e-9)
+        np.testing.assert_allclose(a.B, b.B, atol=1e-9)
+        np.testing.assert_allclose(a.command, b.command, atol=1e-7)
+
+
+def test_box_quadratic_minimum_matches_bvls() -> None:
+    # the box-constrained fallback's solver against SciPy's BVLS on random least-squares problems, some variables
+    # pinned (low == high, a joint past its limit) and most solutions on several bounds
+    rng = np.random.default_rng(3)
+    on_bound = 0
+    for trial in range(200):
+        n = int(rng.integers(1, 9))
+        A, b = rng.normal(size=(n + 4, n)), 3.0 * rng.normal(size=n + 4)
+        low = -rng.uniform(0.0, 1.0, n)
+        high = rng.uniform(0.0, 1.0, n)
+        pinned = rng.random(n) < 0.15
+        high[pinned] = low[pinned]
+        x = box_quadratic_minimum(A.T @ A + 1e-6 * np.eye(n), A.T @ b, low, high)
+        fit = lsq_linear(np.vstack([A, 1e-3 * np.eye(n)]), np.r_[b, np.zeros(n)],
+                         bounds=(low, np.maximum(high, low + 1e-12)), method="bvls", tol=1e-14)
+        np.testing.assert_allclose(x, np.clip(fit.x, low, high), atol=1e-7, err_msg=f"trial {trial}")
+        assert (x >= low).all() and (x <= high).all()
+        on_bound += int(((x == low) | (x == high)).sum() >= 2)
+    assert on_bound > 50  # the problems exercise the active set, not only the unconstrained minimum
+    with pytest.raises(ValueError, match="low > high"):
+        box_quadratic_minimum(np.eye(2), np.zeros(2), np.ones(2), np.zeros(2))
+
+
+def full_objective(J_u: np.ndarray, rhs: np.ndarray, joints: np.ndarray) -> float:
+    """|J_u w - rhs|^2 + 1e-6 |w|^2 of the box-constrained fallback, with the slack rates at their best for these
+    joint commands (each slack rate acts in its own row: s = -alpha e / (alpha^2 + 1e-6))."""
+    k = J_u.shape[1] - N
+    alpha = np.diag(J_u[:k, N:])
+    e = J_u[:k, :N] @ joints - rhs[:k]
+    w = np.r_[joints, -alpha * e / (alpha * alpha + 1e-6)]
+    return float(np.sum((J_u @ w - rhs) ** 2) + 1e-6 * np.sum(w * w))
+
+
+def test_box_solve_is_the_full_problems_minimum() -> None:
+    # the fallback eliminates the free slack rates in closed form: its joint command must be the joint part of the
+    # full (joints + slacks) box-constrained least squares, solved here by BVLS
+    c = AtacomController("iiwa14", load_atacom_config(height_mode="equality"))
+    q, dq = IIWA14.q0.copy(), np.zeros(N)
+    q[3] = c.q_high[3] + 0.2
+    dq[1] = 0.9 * c.vel_bar[1]
+    problems = []
+    solve = c._box_correction
+
+    def record(J_u: np.ndarray, rhs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+        x = solve(J_u, rhs, low, high)
+        problems.append((J_u.copy(), rhs.copy(), low.copy(), high.copy(), x))
+        return x
+    c._box_correction = record  # type: ignore[method-assign]
+    c.reset(q, dq)
+    c.step(np.ones(c.action_dim), q, dq)
+    assert problems
+    for J_u, rhs, low, high, x in problems:
+        width = J_u.shape[1]
+        free = np.full(width - N, np.inf)
+        A, b = np.vstack([J_u, 1e-3 * np.eye(width)]), np.r_[rhs, np.zeros(width)]
+        fit = lsq_linear(A, b, bounds=(np.r_[low, -free], np.r_[np.maximum(high, low + 1e-12), free]),
+                         method="bvls", tol=1e-14)
+        # the objective is flat to 1e-9 along some joints here (BVLS stops up to 5e-7 away): compare its values
+        reference = np.clip(fit.x[:N], low, high)
+        assert full_objective(J_u, rhs, x) <= full_objective(J_u, rhs, reference) * (1.0 + 1e-12)
+        np.testing.assert_allclose(x, reference, atol=1e-5)
 
 
 @pytest.mark.parametrize("level", ["acceleration", "velocity"])
