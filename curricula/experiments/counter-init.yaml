@@ -5,6 +5,8 @@
 # rose to 0.20 by 100k and stayed at 0.13-0.25 to 700k (docs/training.md, "Counter-attack, from the scratch defend").
 # The defend run must exist first (its best model is the start of from_defend):
 #   airhockey train defend --seed 0 --out runs/scratch/defend-s0 --steps 750000      # the recipe's best was at 750k
+# (the 400k run of 2026-12-25 started from the flat arm's seed 0 of defend-schedule.yaml instead, the same recipe and
+# seed trained to 600k, its best 0.72 at 400k: runs/scratch/defend-s0 linked to that run folder)
 #   airhockey experiment curricula/experiments/counter-init.yaml
 #   airhockey experiment curricula/experiments/counter-init.yaml --report-only
 # 6 runs x 400k steps; at the recipe's measured ~225 env steps/s per run (723k in 54 minutes beside another run),
