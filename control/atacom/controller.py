@@ -100,6 +100,13 @@ def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> n
     return np.minimum(np.maximum(x, low), high)
 
 
+def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A^-1 b for a symmetric positive definite A: LAPACK's Cholesky solve (numpy's wrapper costs more than the
+    solve at 7 x 7), the general solve where A is not numerically positive definite."""
+    _, x, info = lapack.dposv(A, b)
+    return x if info == 0 else np.linalg.solve(A, b)
+
+
 def box_quadratic_minimum(H: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray,
                           max_iterations: int = 100) -> np.ndarray:
     """argmin 1/2 x^T H x - g^T x subject to low <= x <= high, for a symmetric positive definite H (a primal
@@ -117,7 +124,7 @@ def box_quadratic_minimum(H: np.ndarray, g: np.ndarray, low: np.ndarray, high: n
     if (low > high).any():
         raise ValueError("box_quadratic_minimum: low > high")
     pinned = low == high
-    x = _clip(np.linalg.solve(H, g), low, high)  # a feasible start; the variables it clips start fixed
+    x = _clip(_spd_solve(H, g), low, high)  # a feasible start; the variables it clips start fixed
     at_low, at_high = (x <= low), (x >= high)
     tol = 1e-12 * max(1.0, float(np.abs(g).max()), float(np.abs(H).max()))
     for _ in range(max_iterations):
@@ -126,7 +133,7 @@ def box_quadratic_minimum(H: np.ndarray, g: np.ndarray, low: np.ndarray, high: n
         target = x.copy()
         if free.any():
             H_ff = H[np.ix_(free, free)]
-            target[free] = np.linalg.solve(H_ff, g[free] - H[np.ix_(free, fixed)] @ x[fixed])
+            target[free] = _spd_solve(H_ff, g[free] - H[np.ix_(free, fixed)] @ x[fixed])
         step = target - x
         # the longest step toward the free subproblem's minimum that stays in the box
         with np.errstate(divide="ignore", invalid="ignore"):
