@@ -2,7 +2,7 @@
 
     python benchmarks/hit_outcomes.py [--agent VERSION | --factory agent.hierarchical:build_agent] [--episodes 200]
                                       [--seed 0] [--realism ideal] [--hit '{"hit_speed": 1.2}'] [--params '{...}']
-                                      [--json PATH]
+                                      [--workers 1] [--json PATH]
 
 Each episode is one of the evaluation's hit outcomes (``arena.tasks.evaluation.episode_outcome``, the same rules as
 ``airhockey evaluate``): scored; no_contact; blocked (the opponent's mallet touched the puck after our hit); wide (the
@@ -34,6 +34,7 @@ import argparse
 import collections
 import json
 import math
+import multiprocessing as mp
 import sys
 import time
 from collections.abc import Sequence
@@ -60,6 +61,8 @@ from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 SHOT_SPEED_STEPS = 3
 #: the speed of the shots counted apart as fast (m/s): issue 31 found none of ours at or above it
 FAST_SHOT_SPEED = 1.5
+#: at most this many episodes per worker job with --workers > 1 (the ranges go to the workers as they free up)
+CHUNK = 25
 
 
 def shot_speed_quantiles(speeds: Sequence[float], fast: float = FAST_SHOT_SPEED) -> dict[str, float | int | None]:
@@ -97,6 +100,20 @@ class HitRun:
     @property
     def episodes(self) -> int:
         return sum(self.outcomes.values())
+
+    def merge(self, other: HitRun) -> None:
+        """Add the episodes of ``other`` (a later range of the same run) to these."""
+        self.outcomes.update(other.outcomes)
+        self.speeds += other.speeds
+        self.on_target += other.on_target
+        self.mallet_speeds += other.mallet_speeds
+        for group, (n, k) in other.strikes.items():
+            mine = self.strikes.setdefault(group, [0, 0])
+            mine[0] += n
+            mine[1] += k
+        self.contacts += other.contacts
+        self.penalties.merge(other.penalties)
+        self.step_seconds += other.step_seconds
 
     @property
     def on_target_share(self) -> float | None:
@@ -185,10 +202,32 @@ def _recording_hit(agent: object) -> HitSkill | None:
 
 
 def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
-             params: dict | None = None, agent_spec: str | None = None) -> HitRun:
+             params: dict | None = None, agent_spec: str | None = None, workers: int = 1) -> HitRun:
     """Play the hit task's evaluation episodes of ``seed`` (iiwa14, the moving opponent) with the factory's agent
     (or ``agent_spec``'s: a version name, version YAML or ``module:function``), ``params`` and then ``hit`` (the
-    hit skill's section) applied on top of its params."""
+    hit skill's section) applied on top of its params. ``workers`` > 1 plays ranges of the episodes in that many
+    spawned processes, each with its own agent (every episode starts from the agent's reset, so the figures are
+    those of one process; only the step times share the cores)."""
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be a positive int, got {workers!r}")
+    if workers == 1 or episodes == 1:
+        return _classify_range(factory, episodes, seed, realism, hit, params, agent_spec, 0, episodes)
+    if agent_spec is not None:
+        resolve_participant(agent_spec).verify_checkpoints()  # fail early in the parent
+    size = min(CHUNK, -(-episodes // workers))
+    jobs = [(factory, episodes, seed, realism, hit, params, agent_spec, start, min(start + size, episodes))
+            for start in range(0, episodes, size)]
+    with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        parts = pool.starmap(_classify_range, jobs)
+    run = parts[0]
+    for part in parts[1:]:
+        run.merge(part)
+    return run
+
+
+def _classify_range(factory: str, episodes: int, seed: int, realism: str, hit: dict, params: dict | None,
+                    agent_spec: str | None, start: int, stop: int) -> HitRun:
+    """:func:`classify` of episodes ``start`` .. ``stop`` - 1 of the ``episodes`` drawn for ``seed``."""
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
@@ -205,8 +244,9 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
     tracker = OutcomeTracker(env)
-    for i, state in enumerate(draw_initial_states("hit", "iiwa14", episodes, seed)):
-        env.reset(seed=seed + i, options={"initial_state": state})
+    states = draw_initial_states("hit", "iiwa14", episodes, seed)
+    for i in range(start, stop):
+        env.reset(seed=seed + i, options={"initial_state": states[i]})
         obs = env.last_raw_observation
         agent.reset()
         tracker.reset()
@@ -285,11 +325,15 @@ def main() -> None:
     parser.add_argument("--realism", default="ideal")
     parser.add_argument("--hit", default="{}", help="JSON mapping of hit-skill parameter overrides")
     parser.add_argument("--params", default="{}", help="JSON mapping of agent parameter overrides (any section)")
+    parser.add_argument("--workers", type=int, default=1, help="processes playing ranges of the episodes")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     hit, params = parse_overrides(args.hit, args.params)
     start = time.perf_counter()
-    run = classify(args.factory, args.episodes, args.seed, args.realism, hit, params, args.agent)
+    try:
+        run = classify(args.factory, args.episodes, args.seed, args.realism, hit, params, args.agent, args.workers)
+    except ValueError as exc:
+        raise SystemExit(f"hit_outcomes: {exc}") from None
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(run.outcomes.items())}
     median = round(float(np.median(run.speeds)), 2) if run.speeds else None
     quantiles = _rounded(shot_speed_quantiles(run.speeds))
@@ -314,7 +358,8 @@ def main() -> None:
           f"{step_ms['p99']:.3f}, max {step_ms['max']:.2f} ms (a property of this machine and its load)")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism, "hit": hit,
+            json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism,
+                       "workers": args.workers, "hit": hit,
                        "params": params, "outcomes": dict(run.outcomes), "puck_speed_median": median,
                        "first_strikes": run.strikes, "shot_speed": quantiles, "shots_on_target": on_target,
                        "mallet_speed_median": mallet, "step_time_ms": step_ms,

@@ -62,3 +62,16 @@ def test_classify_plays_a_module_function_agent() -> None:
 def test_classify_refuses_an_unknown_version() -> None:
     with pytest.raises(ValueError, match="unknown agent version"):
         classify("agent.hierarchical:build_agent", 1, 0, "ideal", {}, agent_spec="no-such-version")
+
+
+def test_workers_play_the_same_episodes() -> None:
+    """Four episodes of the striker in two spawned workers (two ranges of two): the same outcomes, shots and strikes
+    as in one process, in episode order (every episode starts from the agent's reset)."""
+    one = classify("agent.hierarchical:build_agent", 4, 0, "ideal", {}, agent_spec="striker")
+    two = classify("agent.hierarchical:build_agent", 4, 0, "ideal", {}, agent_spec="striker", workers=2)
+    assert dict(two.outcomes) == dict(one.outcomes) and two.episodes == 4
+    assert two.speeds == one.speeds and two.on_target == one.on_target and two.mallet_speeds == one.mallet_speeds
+    assert two.strikes == one.strikes
+    assert two.penalties.episodes == 4 and len(two.step_seconds) == len(one.step_seconds)
+    with pytest.raises(ValueError, match="workers"):
+        classify("agent.hierarchical:build_agent", 4, 0, "ideal", {}, agent_spec="striker", workers=0)
