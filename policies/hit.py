@@ -377,7 +377,11 @@ class HitSkill(Skill):
             closing = closing and lateral < self.p.closing_tolerance
             late = self.phase_steps > self.p.approach_patience and lateral < self.p.late_factor * self.p.align_tolerance
             aligned = lateral < self.p.align_tolerance and slow and clear_ok and posture_ok
-            if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok)):
+            # a planned stroke from a moving arm leaves its line (joints near their velocity bound, where ATACOM's
+            # safety net caps their acceleration: the rolling pucks' wide shots), so it starts from a slow mallet
+            # whatever started it (wide 0.135 -> 0.095 of 200 ideal episodes; docs/experiments/strike-planned.md)
+            ready = slow or self.p.strike != "planned"
+            if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok and ready)):
                 self._start_strike(StrikeTrigger(aligned, closing, late, clear))
                 if self.p.strike == "planned":
                     self.stroke = self._plan_stroke(ctx)
