@@ -379,8 +379,9 @@ class HitSkill(Skill):
             aligned = lateral < self.p.align_tolerance and slow and clear_ok and posture_ok
             # a planned stroke from a moving arm leaves its line (joints near their velocity bound, where ATACOM's
             # safety net caps their acceleration: the rolling pucks' wide shots), so it starts from a slow mallet
-            # whatever started it (wide 0.135 -> 0.095 of 200 ideal episodes; docs/experiments/strike-planned.md)
-            ready = slow or self.p.strike != "planned"
+            # whatever started it (wide 0.135 -> 0.095 of 200 ideal episodes; docs/experiments/strike-planned.md),
+            # unless the referee's 15 s fault is near (waiting for a slow mallet cost a fault against guard)
+            ready = slow or self.p.strike != "planned" or ctx.side_timer > self.p.fault_deadline
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok and ready)):
                 self._start_strike(StrikeTrigger(aligned, closing, late, clear))
                 if self.p.strike == "planned":
