@@ -9,7 +9,7 @@ import pytest
 from arena.kinematics import RobotModel
 from arena.specs import BASE_X, CONTROL_DT, TABLE
 from arena.world import AirHockeyWorld
-from control.atacom import AtacomController
+from control.atacom import AtacomController, load_atacom_config
 from control.puck_filter import GOAL_HALF, X_OWN_RIM, Y_RIM, PuckFilter, predict_state, time_to_line
 from policies.defend import DefendSkill
 from policies.geometry import DETOUR_CLEARANCE, GOAL, R_CONTACT, REACH, detour, goal_threat, move
@@ -337,3 +337,31 @@ def test_home_blocks_a_puck_that_creeps_along_our_end_rim_into_the_mouth(ctrl, g
         world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
         ctx = skill_context(world, ctrl, puck, kin)
         assert world.puck_state()[0][0] > -TABLE.half_length  # never in our goal
+
+
+class _StartSpeedHit(_RecordingHit):
+    """Also keeps the mallet's speed when each stroke started."""
+
+    def __init__(self, params: HitParams | None = None) -> None:
+        super().__init__(params)
+        self.start_speeds: list[float] = []
+        self._ee_speed = 0.0
+
+    def act(self, ctx):  # noqa: ANN001, ANN201 - the Skill interface
+        self._ee_speed = float(np.linalg.norm(ctx.ee_velocity))
+        return super().act(ctx)
+
+    def _start_strike(self, trigger: StrikeTrigger) -> None:
+        self.start_speeds.append(self._ee_speed)
+        super()._start_strike(trigger)
+
+
+def test_planned_stroke_starts_from_a_slow_mallet():
+    # a puck rolling at the mallet at 0.6 m/s: the closing trigger used to start the planned stroke while the
+    # mallet still moved at 0.59 m/s, and the shot went back toward our own half (vx -0.33); from a slow mallet it
+    # goes forward
+    ctrl = AtacomController("iiwa14", load_atacom_config(height_mode="equality", posture_scaling=True))
+    skill = _StartSpeedHit(HitParams(strike="planned", shot_speed=2.6, aim_offset=0.03, compensation_scale=1.0))
+    world, _ = _play(skill, ctrl, (-0.3, 0.0), (-0.6, 0.0, 0.0), steps=150)
+    assert skill.start_speeds and max(skill.start_speeds) < 0.5
+    assert world.puck_state()[1][0] > 1.0
