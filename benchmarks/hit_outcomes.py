@@ -53,7 +53,13 @@ from arena.agents import load_factory  # noqa: E402
 from arena.match import shot_on_target  # noqa: E402
 from arena.penalties import PenaltyAccount  # noqa: E402
 from arena.specs import BASE_X, CONTROL_DT  # noqa: E402
-from arena.tasks.evaluation import TASK_NAMES, OutcomeTracker, draw_initial_states, episode_outcome  # noqa: E402
+from arena.tasks.evaluation import (  # noqa: E402
+    CHUNK,
+    TASK_NAMES,
+    OutcomeTracker,
+    draw_initial_states,
+    episode_outcome,
+)
 from policies.geometry import GOAL  # noqa: E402
 from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 
@@ -61,8 +67,6 @@ from policies.hit import HitSkill, StrikeTrigger  # noqa: E402
 SHOT_SPEED_STEPS = 3
 #: the speed of the shots counted apart as fast (m/s): issue 31 found none of ours at or above it
 FAST_SHOT_SPEED = 1.5
-#: at most this many episodes per worker job with --workers > 1 (the ranges go to the workers as they free up)
-CHUNK = 25
 
 
 def shot_speed_quantiles(speeds: Sequence[float], fast: float = FAST_SHOT_SPEED) -> dict[str, float | int | None]:
@@ -210,12 +214,13 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     those of one process; only the step times share the cores)."""
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive int, got {workers!r}")
+    states = draw_initial_states("hit", "iiwa14", episodes, seed)
     if workers == 1 or episodes == 1:
-        return _classify_range(factory, episodes, seed, realism, hit, params, agent_spec, 0, episodes)
+        return _classify_range(factory, seed, realism, hit, params, agent_spec, states, 0)
     if agent_spec is not None:
         resolve_participant(agent_spec).verify_checkpoints()  # fail early in the parent
     size = min(CHUNK, -(-episodes // workers))
-    jobs = [(factory, episodes, seed, realism, hit, params, agent_spec, start, min(start + size, episodes))
+    jobs = [(factory, seed, realism, hit, params, agent_spec, states[start:start + size], start)
             for start in range(0, episodes, size)]
     with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
         parts = pool.starmap(_classify_range, jobs)
@@ -225,9 +230,9 @@ def classify(factory: str, episodes: int, seed: int, realism: str, hit: dict,
     return run
 
 
-def _classify_range(factory: str, episodes: int, seed: int, realism: str, hit: dict, params: dict | None,
-                    agent_spec: str | None, start: int, stop: int) -> HitRun:
-    """:func:`classify` of episodes ``start`` .. ``stop`` - 1 of the ``episodes`` drawn for ``seed``."""
+def _classify_range(factory: str, seed: int, realism: str, hit: dict, params: dict | None, agent_spec: str | None,
+                    states: Sequence, first: int) -> HitRun:
+    """:func:`classify` of the episodes ``first``, ``first`` + 1, ... of ``seed``, from their initial ``states``."""
     env = gym.make(TASK_NAMES["hit"], robot="iiwa14", observation="challenge",
                    realism=realism).unwrapped
     overrides = dict(params or {})
@@ -244,9 +249,8 @@ def _classify_range(factory: str, episodes: int, seed: int, realism: str, hit: d
     # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
     tracker = OutcomeTracker(env)
-    states = draw_initial_states("hit", "iiwa14", episodes, seed)
-    for i in range(start, stop):
-        env.reset(seed=seed + i, options={"initial_state": states[i]})
+    for i, state in enumerate(states, start=first):
+        env.reset(seed=seed + i, options={"initial_state": state})
         obs = env.last_raw_observation
         agent.reset()
         tracker.reset()

@@ -380,7 +380,7 @@ class HitSkill(Skill):
             # a planned stroke from a moving arm leaves its line (joints near their velocity bound, where ATACOM's
             # safety net caps their acceleration: the rolling pucks' wide shots), so it starts from a slow mallet
             # whatever started it (wide 0.135 -> 0.095 of 200 ideal episodes; docs/experiments/strike-planned.md),
-            # unless the referee's 15 s fault is near (waiting for a slow mallet cost a fault against guard)
+            # unless the referee's 15 s fault is near (as clear_ok stops waiting for a clear shot then)
             ready = slow or self.p.strike != "planned" or ctx.side_timer > self.p.fault_deadline
             if behind > R_CONTACT + 0.01 and (aligned or ((closing or late) and clear_ok and ready)):
                 self._start_strike(StrikeTrigger(aligned, closing, late, clear))

@@ -101,8 +101,8 @@ def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> n
 
 
 def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """A^-1 b for a symmetric positive definite A: LAPACK's Cholesky solve (numpy's wrapper costs more than the
-    solve at 7 x 7), the general solve where A is not numerically positive definite."""
+    """A^-1 b for a symmetric positive definite A: LAPACK's Cholesky solve (numpy's wrappers cost more than the
+    solve at 3 x 3 to 7 x 7), the general solve where A is not numerically positive definite."""
     _, x, info = lapack.dposv(A, b)
     return x if info == 0 else np.linalg.solve(A, b)
 
@@ -113,9 +113,9 @@ def box_quadratic_minimum(H: np.ndarray, g: np.ndarray, low: np.ndarray, high: n
     active-set method: exact, in a few small solves; a variable with low == high is held there).
 
     ATACOM's box-constrained fallback is such a problem in the joints alone once its free slack rates are
-    eliminated (:meth:`AtacomController._box_correction`). SciPy's BVLS on the full 27-variable problem took
-    0.3-0.8 ms a call against 0.06 ms (150 problems recorded in striker hit episodes), and in the striker's
-    approach 2 % of the steps need it: they made its step-time p99.
+    eliminated (:meth:`AtacomController._box_correction`), in a fraction of the time SciPy's BVLS takes on the full
+    27-variable problem (``benchmarks/atacom_box_solve.py``). 2 % of the striker's steps need it (its approach's
+    posture pull): they made its step-time p99.
     """
     H = np.asarray(H, dtype=float)
     g = np.asarray(g, dtype=float)
@@ -659,9 +659,7 @@ class AtacomController:
         rhs = np.empty((3, 2))
         rhs[:, 0] = v
         rhs[:, 1] = J @ error
-        z, info = lapack.dposv(J @ J.T + _PINV_DAMPING * _EYE3, rhs)[1:]
-        if info != 0:  # not positive definite (cannot happen with the damping): the general inverse
-            z = np.linalg.solve(J @ J.T + _PINV_DAMPING * _EYE3, rhs)
+        z = _spd_solve(J @ J.T + _PINV_DAMPING * _EYE3, rhs)  # positive definite through the damping
         # dq_d = J^+ v + (I - J^+ J) error
         if self.cfg.posture_scaling if posture_scaling is None else posture_scaling:
             dq_desired = self._posture_within_bound(J.T @ z[:, 0], error - J.T @ z[:, 1])
@@ -734,7 +732,4 @@ class AtacomController:
         gram = B_u.T @ B_u
         gram.ravel()[self._proj_diag] += _PROJECTION_RIDGE
         rhs = B_u.T @ (u_desired - info.u_aux)
-        action, ok = lapack.dposv(gram, rhs)[1:]
-        if ok != 0:  # not positive definite (cannot happen with the ridge): the general solve
-            action = np.linalg.solve(gram, rhs)
-        return _clip(action, -1.0, 1.0)
+        return _clip(_spd_solve(gram, rhs), -1.0, 1.0)  # positive definite through the ridge
