@@ -15,7 +15,7 @@ from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_r
 from policies.opponent import OpponentTracker
 from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
-from policies.strike import JointStroke, SpeedLimit, StrikePlanner, reach_bounds
+from policies.strike import JointStroke, SpeedLimit, StrikePlanner, prioritised_acceleration, reach_bounds
 
 #: the planned stroke's accelerations stay within this share of ATACOM's joint-acceleration bound (the rest is the
 #: tracking's margin; a clipped acceleration bends the stroke off its line)
@@ -24,6 +24,9 @@ ACCELERATION_SHARE = 0.9
 DURATION_FACTORS = (2.0, 2.2, 2.4, 2.6, 2.8)
 #: [m] the planned stroke's path shifts across the shot by at most this to follow the puck's latest prediction
 STROKE_CORRECTION = 0.08
+#: the share of the command box (ATACOM's action box and safety net) the stroke's tracking allocates its
+#: acceleration in: a little room for the rows' own correction, so that ATACOM need not scale the command
+BOX_SHARE = 0.98
 #: [m] the planned approach's posture pull yields to the EE motion this close to the puck (beyond contact), short of
 #: the pre-hit point (backoff 0.2 behind contact)
 NEAR_PUCK = 0.1
@@ -282,7 +285,10 @@ class HitSkill(Skill):
         """The ATACOM action that follows the stroke, as a resolved acceleration: in task space the EE tracks the
         stroke's EE path (at the table height: a joint-space cubic rises a few mm, into ATACOM's height band, which
         then bends the stroke), in the null space the joints track the stroke's posture; feed-forward plus PD on the
-        command state's error at ``planned_tracking``, projected by the controller (which keeps every constraint)."""
+        command state's error at ``planned_tracking``, allocated inside the command box with the EE's motion across
+        the shot first (:func:`policies.strike.prioritised_acceleration`: where ATACOM's safety net caps a joint near
+        its velocity bound, the other joints keep the mallet on its line) and projected by the controller (which
+        keeps every constraint)."""
         assert self.stroke is not None and self._stroke_aim is not None
         t = (self.phase_steps - 1) * CONTROL_DT
         q_ref, dq_ref, ddq_ref = self.stroke.reference(t)
@@ -306,9 +312,11 @@ class HitSkill(Skill):
         a_ref = ref.J @ ddq_ref + bias[0]
         v_ref[2] = a_ref[2] = 0.0
         a_des = a_ref + w * w * (p_ref - pos[0]) + 2.0 * w * (v_ref - J @ ctx.dq)
-        J_pinv = J.T @ np.linalg.inv(J @ J.T + 1e-8 * np.eye(3))
         joint = ddq_ref + w * w * (q_ref - ctx.q) + 2.0 * w * (dq_ref - ctx.dq)
-        ddq = J_pinv @ (a_des - bias[0]) + joint - J_pinv @ (J @ joint)
+        # the EE task first (across the shot before along it), the joints' path in what is left, inside the box
+        low, high = ctx.ctrl.joint_acceleration_bounds(ctx.q, ctx.dq)
+        ddq = prioritised_acceleration(J, a_des - bias[0], joint, self._stroke_aim[1], BOX_SHARE * low,
+                                       BOX_SHARE * high)
         return ctx.ctrl.project_joint_acceleration(ctx.q, ctx.dq, ddq)
 
     def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from scipy.optimize import linprog
 from arena.kinematics import RobotModel, inverse_kinematics
 from arena.specs import robot_spec
 from control.atacom.config import AtacomConfig, load_atacom_config
+from control.atacom.controller import box_quadratic_minimum
 from control.atacom.rows import ConstraintRows
 
 ROBOT = "iiwa14"
@@ -220,6 +221,34 @@ class JointStroke:
         a0 = self.reference(0.0)[2]
         a1 = self.reference(self.duration)[2]
         return float(np.max(np.maximum(np.abs(a0), np.abs(a1)) / np.asarray(bound, dtype=float)))
+
+
+#: task-space weights of :func:`prioritised_acceleration` against the joints' 1: across the shot and the height
+#: first (the shot's direction), along the shot next (its speed and timing)
+ACROSS_WEIGHT = 1e6
+ALONG_WEIGHT = 1e4
+
+
+def prioritised_acceleration(J: np.ndarray, task: np.ndarray, joint: np.ndarray, d: np.ndarray, low: np.ndarray,
+                             high: np.ndarray) -> np.ndarray:
+    """The joint acceleration inside [low, high] that best meets the EE acceleration ``task`` (x, y, z; minus the
+    J-dot dq bias) through J, across the shot direction ``d`` and in height before along it, and the joint
+    acceleration ``joint`` with what is left.
+
+    Unbounded, this is J^+ task + (I - J^+ J) joint to within the weights. Where a joint would leave the command
+    box (ATACOM's safety net caps a joint's acceleration near its velocity bound), ATACOM scales the whole command,
+    and the EE leaves its line; here the other joints take over what they can (saturation in the null space) and
+    what no joint can give is lost along the shot, where it delays the stroke, not across it, where it turns the
+    shot."""
+    d = np.asarray(d, dtype=float)
+    rotate = np.array([[d[0], d[1], 0.0], [-d[1], d[0], 0.0], [0.0, 0.0, 1.0]])  # rows: along, across, z
+    weight = np.array([ALONG_WEIGHT, ACROSS_WEIGHT, ACROSS_WEIGHT])
+    A = rotate @ J
+    b = rotate @ task
+    H = A.T @ (weight[:, None] * A)
+    H.ravel()[:: H.shape[0] + 1] += 1.0
+    g = A.T @ (weight * b) + joint
+    return box_quadratic_minimum(H, g, low, high)
 
 
 class StrikePlanner:

@@ -622,6 +622,16 @@ class AtacomController:
         return a_lo / self.acc_bar, a_hi / self.acc_bar
 
     # ------------------------------------------------------------------------------------------ skills
+    def joint_acceleration_bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The joint accelerations (rad/s^2) the command box allows at (q, dq): the action box and the safety net
+        (:meth:`_command_box`), at velocity level as the acceleration that reaches its velocity bounds in one step.
+        A skill that allocates its own acceleration inside them is never scaled by :meth:`solve`'s box."""
+        low, high = self._command_box(np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
+        if self.acceleration_level:
+            return low * self.acc_bar, high * self.acc_bar
+        dq = np.asarray(dq, dtype=float)
+        return (low * self.vel_bar - dq) / self.dt, (high * self.vel_bar - dq) / self.dt
+
     def project_joint_acceleration(self, q: np.ndarray, dq: np.ndarray, ddq_desired: np.ndarray) -> np.ndarray:
         """The action whose safe command at (q, dq) is nearest (least squares) to a desired joint acceleration."""
         ddq_desired = np.asarray(ddq_desired, dtype=float)

@@ -237,6 +237,24 @@ def test_skill_projections_move_the_right_way(ctrl: AtacomController) -> None:
     assert info.command[0] > 1.5 and np.abs(info.command[1:]).max() < 1.5
 
 
+def test_joint_acceleration_bounds_are_the_solves_box_with_the_safety_net(
+        ctrl: AtacomController) -> None:
+    q = ik(ctrl, np.array([0.9, 0.0, H]))
+    # the EE moving along the table, its fastest joint k at 0.95 of the bound: the safety net caps k's acceleration
+    dq = np.linalg.pinv(ctrl.rows.cartesian(q, np.zeros(N))[1][0]) @ np.array([0.0, 1.0, 0.0])
+    k = int(np.argmax(np.abs(dq) / ctrl.vel_bar))
+    dq *= 0.95 * ctrl.vel_bar[k] / dq[k]
+    low, high = ctrl.joint_acceleration_bounds(q, dq)
+    assert high[k] == pytest.approx(ctrl.cfg.safety_kv * 0.05 * ctrl.vel_bar[k])
+    assert (high <= ctrl.acc_bar).all() and np.allclose(low, -ctrl.acc_bar)  # moving away from a bound: the box
+    # they are the box the solve keeps its command in
+    info = ctrl.solve(q, dq, np.zeros(ctrl.action_dim))
+    assert np.allclose(info.low * ctrl.acc_bar, low) and np.allclose(info.high * ctrl.acc_bar, high)
+    velocity = AtacomController("iiwa14", load_atacom_config(None, level="velocity"))
+    low, high = velocity.joint_acceleration_bounds(q, dq)
+    assert np.allclose(high * velocity.dt + dq, velocity.vel_bar)  # the acceleration that reaches the bound
+
+
 def test_posture_scaling_keeps_the_ee_motion_while_a_far_posture_is_pulled() -> None:
     """A posture 1.2 rad away, pulled hard, drives joints into the velocity bound: the rows then clip the EE motion
     with it (mean error 0.043 m/s of the 0.3 asked, measured); with posture_scaling the posture term yields and the

@@ -21,6 +21,7 @@ from policies.strike import (
     StrikePlanner,
     StrikeTable,
     max_ee_speed,
+    prioritised_acceleration,
     reach_bounds,
 )
 
@@ -100,3 +101,29 @@ def test_the_striker_shoots_faster_than_the_baseline_within_the_constraints() ->
     assert np.median(striker.speeds) > 1.6 > 1.3 > np.median(baseline.speeds)
     kinds = {k for k, v in penalty_points(striker.penalties).items() if v and k not in ("computation_time", "total")}
     assert kinds == set()
+
+
+def test_prioritised_acceleration_keeps_the_shot_line_where_a_joint_saturates() -> None:
+    kin = ArmKinematics()
+    q = reach_bounds().q0 + np.array([0.1, 0.5, 0.0, -0.9, 0.0, 0.6, 0.0])
+    J = kin.at(q).J
+    d = np.array([0.8, 0.6])
+    task = np.array([6.0, -2.0, 0.5])  # an EE acceleration with a part across the shot
+    joint = np.random.default_rng(0).normal(size=7)
+    free = prioritised_acceleration(J, task, joint, d, np.full(7, -np.inf), np.full(7, np.inf))
+    J_pinv = np.linalg.pinv(J)
+    # the task-priority solve, to within the weights (the along-shot row: 1e-3 of it)
+    assert np.allclose(free, J_pinv @ task + joint - J_pinv @ (J @ joint), atol=0.02)
+    k = int(np.argmax(np.abs(free)))
+    high, low = np.full(7, 20.0), np.full(7, -20.0)
+    cap = 0.5 * free[k]
+    (high if cap > 0 else low)[k] = cap
+    capped = prioritised_acceleration(J, task, joint, d, low, high)
+    assert capped[k] == pytest.approx(cap) and (capped <= high).all() and (capped >= low).all()
+
+    def across_and_height_error(ddq: np.ndarray) -> float:
+        e = J @ ddq - task
+        return float(np.hypot(e[0] * d[1] - e[1] * d[0], e[2]))
+
+    # the other joints keep the EE on its line; the whole command scaled (what ATACOM's box does) turns it
+    assert across_and_height_error(capped) < 0.01 * across_and_height_error(free * cap / free[k])
