@@ -464,6 +464,9 @@ class PrepareSkill(Skill):
         # for a puck still rolling would run into it)
         if self.phase_steps > 150 or (self.phase_steps > 20 and norm(vel) < self.p.rest_speed):
             self._done = True
-        if self.clearing and pos[0] > X_CENTER:
-            self._done = True  # cleared: nothing left to wait for
+        if pos[0] > X_CENTER:
+            # over the centre line (cleared, or a push that ran on): nothing left to wait for, and the retreat's
+            # stroke flag must not hold the machine while the opponent plays it back (a goal against us in a full
+            # game: the mallet waited 3 s at the retreat point, 1 m from our goal, and defend came 0.8 s late)
+            self._done = True
         return move(ctx, self.retreat_to, gain=4.0, v_max=0.6)

@@ -246,6 +246,23 @@ def test_the_skill_closes_in_while_planning_then_gets_the_puck_off_the_rim(ctrl:
     assert abs(pos[1]) < 0.391  # inside the hit zone's |y| bound
 
 
+def test_the_retreat_hands_over_once_the_puck_is_over_the_centre_line(ctrl: AtacomController) -> None:
+    world, puck, kin, skill, ctx = start_prepare(ctrl, (-0.45, 0.45))
+    for _ in range(400):
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        if skill.phase == "retreat":
+            break
+    assert skill.phase == "retreat" and skill.stroke_active
+    # the pushed puck runs on over the centre line, slowly (the retreat used to wait up to 3 s for it to rest)
+    world.set_puck((0.2, 0.3), (0.2, 0.0, 0.0))
+    for _ in range(5):  # the puck filter follows the jump
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+    skill.act(ctx)
+    assert skill.done and not skill.stroke_active
+
+
 def test_a_rolling_puck_is_planned_where_it_will_be(ctrl: AtacomController) -> None:
     puck = PuckFilter()
     for k in range(30):  # a puck rolling along the rim at 0.1 m/s
