@@ -18,7 +18,7 @@ from policies.skill import Skill, SkillContext
 from policies.strike import JointStroke, SpeedLimit, StrikePlanner, prioritised_acceleration, reach_bounds
 
 #: the planned stroke's accelerations stay within this share of ATACOM's joint-acceleration bound (the rest is the
-#: tracking's margin; a clipped acceleration bends the stroke off its line)
+#: tracking's margin; 1.0 and 1.3 were no faster and scored less: docs/experiments/strike-planned.md)
 ACCELERATION_SHARE = 0.9
 #: the planned stroke's durations tried, x distance / speed: 2 is uniform acceleration, beyond 3 the cubic backs up
 DURATION_FACTORS = (2.0, 2.2, 2.4, 2.6, 2.8)
