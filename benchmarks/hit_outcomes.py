@@ -16,7 +16,7 @@ it reaches the goal mouth if nothing touches it), our mallet's median speed over
 the penalty points by kind (``arena.penalties.PenaltyAccount``,
 as ``airhockey evaluate`` counts them). Then, for the first strike of each episode (recorded by a subclass of the hit
 skill), the share scored by what started it (aligned, a puck closing in, late), by the puck's speed then (rolling:
->= 0.15 m/s) and by shot kind. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's
+>= 0.15 m/s) and by shot kind, and what each group's episodes ended as. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's
 physics: the shot speed fitted as a + b * (the puck's velocity along the shot line just before the contact), and the
 direction error (degrees, from the shot line at the aimed goal point) fitted as a + b * (its velocity across the
 line), with the residual spread.
@@ -95,6 +95,9 @@ class HitRun:
     mallet_speeds: list[float] = field(default_factory=list)
     #: first strikes by group: group -> [strikes, scored]
     strikes: dict[str, list[int]] = field(default_factory=dict)
+    #: the episodes' outcomes by first-strike group: group -> outcome -> episodes (what the strikes that did not
+    #: score became)
+    strike_outcomes: dict[str, collections.Counter] = field(default_factory=dict)
     #: the hit skill's direct shots: contact records with ``v_after`` (for :func:`strike_physics`)
     contacts: list[dict] = field(default_factory=list)
     #: penalty points of the episodes, step times included
@@ -115,6 +118,8 @@ class HitRun:
             mine = self.strikes.setdefault(group, [0, 0])
             mine[0] += n
             mine[1] += k
+        for group, counts in other.strike_outcomes.items():
+            self.strike_outcomes.setdefault(group, collections.Counter()).update(counts)
         self.contacts += other.contacts
         self.penalties.merge(other.penalties)
         self.step_seconds += other.step_seconds
@@ -245,6 +250,7 @@ def _classify_range(factory: str, seed: int, realism: str, hit: dict, params: di
     agent = load_factory(factory)(env.env_info(), **overrides)
     run = HitRun()
     strikes: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])  # group -> [strikes, scored]
+    strike_outcomes: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     recording = _recording_hit(agent)
     # the skill whose contact is the hit skill's own (a residual hit's contact is the residual's stroke)
     hit_skill = getattr(agent, "skills", {}).get("hit")
@@ -293,8 +299,10 @@ def _classify_range(factory: str, seed: int, realism: str, hit: dict, params: di
         for group in first_strike or ():
             strikes[group][0] += 1
             strikes[group][1] += kind == "scored"
+            strike_outcomes[group][kind] += 1
     env.close()
     run.strikes = dict(strikes)
+    run.strike_outcomes = dict(strike_outcomes)
     return run
 
 
@@ -356,6 +364,9 @@ def main() -> None:
     else:
         print(f"shot speeds: no shots; penalty points {charged}")
     print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(run.strikes.items())))
+    print("first strikes, outcomes: " + "; ".join(
+        f"{g} " + " ".join(f"{kind} {n}" for kind, n in sorted(counts.items()))
+        for g, counts in sorted(run.strike_outcomes.items())))
     print(strike_physics(run.contacts))
     step_ms = step_time_quantiles(run.step_seconds)
     print(f"agent step time (draw_action, {len(run.step_seconds)} steps): p50 {step_ms['p50']:.3f}, p99 "
@@ -365,7 +376,9 @@ def main() -> None:
             json.dump({"agent": who, "episodes": args.episodes, "seed": args.seed, "realism": args.realism,
                        "workers": args.workers, "hit": hit,
                        "params": params, "outcomes": dict(run.outcomes), "puck_speed_median": median,
-                       "first_strikes": run.strikes, "shot_speed": quantiles, "shots_on_target": on_target,
+                       "first_strikes": run.strikes,
+                       "first_strike_outcomes": {g: dict(c) for g, c in run.strike_outcomes.items()},
+                       "shot_speed": quantiles, "shots_on_target": on_target,
                        "mallet_speed_median": mallet, "step_time_ms": step_ms,
                        "penalty_points": points}, fh, indent=2)
 

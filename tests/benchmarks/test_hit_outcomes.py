@@ -71,7 +71,11 @@ def test_workers_play_the_same_episodes() -> None:
     two = classify("agent.hierarchical:build_agent", 4, 0, "ideal", {}, agent_spec="striker", workers=2)
     assert dict(two.outcomes) == dict(one.outcomes) and two.episodes == 4
     assert two.speeds == one.speeds and two.on_target == one.on_target and two.mallet_speeds == one.mallet_speeds
-    assert two.strikes == one.strikes
+    assert two.strikes == one.strikes and two.strike_outcomes == one.strike_outcomes
+    # each first-strike group's outcomes add up to its strikes, and its "scored" to the scored count
+    assert one.strikes
+    for group, (struck, scored) in one.strikes.items():
+        assert sum(one.strike_outcomes[group].values()) == struck and one.strike_outcomes[group]["scored"] == scored
     assert two.penalties.episodes == 4 and len(two.step_seconds) == len(one.step_seconds)
     with pytest.raises(ValueError, match="workers"):
         classify("agent.hierarchical:build_agent", 4, 0, "ideal", {}, agent_spec="striker", workers=0)
