@@ -16,10 +16,10 @@ it reaches the goal mouth if nothing touches it), our mallet's median speed over
 the penalty points by kind (``arena.penalties.PenaltyAccount``,
 as ``airhockey evaluate`` counts them). Then, for the first strike of each episode (recorded by a subclass of the hit
 skill), the share scored by what started it (aligned, a puck closing in, late), by the puck's speed then (rolling:
->= 0.15 m/s) and by shot kind, and what each group's episodes ended as. Last, for the direct shots of the hit skill that left at >= 0.8 m/s, the strike's
-physics: the shot speed fitted as a + b * (the puck's velocity along the shot line just before the contact), and the
-direction error (degrees, from the shot line at the aimed goal point) fitted as a + b * (its velocity across the
-line), with the residual spread.
+>= 0.15 m/s) and by shot kind, and what each group's episodes ended as. Last, for the direct shots of the hit
+skill that left at >= 0.8 m/s, the strike's physics: the shot speed fitted as a + b * (the puck's velocity along the
+shot line just before the contact), and the direction error (degrees, from the shot line at the aimed goal point)
+fitted as a + b * (its velocity across the line), with the residual spread.
 
 ``--hit`` overrides the hit skill's parameters (a JSON mapping), e.g. to compare strike speeds; ``--params`` any
 section. ``--agent`` plays a shipped version (a name or a version YAML; its checkpoints verified) or a
