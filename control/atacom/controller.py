@@ -625,7 +625,8 @@ class AtacomController:
     def joint_acceleration_bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The joint accelerations (rad/s^2) the command box allows at (q, dq): the action box and the safety net
         (:meth:`_command_box`), at velocity level as the acceleration that reaches its velocity bounds in one step.
-        A skill that allocates its own acceleration inside them is never scaled by :meth:`solve`'s box."""
+        :meth:`solve` keeps its command in this box, scaling the tangent part where it would leave it: a skill that
+        allocates its own acceleration inside it leaves that scaling to the rows' own correction alone."""
         low, high = self._command_box(np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
         if self.acceleration_level:
             return low * self.acc_bar, high * self.acc_bar
