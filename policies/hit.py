@@ -85,6 +85,8 @@ class HitParams:
     planned_posture_tolerance: float = param(0.15, number(0.01, 3.0),
                                              "[rad] planned strike: the stroke starts once every joint is this close "
                                              "to the start posture (or after approach_patience steps)")
+    short_run_up: bool = param(False, flag(), "a shorter run-up at once where the full one's pre-hit point is out of "
+                                                "reach (else only after max_wait s)")
     planned_tracking: float = param(15.0, number(1.0, 100.0),
                                     "[1/s] planned strike: bandwidth of the joint-space tracking of the stroke")
 
@@ -320,16 +322,17 @@ class HitSkill(Skill):
         return ctx.ctrl.project_joint_acceleration(ctx.q, ctx.dq, ddq)
 
     def _pre_hit(self, p: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact; after ``max_wait`` s of
-        approach, less when that is out of reach (a puck near a side rim: the clamped
-        point lies off the line and the strike would never start; the shorter run-up makes a weaker shot)."""
-        if self.elapsed <= self.p.max_wait:
-            return p - d * (R_CONTACT + self.p.backoff)
+        """The pre-hit point behind the puck on the shot line: ``backoff`` behind contact, or the longest run-up
+        down to 3 cm whose point is in reach when that one is not (a puck near our end or a side rim: the clamped
+        point lies off the line, and the stroke never started, 17 of 17 timeouts in 200 ideal hit episodes)."""
+        pre = p - d * (R_CONTACT + self.p.backoff)
+        if in_reach(pre) or (not self.p.short_run_up and self.elapsed <= self.p.max_wait):
+            return pre
         for backoff in np.linspace(self.p.backoff, 0.03, 8):
-            pre = p - d * (R_CONTACT + backoff)
-            if in_reach(pre):
-                return pre
-        return p - d * (R_CONTACT + self.p.backoff)
+            short = p - d * (R_CONTACT + backoff)
+            if in_reach(short):
+                return short
+        return pre
 
     def act(self, ctx: SkillContext) -> np.ndarray:
         self.steps += 1

@@ -10,6 +10,7 @@ params:
   # a 45,000-step game); posture_scaling lets the posture yield to the EE motion (0 conceded)
   atacom_config: {height_mode: equality, posture_scaling: true}
   skills:
-    # the timing assumes the faster shot; aims nearer the centre; cancels all of the puck's motion across the shot
-    hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.03, compensation_scale: 1.0}
+    # the timing assumes the faster shot; aims nearer the centre; cancels all of the puck's motion across the shot;
+    # a shorter run-up at once where the full one is out of reach (a slow puck near our end waited 4 s: a fault)
+    hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.02, compensation_scale: 1.0, short_run_up: true}
 checkpoints: []
