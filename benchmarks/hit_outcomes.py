@@ -90,6 +90,9 @@ class HitRun:
     #: per episode with a contact: the shot speed (m/s, see SHOT_SPEED_STEPS) and whether it was on target
     speeds: list[float] = field(default_factory=list)
     on_target: list[bool] = field(default_factory=list)
+    #: the speeds of those first contacts that were the hit skill's strokes (not a prepare's push or a home's touch):
+    #: what the strike itself delivers, beside ``speeds``, which issue 31's bar counts
+    strike_speeds: list[float] = field(default_factory=list)
     #: per episode with a contact: our mallet's mean planar speed over the control step of that contact (m/s; what
     #: the stroke reached, against what it was asked)
     mallet_speeds: list[float] = field(default_factory=list)
@@ -113,6 +116,7 @@ class HitRun:
         self.outcomes.update(other.outcomes)
         self.speeds += other.speeds
         self.on_target += other.on_target
+        self.strike_speeds += other.strike_speeds
         self.mallet_speeds += other.mallet_speeds
         for group, (n, k) in other.strikes.items():
             mine = self.strikes.setdefault(group, [0, 0])
@@ -260,7 +264,7 @@ def _classify_range(factory: str, seed: int, realism: str, hit: dict, params: di
         obs = env.last_raw_observation
         agent.reset()
         tracker.reset()
-        hit_step, steps, first_strike, contact = None, 0, None, None
+        hit_step, steps, first_strike, contact, struck = None, 0, None, None, False
         if recording is not None:
             recording.launch = None
         while True:
@@ -283,10 +287,14 @@ def _classify_range(factory: str, seed: int, realism: str, hit: dict, params: di
                                          / CONTROL_DT)
                 if getattr(agent, "active", None) is hit_skill:
                     contact = _contact_record(env, recording, v_before)
+                    struck = bool(getattr(hit_skill, "stroke_active", False)) or \
+                        getattr(recording, "phase", "") in ("strike", "follow")
             if hit_step is not None and steps == hit_step + SHOT_SPEED_STEPS:
                 position, velocity = env.world.puck_state()
                 v_after = velocity[:2].copy()
                 run.speeds.append(float(np.linalg.norm(v_after)))
+                if struck:
+                    run.strike_speeds.append(run.speeds[-1])
                 run.on_target.append(shot_on_target((float(position[0]), float(position[1])),
                                                     (float(v_after[0]), float(v_after[1])), toward=2))
                 if contact is not None:
@@ -349,6 +357,7 @@ def main() -> None:
     shares = {k: round(v / args.episodes, 3) for k, v in sorted(run.outcomes.items())}
     median = round(float(np.median(run.speeds)), 2) if run.speeds else None
     quantiles = _rounded(shot_speed_quantiles(run.speeds))
+    strike_quantiles = _rounded(shot_speed_quantiles(run.strike_speeds))
     on_target = None if run.on_target_share is None else round(run.on_target_share, 3)
     points = penalty_points(run.penalties)
     charged = {k: v for k, v in points.items() if v or k == "total"}
@@ -363,6 +372,10 @@ def main() -> None:
               f"{quantiles['fast_share']:.3f}; on target {on_target:.3f}; penalty points {charged}")
     else:
         print(f"shot speeds: no shots; penalty points {charged}")
+    if run.strike_speeds:
+        print(f"of them the hit skill's strokes ({strike_quantiles['shots']}): p10 {strike_quantiles['p10']:.2f}, "
+              f"median {strike_quantiles['median']:.2f}, p90 {strike_quantiles['p90']:.2f}, max "
+              f"{strike_quantiles['max']:.2f} m/s (the other first contacts are other skills' pushes and touches)")
     print("first strikes, scored/struck: " + ", ".join(f"{g} {k}/{n}" for g, (n, k) in sorted(run.strikes.items())))
     print("first strikes, outcomes: " + "; ".join(
         f"{g} " + " ".join(f"{kind} {n}" for kind, n in sorted(counts.items()))
@@ -378,7 +391,7 @@ def main() -> None:
                        "params": params, "outcomes": dict(run.outcomes), "puck_speed_median": median,
                        "first_strikes": run.strikes,
                        "first_strike_outcomes": {g: dict(c) for g, c in run.strike_outcomes.items()},
-                       "shot_speed": quantiles, "shots_on_target": on_target,
+                       "shot_speed": quantiles, "strike_speed": strike_quantiles, "shots_on_target": on_target,
                        "mallet_speed_median": mallet, "step_time_ms": step_ms,
                        "penalty_points": points}, fh, indent=2)
 

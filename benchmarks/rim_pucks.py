@@ -6,7 +6,9 @@ rule).
 With ``--start side`` (the default) each episode puts the puck at rest against a side rim of agent 1's half (world x
 uniform in [-0.85, -0.16], |y| in [0.44, 0.487], the sign at random). With ``--start corner`` the puck rolls into
 one of our corners instead, the way a shot that misses our goal arrives: from world x in [-0.7, -0.3], |y| in
-[0.1, 0.45], aimed at the corner (the puck centre's corner point) within +-15 degrees, at 0.3 to 1.2 m/s. The
+[0.1, 0.45], aimed at the corner (the puck centre's corner point) within +-15 degrees, at 0.3 to 1.2 m/s. With
+``--start slide`` it slides along a side rim toward our end (world x in [-0.5, -0.1], |y| in [0.46, 0.487], at 0.3
+to 0.9 m/s), the way an opponent's shot that met the rim comes back. The
 statue (which never plays) is agent 2; the match's referee (arena.match.Referee) judges until the rally ends or the
 puck crosses the centre line. Outcomes: cleared (over the
 centre line), goal (ours, straight from the rim), fault (the referee's 15 s fault on our side), own_goal, other
@@ -45,6 +47,10 @@ CORNER_AIM_SPREAD = np.radians(15.0)
 CORNER_SPEED_RANGE = (0.3, 1.2)
 #: the puck centre's corner point of our half (world, upper side; the lower one mirrors it)
 CORNER = (-(TABLE.half_length - PUCK.radius), TABLE.half_width - PUCK.radius)
+#: --start slide: the puck slides along a side rim toward our end (a shot of the opponent's that met the rim)
+SLIDE_X_RANGE = (-0.5, -0.1)
+SLIDE_ABS_Y_RANGE = (0.46, 0.487)
+SLIDE_SPEED_RANGE = (0.3, 0.9)
 
 #: a start: world position (x, y) and velocity (vx, vy)
 Start = tuple[tuple[float, float], tuple[float, float]]
@@ -74,13 +80,27 @@ def corner_starts(episodes: int, seed: int) -> list[Start]:
     return out
 
 
+def slide_starts(episodes: int, seed: int) -> list[Start]:
+    """The episodes' pucks sliding along a side rim toward our end (world frame), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(episodes):
+        sign = rng.choice([-1.0, 1.0])
+        x, y = rng.uniform(*SLIDE_X_RANGE), sign * rng.uniform(*SLIDE_ABS_Y_RANGE)
+        out.append(((float(x), float(y)), (-float(rng.uniform(*SLIDE_SPEED_RANGE)), 0.0)))
+    return out
+
+
 def starts(kind: str, episodes: int, seed: int) -> list[Start]:
-    """The episodes' starts of ``kind`` ("side": at rest against a side rim, "corner": rolling into a corner)."""
+    """The episodes' starts of ``kind`` ("side": at rest against a side rim, "corner": rolling into a corner,
+    "slide": sliding along a side rim toward our end)."""
     if kind == "side":
         return [(position, (0.0, 0.0)) for position in rim_positions(episodes, seed)]
     if kind == "corner":
         return corner_starts(episodes, seed)
-    raise ValueError(f"unknown start {kind!r}: side or corner")
+    if kind == "slide":
+        return slide_starts(episodes, seed)
+    raise ValueError(f"unknown start {kind!r}: side, corner or slide")
 
 
 def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: tuple[float, float],
@@ -111,8 +131,9 @@ def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: t
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agent", default="baseline", help="a version name or version YAML file (default: baseline)")
-    parser.add_argument("--start", choices=("side", "corner"), default="side",
-                        help="side: at rest against a side rim; corner: rolling into a corner (default: side)")
+    parser.add_argument("--start", choices=("side", "corner", "slide"), default="side",
+                        help="side: at rest against a side rim; corner: rolling into a corner; slide: sliding along a "
+                             "side rim toward our end (default: side)")
     parser.add_argument("--episodes", type=int, default=60, help="rim pucks to play (default: 60)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the puck positions (default: 0)")
     parser.add_argument("--json", default=None, help="also write the figures as JSON to this path")

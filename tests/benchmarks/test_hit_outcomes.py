@@ -55,7 +55,7 @@ def test_classify_plays_a_module_function_agent() -> None:
     """A reference-style agent (here the one that holds its pose) never touches the puck: no shots."""
     run = classify("unused:factory", 1, 0, "ideal", {}, agent_spec="arena.agents:hold_agent")
     assert dict(run.outcomes) == {"no_contact": 1}
-    assert run.speeds == [] and run.on_target_share is None
+    assert run.speeds == [] and run.strike_speeds == [] and run.on_target_share is None
     assert shot_speed_quantiles(run.speeds)["median"] is None
 
 
@@ -72,6 +72,9 @@ def test_workers_play_the_same_episodes() -> None:
     assert dict(two.outcomes) == dict(one.outcomes) and two.episodes == 4
     assert two.speeds == one.speeds and two.on_target == one.on_target and two.mallet_speeds == one.mallet_speeds
     assert two.strikes == one.strikes and two.strike_outcomes == one.strike_outcomes
+    # the hit skill's strokes are a part of the first contacts, the same in both
+    assert one.strike_speeds and two.strike_speeds == one.strike_speeds
+    assert set(one.strike_speeds) <= set(one.speeds)
     # each first-strike group's outcomes add up to its strikes, and its "scored" to the scored count
     assert one.strikes
     for group, (struck, scored) in one.strikes.items():

@@ -365,3 +365,21 @@ def test_planned_stroke_starts_from_a_slow_mallet():
     world, _ = _play(skill, ctrl, (-0.3, 0.0), (-0.6, 0.0, 0.0), steps=150)
     assert skill.start_speeds and max(skill.start_speeds) < 0.5
     assert world.puck_state()[1][0] > 1.0
+
+
+@pytest.mark.parametrize("short_run_up", [False, True])
+def test_a_puck_near_our_end_is_struck_at_once_with_a_short_run_up(short_run_up: bool) -> None:
+    # a still puck 0.27 m in front of our end (robot frame x 0.80): the full run-up's pre-hit point (0.28 m behind
+    # it) lies beyond the reach box, so the mallet waited at the clamped point, off the line, until max_wait (a
+    # striker fault in a full game); with short_run_up it lines up on a shorter run-up and strikes
+    ctrl = AtacomController("iiwa14", load_atacom_config(height_mode="equality", posture_scaling=True))
+    skill = _RecordingHit(HitParams(strike="planned", shot_speed=2.6, aim_offset=0.02, compensation_scale=1.0,
+                                    short_run_up=short_run_up, timing=False))
+    world, _ = _play(skill, ctrl, (-0.71, -0.2), steps=125)
+    if short_run_up:
+        assert len(skill.triggers) == 1
+        assert world.puck_state()[1][0] > 0.5
+    else:
+        assert not skill.triggers
+        assert abs(world.puck_state()[1][0]) < 0.05
+
