@@ -1,0 +1,146 @@
+"""Full games of one version against opponents, on both sides: the version's faults, penalty points, goals conceded
+and scored, and its shots, per game and in total.
+
+    python benchmarks/version_games.py [--version striker] [--opponents baseline guard aggressive] [--seeds 0]
+                                       [--steps 45000] [--realism ideal] [--workers 1] [--json PATH]
+
+Each game is ``airhockey match`` (tournament.game.run_match: each agent in its own process under the 20 ms rule),
+played once with the version at home (agent 1, at -x) and once away. ``--workers`` plays that many games at once;
+the agents' step times (and so the 20 ms rule's overruns) then share the cores. The figures a user of issue 31 asks
+for, per game: the score; the version's faults, penalty points (by kind), overruns, goals conceded, goals from its
+shots and own goals; its shots, on target, median and fastest shot speed, step time p99 and max; the opponent's
+shots and saves. A forfeit is reported with its reason and counted apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+# benchmarks/arena.py would shadow the arena package: put the project root first on the path.
+sys.path[0] = str(Path(__file__).resolve().parents[1])
+
+from agent.versions import AgentVersionError, resolve_participant  # noqa: E402
+from tournament.game import run_match  # noqa: E402
+
+#: one game: (version side "home" | "away", opponent, seed)
+Game = tuple[str, str, int]
+
+
+def schedule(opponents: list[str], seeds: list[int]) -> list[Game]:
+    """Every opponent at every seed, the version at home and then away."""
+    return [(side, opponent, seed) for seed in seeds for opponent in opponents for side in ("home", "away")]
+
+
+def game_summary(version: str, game: Game, steps: int, realism: str) -> dict[str, Any]:
+    """Play one game and return its figures from the version's side (see the module docstring)."""
+    side, opponent, seed = game
+    home, away = (version, opponent) if side == "home" else (opponent, version)
+    ours, theirs = (0, 1) if side == "home" else (1, 0)
+    started = time.perf_counter()
+    match, failed, reason = run_match(home, away, steps, seed, realism=realism)
+    wall = time.perf_counter() - started
+    out: dict[str, Any] = {"version_side": side, "opponent": opponent, "seed": seed, "wall_s": round(wall, 1)}
+    if match is None:
+        return {**out, "forfeit": "version" if failed == side else "opponent", "reason": reason}
+    summary = match.summary()
+    stats = summary["statistics"]["sides"]
+    mine, other = stats[ours], stats[theirs]
+    out.update({
+        "score": [summary["score"][ours], summary["score"][theirs]],
+        "goals": [summary["goals"][ours], summary["goals"][theirs]],
+        "faults": [summary["faults"][ours], summary["faults"][theirs]],
+        "penalty_points": [summary["penalty_points"][ours], summary["penalty_points"][theirs]],
+        "overruns": [summary["overruns"][ours], summary["overruns"][theirs]],
+        "steps": summary["steps"],
+        "forfeit": None if failed is None else ("version" if failed == side else "opponent"),
+        "reason": reason or "",
+        "version": {key: mine[key] for key in ("shots", "shots_on_target", "goals_from_shots", "own_goals",
+                                               "median_shot_speed", "fastest_shot", "step_ms_p99", "step_ms_max",
+                                               "penalty_points_by_kind")},
+        "opponent_stats": {key: other[key] for key in ("shots", "shots_on_target", "saves", "goals_from_shots",
+                                                        "own_goals")},
+    })
+    return out
+
+
+def totals(games: list[dict[str, Any]]) -> dict[str, Any]:
+    """The version's sums over the played games (forfeits counted apart)."""
+    played = [g for g in games if "score" in g]
+    return {
+        "games": len(games),
+        "forfeits": {"by_version": sum(g.get("forfeit") == "version" for g in games),
+                     "by_opponent": sum(g.get("forfeit") == "opponent" for g in games)},
+        "won": sum(g["score"][0] > g["score"][1] for g in played),
+        "drawn": sum(g["score"][0] == g["score"][1] for g in played),
+        "lost": sum(g["score"][0] < g["score"][1] for g in played),
+        "faults": sum(g["faults"][0] for g in played),
+        "penalty_points": round(sum(g["penalty_points"][0] for g in played), 3),
+        "overruns": sum(g["overruns"][0] for g in played),
+        "goals_conceded": sum(g["goals"][1] for g in played),
+        "goals_scored": sum(g["goals"][0] for g in played),
+        "goals_from_shots": sum(g["version"]["goals_from_shots"] for g in played),
+        "shots": sum(g["version"]["shots"] for g in played),
+        "shots_on_target": sum(g["version"]["shots_on_target"] for g in played),
+    }
+
+
+def _play(args: tuple[str, Game, int, str]) -> dict[str, Any]:
+    return game_summary(*args)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--version", default="striker", help="the version that plays every game (default: striker)")
+    parser.add_argument("--opponents", nargs="+", default=["baseline", "guard", "aggressive"],
+                        help="its opponents, versions or YAML files (default: baseline guard aggressive)")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="game seeds (default: 0)")
+    parser.add_argument("--steps", type=int, default=45_000, help="control steps per game (default: 45000)")
+    parser.add_argument("--realism", default="ideal", help="ideal, noisy or a profile YAML (default: ideal)")
+    parser.add_argument("--workers", type=int, default=1, help="games played at once (default: 1)")
+    parser.add_argument("--json", default=None, help="also write the games and the totals as JSON to this path")
+    args = parser.parse_args(argv)
+    if args.steps < 1 or args.workers < 1:
+        parser.error("--steps and --workers must be positive")
+    try:
+        for name in [args.version, *args.opponents]:
+            resolve_participant(name)
+    except AgentVersionError as exc:
+        parser.error(str(exc).splitlines()[0])
+    jobs = [(args.version, game, args.steps, args.realism) for game in schedule(args.opponents, args.seeds)]
+    started = time.perf_counter()
+    if args.workers == 1:
+        games = [_play(job) for job in jobs]
+    else:
+        with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
+            games = pool.map(_play, jobs)
+    for g in games:
+        if "score" not in g:
+            print(f"{g['version_side']} vs {g['opponent']} seed {g['seed']}: forfeit by {g['forfeit']} ({g['reason']})")
+            continue
+        v = g["version"]
+        print(f"{g['version_side']:4s} vs {g['opponent']:12s} seed {g['seed']}: {g['score'][0]}-{g['score'][1]}, "
+              f"faults {g['faults'][0]}/{g['faults'][1]}, penalty {g['penalty_points'][0]:g}, "
+              f"overruns {g['overruns'][0]}, shots {v['shots']} ({v['shots_on_target']} on target, "
+              f"{v['goals_from_shots']} goals), median {v['median_shot_speed']} m/s, "
+              f"step p99 {v['step_ms_p99']:.2f} ms")
+    total = totals(games)
+    print(f"{args.version}: {total['games']} games, won {total['won']} drawn {total['drawn']} lost {total['lost']}; "
+          f"faults {total['faults']}, penalty points {total['penalty_points']:g}, overruns {total['overruns']}, "
+          f"goals conceded {total['goals_conceded']}, scored {total['goals_scored']} "
+          f"({total['goals_from_shots']} from its shots); forfeits {total['forfeits']}; "
+          f"{time.perf_counter() - started:.0f} s")
+    report = {"command": "python benchmarks/version_games.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+              "version": args.version, "steps": args.steps, "realism": args.realism, "games": games, "totals": total}
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1, default=float))
+    return report
+
+
+if __name__ == "__main__":
+    main()
