@@ -9,7 +9,8 @@ played once with the version at home (agent 1, at -x) and once away. ``--workers
 the agents' step times (and so the 20 ms rule's overruns) then share the cores. The figures a user of issue 31 asks
 for, per game: the score; the version's faults, penalty points (by kind), overruns, goals conceded, goals from its
 shots and own goals; its shots, on target, median and fastest shot speed, step time p99 and max; the opponent's
-shots and saves. A forfeit is reported with its reason and counted apart.
+shots and saves. A forfeit is reported with its reason and counted apart. ``--summarize`` plays nothing and reads
+games saved by ``airhockey match --json`` instead (the same figures).
 """
 
 from __future__ import annotations
@@ -41,32 +42,40 @@ def game_summary(version: str, game: Game, steps: int, realism: str) -> dict[str
     """Play one game and return its figures from the version's side (see the module docstring)."""
     side, opponent, seed = game
     home, away = (version, opponent) if side == "home" else (opponent, version)
-    ours, theirs = (0, 1) if side == "home" else (1, 0)
     started = time.perf_counter()
     match, failed, reason = run_match(home, away, steps, seed, realism=realism)
     wall = time.perf_counter() - started
-    out: dict[str, Any] = {"version_side": side, "opponent": opponent, "seed": seed, "wall_s": round(wall, 1)}
     if match is None:
-        return {**out, "forfeit": "version" if failed == side else "opponent", "reason": reason}
-    summary = match.summary()
+        return {"version_side": side, "opponent": opponent, "seed": seed, "wall_s": round(wall, 1),
+                "forfeit": "version" if failed == side else "opponent", "reason": reason}
+    return summarize_match(game, match.summary(), wall)
+
+
+def summarize_match(game: Game, summary: dict[str, Any], wall_s: float) -> dict[str, Any]:
+    """A played game's figures from the version's side: ``summary`` is ``MatchResult.summary()`` (what
+    ``airhockey match --json`` writes), ``game`` says on which side the version played."""
+    side, opponent, seed = game
+    ours, theirs = (0, 1) if side == "home" else (1, 0)
+    forfeit = summary.get("forfeit")
     stats = summary["statistics"]["sides"]
     mine, other = stats[ours], stats[theirs]
-    out.update({
-        "score": [summary["score"][ours], summary["score"][theirs]],
-        "goals": [summary["goals"][ours], summary["goals"][theirs]],
-        "faults": [summary["faults"][ours], summary["faults"][theirs]],
-        "penalty_points": [summary["penalty_points"][ours], summary["penalty_points"][theirs]],
-        "overruns": [summary["overruns"][ours], summary["overruns"][theirs]],
-        "steps": summary["steps"],
-        "forfeit": None if failed is None else ("version" if failed == side else "opponent"),
-        "reason": reason or "",
+
+    def pair(key: str) -> list:
+        return [summary[key][ours], summary[key][theirs]]
+
+    return {
+        "version_side": side, "opponent": opponent, "seed": seed, "wall_s": round(wall_s, 1),
+        "score": pair("score"), "goals": pair("goals"), "faults": pair("faults"),
+        "penalty_points": pair("penalty_points"), "overruns": pair("overruns"), "steps": summary["steps"],
+        # the match names the failing agent 1 or 2 (0: both)
+        "forfeit": None if forfeit is None else ("version" if forfeit in (0, ours + 1) else "opponent"),
+        "reason": summary.get("forfeit_reason", ""),
         "version": {key: mine[key] for key in ("shots", "shots_on_target", "goals_from_shots", "own_goals",
                                                "median_shot_speed", "fastest_shot", "step_ms_p99", "step_ms_max",
                                                "penalty_points_by_kind")},
         "opponent_stats": {key: other[key] for key in ("shots", "shots_on_target", "saves", "goals_from_shots",
                                                         "own_goals")},
-    })
-    return out
+    }
 
 
 def totals(games: list[dict[str, Any]]) -> dict[str, Any]:
@@ -104,21 +113,51 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--realism", default="ideal", help="ideal, noisy or a profile YAML (default: ideal)")
     parser.add_argument("--workers", type=int, default=1, help="games played at once (default: 1)")
     parser.add_argument("--json", default=None, help="also write the games and the totals as JSON to this path")
+    parser.add_argument("--summarize", nargs="+", default=None, metavar="MATCH_JSON",
+                        help="play nothing: read games saved by 'airhockey match --json' in which --version played "
+                             "(home or away) instead (default: play the games)")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.workers < 1:
         parser.error("--steps and --workers must be positive")
+    started = time.perf_counter()
+    if args.summarize is not None:
+        try:
+            games = [saved_game(args.version, Path(path)) for path in args.summarize]
+        except ValueError as exc:
+            parser.error(str(exc))
+        return report(args, argv, games, started)
     try:
         for name in [args.version, *args.opponents]:
             resolve_participant(name)
     except AgentVersionError as exc:
         parser.error(str(exc).splitlines()[0])
     jobs = [(args.version, game, args.steps, args.realism) for game in schedule(args.opponents, args.seeds)]
-    started = time.perf_counter()
     if args.workers == 1:
         games = [_play(job) for job in jobs]
     else:
         with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
             games = pool.map(_play, jobs)
+    return report(args, argv, games, started)
+
+
+def saved_game(version: str, path: Path) -> dict[str, Any]:
+    """:func:`summarize_match` of a game saved by ``airhockey match --json`` in which ``version`` played."""
+    try:
+        summary = json.loads(path.read_text())
+        home, away, seed = summary["home"], summary["away"], int(summary["seed"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a game saved by 'airhockey match --json' ({exc})") from None
+    if version not in (home, away):
+        raise ValueError(f"{path}: {version!r} did not play in it ({home} vs {away})")
+    side, opponent = ("home", away) if home == version else ("away", home)
+    game = summarize_match((side, opponent, seed), summary, float(summary.get("wall_s", 0.0)))
+    game["realism"] = summary.get("realism", "ideal")
+    return game
+
+
+def report(args: argparse.Namespace, argv: list[str] | None, games: list[dict[str, Any]],
+           started: float) -> dict[str, Any]:
+    """Print the games and their totals, write the JSON if asked, and return the report."""
     for g in games:
         if "score" not in g:
             print(f"{g['version_side']} vs {g['opponent']} seed {g['seed']}: forfeit by {g['forfeit']} ({g['reason']})")
@@ -135,11 +174,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
           f"goals conceded {total['goals_conceded']}, scored {total['goals_scored']} "
           f"({total['goals_from_shots']} from its shots); forfeits {total['forfeits']}; "
           f"{time.perf_counter() - started:.0f} s")
-    report = {"command": "python benchmarks/version_games.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "version": args.version, "steps": args.steps, "realism": args.realism, "games": games, "totals": total}
+    out = {"command": "python benchmarks/version_games.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+           "version": args.version, "games": games, "totals": total}
+    if args.summarize is None:
+        out.update(steps=args.steps, realism=args.realism)
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1, default=float))
-    return report
+        Path(args.json).write_text(json.dumps(out, indent=1, default=float))
+    return out
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from benchmarks.version_games import main, schedule, totals
 from tournament.game import run_match
 
@@ -48,3 +50,19 @@ def test_a_short_game_is_read_from_the_versions_side(tmp_path: Path) -> None:
     assert away["version"]["shots"] == sides[1]["shots"]
     assert away["opponent_stats"]["shots"] == sides[0]["shots"]
     assert report["totals"]["games"] == 2
+
+
+def test_saved_games_are_read_like_played_ones(tmp_path: Path) -> None:
+    match, _, _ = run_match("baseline", "guard", 200, 5)
+    saved = tmp_path / "game.json"
+    saved.write_text(json.dumps({"home": "baseline", "away": "guard", "seed": 5, "realism": "ideal",
+                                 **match.summary()}, default=float))
+    report = main(["--version", "guard", "--summarize", str(saved)])
+    (game,) = report["games"]
+    assert (game["version_side"], game["opponent"], game["seed"], game["steps"]) == ("away", "baseline", 5, 200)
+    assert game["version"]["shots"] == match.summary()["statistics"]["sides"][1]["shots"]
+    with pytest.raises(SystemExit):
+        main(["--version", "striker", "--summarize", str(saved)])  # striker did not play in it
+    saved.write_text("{not json")
+    with pytest.raises(SystemExit):
+        main(["--version", "guard", "--summarize", str(saved)])
