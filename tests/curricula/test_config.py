@@ -187,7 +187,8 @@ def test_the_flat_schedule_switches_reward_stages_where_the_reverse_one_does():
 
 def test_counter_attack_starts_from_a_defend_run():
     config = load_config(CONFIGS / "counter_attack.yaml")
-    assert config.init_from == ROOT / "runs" / "defend-s0" / "best" / "model.zip"
+    # resolved: a runs folder that links to a bigger disk resolves there
+    assert config.init_from == (ROOT / "runs" / "defend-s0" / "best" / "model.zip").resolve()
 
 
 HIT_FEATURES = ["ee_progress", "puck_progress", "ee_speed", "goal"]
@@ -267,7 +268,7 @@ def test_the_shipped_teacher_config_and_experiment_load():
     assert [t.label for t in experiment.teachers] == ["none", "random", "reward_ucb", "lp_ucb", "alp_gmm",
                                                       "discounted_ucb", "lp_ucb_smooth"]
     assert experiment.seeds == (0, 1, 2) and experiment.steps == config.total_steps
-    assert experiment.out == ROOT / "runs" / "hit-teachers"
+    assert experiment.out == (ROOT / "runs" / "hit-teachers").resolve()
 
 
 RESIDUAL = {**MINIMAL, "skill": "hit", "machine_state": "hit", "residual": {}}
