@@ -132,12 +132,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     except AgentVersionError as exc:
         parser.error(str(exc).splitlines()[0])
     jobs = [(args.version, game, args.steps, args.realism) for game in schedule(args.opponents, args.seeds)]
+    games: list[dict[str, Any]] = []
     if args.workers == 1:
-        games = [_play(job) for job in jobs]
+        for job in jobs:
+            games.append(_play(job))
+            print(game_line(games[-1]), flush=True)
     else:
         with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
-            games = pool.map(_play, jobs)
-    return report(args, argv, games, started)
+            for game in pool.imap(_play, jobs):  # in schedule order, each printed once it and those before are in
+                games.append(game)
+                print(game_line(game), flush=True)
+    return report(args, argv, games, started, printed=True)
 
 
 def saved_game(version: str, path: Path) -> dict[str, Any]:
@@ -155,19 +160,24 @@ def saved_game(version: str, path: Path) -> dict[str, Any]:
     return game
 
 
+def game_line(g: dict[str, Any]) -> str:
+    """One game's line of the report, from the version's side."""
+    if "score" not in g:
+        return f"{g['version_side']} vs {g['opponent']} seed {g['seed']}: forfeit by {g['forfeit']} ({g['reason']})"
+    v = g["version"]
+    return (f"{g['version_side']:4s} vs {g['opponent']:12s} seed {g['seed']}: {g['score'][0]}-{g['score'][1]}, "
+            f"faults {g['faults'][0]}/{g['faults'][1]}, penalty {g['penalty_points'][0]:g}, "
+            f"overruns {g['overruns'][0]}, shots {v['shots']} ({v['shots_on_target']} on target, "
+            f"{v['goals_from_shots']} goals), median {v['median_shot_speed']} m/s, step p99 {v['step_ms_p99']:.2f} ms")
+
+
 def report(args: argparse.Namespace, argv: list[str] | None, games: list[dict[str, Any]],
-           started: float) -> dict[str, Any]:
-    """Print the games and their totals, write the JSON if asked, and return the report."""
-    for g in games:
-        if "score" not in g:
-            print(f"{g['version_side']} vs {g['opponent']} seed {g['seed']}: forfeit by {g['forfeit']} ({g['reason']})")
-            continue
-        v = g["version"]
-        print(f"{g['version_side']:4s} vs {g['opponent']:12s} seed {g['seed']}: {g['score'][0]}-{g['score'][1]}, "
-              f"faults {g['faults'][0]}/{g['faults'][1]}, penalty {g['penalty_points'][0]:g}, "
-              f"overruns {g['overruns'][0]}, shots {v['shots']} ({v['shots_on_target']} on target, "
-              f"{v['goals_from_shots']} goals), median {v['median_shot_speed']} m/s, "
-              f"step p99 {v['step_ms_p99']:.2f} ms")
+           started: float, printed: bool = False) -> dict[str, Any]:
+    """Print the games (unless ``printed`` already) and their totals, write the JSON if asked, and return the
+    report."""
+    if not printed:
+        for g in games:
+            print(game_line(g))
     total = totals(games)
     print(f"{args.version}: {total['games']} games, won {total['won']} drawn {total['drawn']} lost {total['lost']}; "
           f"faults {total['faults']}, penalty points {total['penalty_points']:g}, overruns {total['overruns']}, "
