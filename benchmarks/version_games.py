@@ -3,14 +3,15 @@ and scored, and its shots, per game and in total.
 
     python benchmarks/version_games.py [--version striker] [--opponents baseline guard aggressive] [--seeds 0]
                                        [--steps 45000] [--realism ideal] [--workers 1] [--json PATH]
+    python benchmarks/version_games.py --version striker --summarize MATCH_JSON [MATCH_JSON ...] [--json PATH]
 
 Each game is ``airhockey match`` (tournament.game.run_match: each agent in its own process under the 20 ms rule),
 played once with the version at home (agent 1, at -x) and once away. ``--workers`` plays that many games at once;
-the agents' step times (and so the 20 ms rule's overruns) then share the cores. The figures a user of issue 31 asks
-for, per game: the score; the version's faults, penalty points (by kind), overruns, goals conceded, goals from its
-shots and own goals; its shots, on target, median and fastest shot speed, step time p99 and max; the opponent's
-shots and saves. A forfeit is reported with its reason and counted apart. ``--summarize`` plays nothing and reads
-games saved by ``airhockey match --json`` instead (the same figures).
+the agents' step times (and so the 20 ms rule's overruns) then share the cores. The figures, per game: the score;
+the version's faults, penalty points (by kind), overruns, goals conceded, goals from its shots and own goals; its
+shots, on target, median and fastest shot speed, step time p99 and max; the opponent's shots and saves. A forfeit is
+reported with its reason and counted apart. ``--summarize`` plays nothing and reads games saved by ``airhockey match
+--json`` instead (the same figures).
 """
 
 from __future__ import annotations
