@@ -1,14 +1,17 @@
 """Pucks left at our side rims or rolling into our corners: how often an agent lets the referee fault it (the 15 s
 rule).
 
-    python benchmarks/rim_pucks.py [--agent baseline] [--start side|corner] [--episodes 60] [--seed 0] [--json PATH]
+    python benchmarks/rim_pucks.py [--agent baseline] [--start side|corner|slide|end] [--episodes 60] [--seed 0]
+        [--json PATH]
 
 With ``--start side`` (the default) each episode puts the puck at rest against a side rim of agent 1's half (world x
 uniform in [-0.85, -0.16], |y| in [0.44, 0.487], the sign at random). With ``--start corner`` the puck rolls into
 one of our corners instead, the way a shot that misses our goal arrives: from world x in [-0.7, -0.3], |y| in
 [0.1, 0.45], aimed at the corner (the puck centre's corner point) within +-15 degrees, at 0.3 to 1.2 m/s. With
 ``--start slide`` it slides along a side rim toward our end (world x in [-0.5, -0.1], |y| in [0.46, 0.487], at 0.3
-to 0.9 m/s), the way an opponent's shot that met the rim comes back. The
+to 0.9 m/s), the way an opponent's shot that met the rim comes back. With ``--start end`` it lies at rest at our end
+rim (world x within 4 cm of touching it, |y| from 0.14 m, beside the goal mouth, to the corner), where the faults of
+full games lie. The
 statue (which never plays) is agent 2; the match's referee (arena.match.Referee) judges until the rally ends or the
 puck crosses the centre line. Outcomes: cleared (over the
 centre line), goal (ours, straight from the rim), fault (the referee's 15 s fault on our side), own_goal, other
@@ -51,6 +54,10 @@ CORNER = (-(TABLE.half_length - PUCK.radius), TABLE.half_width - PUCK.radius)
 SLIDE_X_RANGE = (-0.5, -0.1)
 SLIDE_ABS_Y_RANGE = (0.46, 0.487)
 SLIDE_SPEED_RANGE = (0.3, 0.9)
+#: --start end: the puck at rest at our end rim, from touching it to 4 cm off it, beside the goal mouth to the corner
+#: (world), where a game's faults lie: the mallet, held inside the EE box, reaches it only from the field side
+END_X_RANGE = (-(TABLE.half_length - PUCK.radius), -(TABLE.half_length - PUCK.radius) + 0.04)
+END_ABS_Y_RANGE = (0.14, TABLE.half_width - PUCK.radius)
 
 #: a start: world position (x, y) and velocity (vx, vy)
 Start = tuple[tuple[float, float], tuple[float, float]]
@@ -91,16 +98,29 @@ def slide_starts(episodes: int, seed: int) -> list[Start]:
     return out
 
 
+def end_rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
+    """The episodes' puck positions at our end rim (world frame), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(episodes):
+        x = rng.uniform(*END_X_RANGE)
+        y = rng.choice([-1.0, 1.0]) * rng.uniform(*END_ABS_Y_RANGE)
+        out.append((float(x), float(y)))
+    return out
+
+
 def starts(kind: str, episodes: int, seed: int) -> list[Start]:
     """The episodes' starts of ``kind`` ("side": at rest against a side rim, "corner": rolling into a corner,
-    "slide": sliding along a side rim toward our end)."""
+    "slide": sliding along a side rim toward our end, "end": at rest at our end rim)."""
     if kind == "side":
         return [(position, (0.0, 0.0)) for position in rim_positions(episodes, seed)]
     if kind == "corner":
         return corner_starts(episodes, seed)
     if kind == "slide":
         return slide_starts(episodes, seed)
-    raise ValueError(f"unknown start {kind!r}: side, corner or slide")
+    if kind == "end":
+        return [(position, (0.0, 0.0)) for position in end_rim_positions(episodes, seed)]
+    raise ValueError(f"unknown start {kind!r}: side, corner, slide or end")
 
 
 def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: tuple[float, float],
@@ -131,9 +151,9 @@ def play_rim_puck(agent: AgentVersion, statue_version: AgentVersion, position: t
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agent", default="baseline", help="a version name or version YAML file (default: baseline)")
-    parser.add_argument("--start", choices=("side", "corner", "slide"), default="side",
+    parser.add_argument("--start", choices=("side", "corner", "slide", "end"), default="side",
                         help="side: at rest against a side rim; corner: rolling into a corner; slide: sliding along a "
-                             "side rim toward our end (default: side)")
+                             "side rim toward our end; end: at rest at our end rim (default: side)")
     parser.add_argument("--episodes", type=int, default=60, help="rim pucks to play (default: 60)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the puck positions (default: 0)")
     parser.add_argument("--json", default=None, help="also write the figures as JSON to this path")

@@ -17,6 +17,7 @@ reported with its reason and counted apart. ``--summarize`` plays nothing and re
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import json
 import multiprocessing as mp
 import sys
@@ -139,8 +140,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             games.append(_play(job))
             print(game_line(games[-1]), flush=True)
     else:
-        with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
-            for game in pool.imap(_play, jobs):  # in schedule order, each printed once it and those before are in
+        # an executor's workers, unlike a multiprocessing.Pool's (daemonic), may start the agents' own processes
+        with cf.ProcessPoolExecutor(min(args.workers, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+            for game in pool.map(_play, jobs):  # in schedule order, each printed once it and those before are in
                 games.append(game)
                 print(game_line(game), flush=True)
     return report(args, argv, games, started, printed=True)

@@ -25,10 +25,17 @@ MAX_CANDIDATE_PATHS = ANGLES * len(SPEEDS) * PERTURBATIONS
 #: [m] a puck centre this close to a side rim or our end rim is pressed against it: a push into that rim does not
 #: bounce the puck off it (the mallet squeezes it against the rim), it slides along the rim (benchmarks/rim_pucks.py)
 PRESSED_GAP = 0.01
+#: [m] a push toward our end and into a side rim the puck centre is this close to squeezes it along the rim as well
+#: (a game's fault: planned as a bounce off the rim, such a push slid a puck 1.5 cm off it into our corner)
+SQUEEZE_GAP_TOWARD_OUR_END = 0.04
 #: [m/s] the fastest mallet push; one toward our end runs the mallet toward the robot's base, where the projection
 #: bends a faster stroke off its direction and past the puck (benchmarks/rim_pucks.py --start corner)
 MAX_PUSH_SPEED = 0.8
 MAX_PUSH_SPEED_TOWARD_OUR_END = 0.45
+#: [m] near our end rim (the puck centre within RETREAT_END_BAND of touching it), the retreat backs straight away
+#: from a puck closer than RETREAT_CLEARANCE (beyond contact) before it turns
+RETREAT_CLEARANCE = 0.02
+RETREAT_END_BAND = 0.06
 
 
 def pressed_against_side_rim(puck: np.ndarray) -> bool:
@@ -38,12 +45,17 @@ def pressed_against_side_rim(puck: np.ndarray) -> bool:
 
 def pressed_velocities(puck: np.ndarray, velocities: np.ndarray) -> np.ndarray:
     """The puck velocities (N, 2) after pushes of a puck at ``puck`` that may be pressed against a rim: the component
-    into a rim the puck touches (within ``PRESSED_GAP``) is dropped, the rest is kept."""
+    into a rim the puck touches (within ``PRESSED_GAP``) is dropped, and so is that of a push toward our end into a
+    side rim within ``SQUEEZE_GAP_TOWARD_OUR_END``; the rest is kept."""
     out = np.array(velocities, dtype=float)
     if puck[1] > Y_RIM - PRESSED_GAP:
         out[:, 1] = np.minimum(out[:, 1], 0.0)
     elif puck[1] < -Y_RIM + PRESSED_GAP:
         out[:, 1] = np.maximum(out[:, 1], 0.0)
+    elif abs(float(puck[1])) > Y_RIM - SQUEEZE_GAP_TOWARD_OUR_END:
+        toward_end = out[:, 0] < 0.0
+        sign = math.copysign(1.0, float(puck[1]))
+        out[toward_end, 1] = sign * np.minimum(sign * out[toward_end, 1], 0.0)
     if puck[0] < X_OWN_RIM + PRESSED_GAP:
         out[:, 0] = np.maximum(out[:, 0], 0.0)
     return out
@@ -464,6 +476,11 @@ class PrepareSkill(Skill):
         # for a puck still rolling would run into it)
         if self.phase_steps > 150 or (self.phase_steps > 20 and norm(vel) < self.p.rest_speed):
             self._done = True
+        if pos[0] < X_OWN_RIM + RETREAT_END_BAND and norm(ee - pos) < R_CONTACT + RETREAT_CLEARANCE:
+            # still touching a puck at our end rim: straight away from it first (a sideways retreat in contact
+            # dragged such a puck along the rim into our goal mouth, benchmarks/rim_pucks.py --start end; elsewhere
+            # the same rule slowed pucks sliding along a side rim, which a touch in the retreat helps on)
+            return move(ctx, clamp_reach(ee + unit(ee - pos) * 0.1), gain=4.0, v_max=0.6)
         if pos[0] > X_CENTER:
             # over the centre line (cleared, or a push that ran on): nothing left to wait for, and the retreat's
             # stroke flag must not hold the machine while the opponent plays it back (a goal against us in a full

@@ -1,4 +1,4 @@
-"""benchmarks/rim_pucks.py: its three kinds of start lie where its docstring says, repeat with the seed, and an
+"""benchmarks/rim_pucks.py: its four kinds of start lie where its docstring says, repeat with the seed, and an
 unknown kind is refused."""
 
 from __future__ import annotations
@@ -8,6 +8,8 @@ import pytest
 from benchmarks.rim_pucks import (
     ABS_Y_RANGE,
     CORNER,
+    END_ABS_Y_RANGE,
+    END_X_RANGE,
     SLIDE_ABS_Y_RANGE,
     SLIDE_SPEED_RANGE,
     SLIDE_X_RANGE,
@@ -16,7 +18,7 @@ from benchmarks.rim_pucks import (
 )
 
 
-@pytest.mark.parametrize("kind", ["side", "corner", "slide"])
+@pytest.mark.parametrize("kind", ["side", "corner", "slide", "end"])
 def test_starts_repeat_with_their_seed_and_differ_across_seeds(kind: str) -> None:
     assert starts(kind, 20, seed=3) == starts(kind, 20, seed=3)
     assert starts(kind, 20, seed=3) != starts(kind, 20, seed=4)
@@ -47,6 +49,15 @@ def test_corner_pucks_head_for_our_corners() -> None:
         assert vx * to_corner[0] + vy * to_corner[1] > 0
 
 
+def test_end_pucks_rest_at_our_end_rim_beside_the_goal_mouth_on_both_sides() -> None:
+    signs = set()
+    for (x, y), velocity in starts("end", 200, seed=0):
+        assert END_X_RANGE[0] <= x <= END_X_RANGE[1] and END_ABS_Y_RANGE[0] <= abs(y) <= END_ABS_Y_RANGE[1]
+        assert velocity == (0.0, 0.0)
+        signs.add(y > 0)
+    assert signs == {True, False}
+
+
 def test_an_unknown_start_is_refused() -> None:
-    with pytest.raises(ValueError, match="side, corner or slide"):
+    with pytest.raises(ValueError, match="side, corner, slide or end"):
         starts("centre", 5, seed=0)

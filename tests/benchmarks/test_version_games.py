@@ -66,3 +66,14 @@ def test_saved_games_are_read_like_played_ones(tmp_path: Path) -> None:
     saved.write_text("{not json")
     with pytest.raises(SystemExit):
         main(["--version", "guard", "--summarize", str(saved)])
+
+
+def test_games_played_at_once_equal_those_played_one_by_one() -> None:
+    """--workers > 1: each game's agents run in processes of their own, started from the workers (a daemonic
+    multiprocessing.Pool worker may not start them, and the command failed at once)."""
+    argv = ["--version", "guard", "--opponents", "statue", "--seeds", "2", "--steps", "200"]
+    one_by_one, at_once = main(argv), main([*argv, "--workers", "2"])
+    assert [g["version_side"] for g in at_once["games"]] == ["home", "away"]
+    for a, b in zip(one_by_one["games"], at_once["games"], strict=True):
+        assert a["score"] == b["score"] and a["faults"] == b["faults"] and a["forfeit"] is b["forfeit"] is None
+        assert a["steps"] == b["steps"] == 200 and a["version"]["shots"] == b["version"]["shots"]

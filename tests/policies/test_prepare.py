@@ -23,6 +23,7 @@ from policies.prepare import (
     MAX_CANDIDATE_PATHS,
     PRESSED_GAP,
     SPEEDS,
+    SQUEEZE_GAP_TOWARD_OUR_END,
     PathJudge,
     PrepareParams,
     PrepareSkill,
@@ -58,7 +59,8 @@ def one_shot_plan(p: PrepareParams, puck: np.ndarray) -> tuple[np.ndarray, float
     factors = np.array([1.0 / p.speed_spread, 1.0, p.speed_spread, p.speed_spread**2])
     a, v = np.broadcast_arrays(angles[:, None, None, None] + offsets[None, None, :, None],
                                speeds[None, :, None, None] * factors[None, None, None, :])
-    vel = np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2)
+    # the rims' squeeze (tested on its own below) as the planner models it
+    vel = pressed_velocities(puck, np.stack([np.cos(a) * v, np.sin(a) * v], axis=-1).reshape(-1, 2))
     ps, vs = rollout_many(np.repeat(puck[None, :], len(vel), axis=0), vel, p.horizon)
     # the success test on whole paths
     m = p.zone_margin
@@ -338,8 +340,15 @@ def test_pressed_velocities_drop_the_push_into_a_rim_the_puck_touches():
                                                                                        [-0.3, 0.4]])
     # against our end rim: nothing goes into it
     assert np.array_equal(pressed_velocities(np.array([X_OWN_RIM + 0.001, 0.3]), pushes)[:, 0], [0.3, 0.3, 0.0])
+    # a few cm off a side rim: a push toward our end and into the rim squeezes the puck along it too (a game's fault
+    # began with that push planned as a bounce), the others bounce off as planned
+    near = pressed_velocities(np.array([1.0, Y_RIM - 2 * PRESSED_GAP]), pushes)
+    assert np.array_equal(near, [[0.3, 0.4], [0.3, -0.4], [-0.3, 0.0]])
+    assert np.array_equal(pressed_velocities(np.array([1.0, -Y_RIM + 2 * PRESSED_GAP]), -pushes),
+                          [[-0.3, 0.0], [-0.3, 0.4], [0.3, -0.4]])
     # clear of the rims: unchanged
-    assert np.array_equal(pressed_velocities(np.array([1.0, Y_RIM - 2 * PRESSED_GAP]), pushes), pushes)
+    assert np.array_equal(pressed_velocities(np.array([1.0, Y_RIM - SQUEEZE_GAP_TOWARD_OUR_END - 0.001]), pushes),
+                          pushes)
 
 
 def test_planner_finds_no_push_off_a_rim_the_puck_is_pressed_against():
@@ -392,3 +401,25 @@ def test_a_clearance_of_a_pressed_puck_near_our_end_slides_it_into_the_end_rim_a
     plan = PushPlanner(PrepareParams(), np.array([X_OWN_RIM + 0.109, -(Y_RIM - 0.004)]), clear=True)
     direction, _ = plan.run()
     assert plan.success_share > 0.5 and direction[0] < 0.0
+
+
+def test_the_retreat_backs_away_from_a_puck_it_still_touches_rather_than_drag_it_along_our_end_rim(
+        ctrl: AtacomController) -> None:
+    """benchmarks/rim_pucks.py --start end (seed 1, episode 2): a push straight into our end rim from 1.7 cm off it
+    left the puck against the rim and the mallet touching it; the retreat went sideways, dragged it along the rim
+    into our goal mouth, and the next push scored an own goal. The retreat now backs away from a puck it touches."""
+    world, puck, kin, skill, ctx = start_prepare(ctrl, (-0.9254, -0.2821))
+    gaps, puck_abs_y = [], []
+    for _ in range(250):
+        world.step([ctrl.step(skill.act(ctx), ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        if skill.phase == "retreat":
+            pos = world.puck_state()[0][:2]
+            gaps.append(float(np.linalg.norm(world.mallet_position(1)[:2] - pos)))
+            puck_abs_y.append(abs(float(pos[1])))
+        if skill.done:
+            break
+    assert skill.done and len(gaps) > 10
+    assert gaps[0] < R_CONTACT + 0.005  # the retreat starts in contact (the case of the fix)
+    assert gaps[10] > gaps[0] + 0.015  # and opens the gap at once (the sideways retreat kept it shut)
+    assert min(puck_abs_y) > 0.25  # the puck stays beside the rim's end (it was dragged across the mouth)
