@@ -26,8 +26,9 @@ MAX_CANDIDATE_PATHS = ANGLES * len(SPEEDS) * PERTURBATIONS
 #: bounce the puck off it (the mallet squeezes it against the rim), it slides along the rim (benchmarks/rim_pucks.py)
 PRESSED_GAP = 0.01
 #: [m] a push toward our end and into a side rim the puck centre is this close to squeezes it along the rim as well
-#: (a game's fault: planned as a bounce off the rim, such a push slid a puck 1.5 cm off it into our corner)
-SQUEEZE_GAP_TOWARD_OUR_END = 0.04
+#: (two games' faults: planned as bounces off the rim, such pushes slid pucks 1.5 and 3.7 cm off it into our corner;
+#: the second was planned 6.6 cm off, the puck rolling toward the rim while the plan was made)
+SQUEEZE_GAP_TOWARD_OUR_END = 0.08
 #: [m/s] the fastest mallet push; one toward our end runs the mallet toward the robot's base, where the projection
 #: bends a faster stroke off its direction and past the puck (benchmarks/rim_pucks.py --start corner)
 MAX_PUSH_SPEED = 0.8

@@ -353,14 +353,18 @@ def test_pressed_velocities_drop_the_push_into_a_rim_the_puck_touches():
 
 def test_planner_finds_no_push_off_a_rim_the_puck_is_pressed_against():
     """A pressed puck's reachable pushes all go into the rim (the mallet cannot get between puck and rim), which
-    only slides it along: no push succeeds. 4 cm off the rim, the push into it bounces it back into the zone."""
+    only slides it along: no push succeeds. Beyond SQUEEZE_GAP_TOWARD_OUR_END, a push into it toward our end bounces
+    it back into the zone; nearer, such a push is a squeeze too, and the plan takes none toward our end."""
     params = PrepareParams()
     pressed = PushPlanner(params, np.array([1.217, Y_RIM - 0.004]))
     pressed.run()
     assert pressed.success_share == 0.0
-    free = PushPlanner(params, np.array([1.217, Y_RIM - 0.04]))
+    free = PushPlanner(params, np.array([1.217, Y_RIM - SQUEEZE_GAP_TOWARD_OUR_END - 0.01]))
     free.run()
-    assert free.success_share > 0.9
+    assert free.success_share > 0.9 and free.direction[0] < 0.0 < free.direction[1]
+    near = PushPlanner(params, np.array([1.217, Y_RIM - 0.04]))
+    near.run()
+    assert near.success_share > 0.5 and near.direction[0] > -1e-9
 
 
 def test_prepare_clears_a_pressed_puck_at_once_rather_than_slide_it_toward_our_corner():
