@@ -63,15 +63,22 @@ END_ABS_Y_RANGE = (0.14, TABLE.half_width - PUCK.radius)
 Start = tuple[tuple[float, float], tuple[float, float]]
 
 
-def rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
-    """The episodes' puck positions at a side rim (world frame), drawn from ``seed``."""
+def positions_at_rest(episodes: int, seed: int, x_range: tuple[float, float],
+                      abs_y_range: tuple[float, float]) -> list[tuple[float, float]]:
+    """The episodes' puck positions (world frame), drawn from ``seed``: x uniform in ``x_range``, |y| uniform in
+    ``abs_y_range``, the side at random."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(episodes):
-        x = rng.uniform(*X_RANGE)
-        y = rng.choice([-1.0, 1.0]) * rng.uniform(*ABS_Y_RANGE)
+        x = rng.uniform(*x_range)
+        y = rng.choice([-1.0, 1.0]) * rng.uniform(*abs_y_range)
         out.append((float(x), float(y)))
     return out
+
+
+def rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
+    """The episodes' puck positions at a side rim (world frame), drawn from ``seed``."""
+    return positions_at_rest(episodes, seed, X_RANGE, ABS_Y_RANGE)
 
 
 def corner_starts(episodes: int, seed: int) -> list[Start]:
@@ -100,13 +107,7 @@ def slide_starts(episodes: int, seed: int) -> list[Start]:
 
 def end_rim_positions(episodes: int, seed: int) -> list[tuple[float, float]]:
     """The episodes' puck positions at our end rim (world frame), drawn from ``seed``."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(episodes):
-        x = rng.uniform(*END_X_RANGE)
-        y = rng.choice([-1.0, 1.0]) * rng.uniform(*END_ABS_Y_RANGE)
-        out.append((float(x), float(y)))
-    return out
+    return positions_at_rest(episodes, seed, END_X_RANGE, END_ABS_Y_RANGE)
 
 
 def starts(kind: str, episodes: int, seed: int) -> list[Start]:
