@@ -89,6 +89,9 @@ class HitParams:
                                                 "reach (else only after max_wait s)")
     planned_tracking: float = param(15.0, number(1.0, 100.0),
                                     "[1/s] planned strike: bandwidth of the joint-space tracking of the stroke")
+    timing_interval: int = param(1, integer(1, 10),
+                                 "the timed shot is chosen every this many approach steps (kept in between): it "
+                                 "is a third of an approach step's time")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -117,6 +120,9 @@ class HitSkill(Skill):
         #: the clearance must hold for these multiples of shot_speed (the outgoing speed varies by about 5 %)
         self._speed_factors = ((1.0,) if self.p.speed_spread <= 0.0
                                else (1.0 - self.p.speed_spread, 1.0, 1.0 + self.p.speed_spread))
+        #: the points of the goal mouth the timed direct shots aim at: the centre, +-aim_offset, +-twice that
+        wide = min(2.0 * self.p.aim_offset, 0.095)
+        self._direct_aims = np.array([0.0, -self.p.aim_offset, self.p.aim_offset, -wide, wide])
         self.phase = "approach"
         self.shot: Shot | None = None
         self.phase_steps = 0
@@ -125,11 +131,14 @@ class HitSkill(Skill):
         self.stroke: JointStroke | None = None
         #: the planned stroke's contact point and direction (robot frame)
         self._stroke_aim: tuple[np.ndarray, np.ndarray] | None = None
+        #: the last timed shot's clearance and the approach steps since it was chosen
+        self._timed_clear, self._timed_age = math.nan, 0
 
     def start(self, ctx: SkillContext) -> None:
         super().start(ctx)
         self.phase = "approach"
         self.phase_steps = 0
+        self._timed_clear, self._timed_age = math.nan, 0
         pos, _ = ctx.puck.state()
         self.shot = plan_shot(pos, ctx.ee, ctx.opponent_ee, self.p.bank)
 
@@ -165,16 +174,22 @@ class HitSkill(Skill):
     def _timed_shot(self, ctx: SkillContext, p: np.ndarray, tracker: OpponentTracker,
                     vel: np.ndarray) -> tuple[Shot, float]:
         """The candidate shot that passes the opponent widest if struck after the time the arm needs to get there
-        (kept unless another one is clearly better), and the clearance of the one returned."""
+        (kept unless another one is clearly better), and the clearance of the one returned.
+
+        The direct candidates are scored as arrays (each approach step evaluates them: a third of its time as a loop
+        over candidates), the banks one by one."""
         ee = ctx.ee[:2]
-        wide = min(2.0 * self.p.aim_offset, 0.095)
-        aims = (0.0, -self.p.aim_offset, self.p.aim_offset, -wide, wide)
-        candidates = [Shot(np.zeros(2), "direct", a) for a in aims]
-        if self.p.bank:
-            candidates += [Shot(np.zeros(2), "bank+"), Shot(np.zeros(2), "bank-")]
-        dirs = np.array([self._direction(p, shot) for shot in candidates])
+        aims = self._direct_aims
+        kinds = ["direct"] * len(aims) + (["bank+", "bank-"] if self.p.bank else [])
+        dirs = np.empty((len(kinds), 2))
+        dirs[: len(aims), 0] = GOAL[0] - p[0]
+        dirs[: len(aims), 1] = aims - p[1]
+        dirs[: len(aims)] /= np.hypot(dirs[: len(aims), 0], dirs[: len(aims), 1])[:, None]
+        for i in range(len(aims), len(kinds)):
+            dirs[i] = bank_direction(p, GOAL, 1.0 if kinds[i] == "bank+" else -1.0)
         pres = p - dirs * (R_CONTACT + self.p.backoff)
-        delays = np.linalg.norm(pres - ee, axis=1) / self.p.approach_speed + self.p.backoff / self.p.hit_speed + 0.1
+        delays = (np.hypot(pres[:, 0] - ee[0], pres[:, 1] - ee[1]) / self.p.approach_speed
+                  + self.p.backoff / self.p.hit_speed + 0.1)
         factors = np.asarray(self._speed_factors)
         speeds = self._shot_speed(dirs @ vel)
         n_direct = len(aims)
@@ -184,26 +199,31 @@ class HitSkill(Skill):
         batch = direct_shot_clearances(p, np.repeat(dirs[:n_direct], k, axis=0),
                                        (speeds[:n_direct, None] * factors[None, :]).ravel(), tracker,
                                        np.repeat(delays[:n_direct], k), damping=model.damping)
-        clears = list(batch.reshape(n_direct, k).min(axis=1))
-        for i in range(n_direct, len(candidates)):
-            clears.append(min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]), model=model)
-                              for f in self._speed_factors))
-        best, best_score, current = None, -math.inf, None
-        for shot, d, pre, clear in zip(candidates, dirs, pres, clears, strict=True):
-            clear = float(clear)
-            score = min(clear, 0.05) - (self.p.aim_penalty * abs(shot.aim_y) if shot.kind == "direct" else 0.01)
-            if abs(shot.aim_y) > self.p.aim_offset:
-                score -= 0.04  # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
-            score -= 0.02 * (1.0 - float(unit(p - ee) @ d))
-            if not in_reach(pre, tol=0.02):
-                score -= 1.0
-            if self.shot is not None and shot.kind == self.shot.kind and shot.aim_y == self.shot.aim_y:
-                current = (shot, clear, score)
-            if score > best_score:
-                best, best_score = (shot, clear), score
-        if current is not None and current[2] > best_score - 0.02:
-            return current[0], current[1]
-        return best
+        clears = np.empty(len(kinds))
+        clears[:n_direct] = batch.reshape(n_direct, k).min(axis=1)
+        for i in range(n_direct, len(kinds)):
+            clears[i] = min(shot_clearance(p, dirs[i], float(speeds[i]) * f, tracker, float(delays[i]), model=model)
+                            for f in self._speed_factors)
+        offsets = np.zeros(len(kinds))
+        offsets[:n_direct] = aims
+        scores = np.minimum(clears, 0.05)
+        scores[:n_direct] -= self.p.aim_penalty * np.abs(aims)
+        scores[n_direct:] -= 0.01
+        # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
+        scores -= 0.04 * (np.abs(offsets) > self.p.aim_offset)
+        scores -= 0.02 * (1.0 - dirs @ unit(p - ee))
+        tol = 0.02
+        reachable = ((REACH[0] - tol <= pres[:, 0]) & (pres[:, 0] <= REACH[1] + tol)
+                     & (np.abs(pres[:, 1]) <= REACH[2] + tol))
+        scores -= 1.0 * ~reachable
+        best = int(np.argmax(scores))
+        if self.shot is not None:
+            for i, (kind, offset) in enumerate(zip(kinds, offsets, strict=True)):
+                if kind == self.shot.kind and offset == self.shot.aim_y:
+                    if scores[i] > scores[best] - 0.02:
+                        best = i
+                    break
+        return Shot(np.zeros(2), kinds[best], float(offsets[best])), float(clears[best])
 
     def _start_strike(self, trigger: StrikeTrigger) -> None:
         """The approach is over: the stroke starts (a subclass may record ``trigger``, what made it start)."""
@@ -351,6 +371,7 @@ class HitSkill(Skill):
             if not in_reach(pre, tol=0.03) and self.phase_steps > 5:
                 # the shot line starts out of reach (puck moved): re-plan
                 self.shot = plan_shot(p, ctx.ee, ctx.opponent_ee, self.p.bank)
+                self._timed_clear = math.nan  # the timed shot is chosen again
                 d = self._aim(p, vel)
                 pre = self._pre_hit(p, d)
             tracker = ctx.extra.get("opponent")
@@ -360,7 +381,11 @@ class HitSkill(Skill):
                 # into the referee's 15 s fault (against a still mallet in front of the goal a clear shot is rare)
                 clear_ok = self.elapsed > self.p.max_wait or ctx.side_timer > self.p.fault_deadline
                 if tracker.reliable:
-                    self.shot, clear = self._timed_shot(ctx, p, tracker, vel)
+                    if math.isnan(self._timed_clear) or self._timed_age >= self.p.timing_interval:
+                        self.shot, self._timed_clear = self._timed_shot(ctx, p, tracker, vel)
+                        self._timed_age = 0
+                    self._timed_age += 1
+                    clear = self._timed_clear
                     d = self._aim(p, vel)
                     pre = self._pre_hit(p, d)
                     clear_ok = clear_ok or clear >= self.p.clearance

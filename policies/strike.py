@@ -138,17 +138,13 @@ class SpeedLimit:
 
 def max_ee_speed(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, d: np.ndarray) -> SpeedLimit:
     """max s s.t. J_xy dq = s d, J_z dq = 0, dq in :func:`velocity_box` and the elbow/wrist rows' viability
-    (-J_link_z dq <= zeta_link (z - link_min)); speed 0 where the posture breaks a link row."""
+    (-J_link_z dq <= zeta_link (z - link_min)); speed 0 where the posture breaks a link row.
+
+    Solved by :func:`_max_speed_active_set` (a tenth of HiGHS's time through ``scipy.optimize.linprog``, whose
+    2.4 ms made each stroke's plan the slowest step of a game), by HiGHS where that one does not finish."""
     st = kin.at(q)
     n = kin.n
     lo, hi = velocity_box(b, q)
-    c = np.zeros(n + 1)
-    c[-1] = -1.0
-    A_eq = np.zeros((3, n + 1))
-    A_eq[:, :n] = st.J
-    A_eq[:2, n] = -np.asarray(d, dtype=float)
-    A_ub = np.zeros((len(st.link_z), n + 1))
-    A_ub[:, :n] = -st.J_link
     b_ub = b.zeta_link * (st.link_z - b.link_min)
     if (b_ub < 0.0).any():
         return SpeedLimit(0.0, np.zeros(n), ())
@@ -156,14 +152,124 @@ def max_ee_speed(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, d: np.ndarra
     # so that it is not reported at a bound it does not need
     idle = (np.abs(st.J).max(axis=0) < 1e-12) & (np.abs(st.J_link).max(axis=0) < 1e-12)
     lo, hi = np.where(idle, 0.0, lo), np.where(idle, 0.0, hi)
+    d = np.asarray(d, dtype=float)
+    solved = _max_speed_active_set(st.J[:, ~idle], st.J_link[:, ~idle], b_ub, lo[~idle], hi[~idle], d)
+    if solved is not None:
+        speed, dq = solved[0], np.zeros(n)
+        dq[~idle] = solved[1]
+    else:
+        speed, dq = _max_speed_highs(st.J, st.J_link, b_ub, lo, hi, d)
+        if speed is None:
+            return SpeedLimit(0.0, np.zeros(n), ())
+    dq = np.clip(dq, lo, hi)
+    scale = np.maximum(np.maximum(hi, -lo), 1e-12)
+    binding = tuple(int(i) + 1 for i in np.flatnonzero((np.minimum(hi - dq, dq - lo) < 1e-7 * scale) & ~idle))
+    return SpeedLimit(speed, dq, binding)
+
+
+def _max_speed_highs(J: np.ndarray, J_link: np.ndarray, b_ub: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                     d: np.ndarray) -> tuple[float | None, np.ndarray]:
+    """:func:`max_ee_speed`'s LP by HiGHS: (speed, dq), or (None, zeros) where it finds no optimum."""
+    n = J.shape[1]
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    A_eq = np.zeros((3, n + 1))
+    A_eq[:, :n] = J
+    A_eq[:2, n] = -d
+    A_ub = np.zeros((len(b_ub), n + 1))
+    A_ub[:, :n] = -J_link
     res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=np.zeros(3),
                   bounds=[*zip(lo, hi, strict=True), (0.0, None)], method="highs")
     if res.status != 0:
-        return SpeedLimit(0.0, np.zeros(n), ())
-    dq = np.clip(res.x[:n], lo, hi)
-    scale = np.maximum(np.maximum(hi, -lo), 1e-12)
-    binding = tuple(int(i) + 1 for i in np.flatnonzero((np.minimum(hi - dq, dq - lo) < 1e-7 * scale) & ~idle))
-    return SpeedLimit(float(res.x[n]), dq, binding)
+        return None, np.zeros(n)
+    return float(res.x[n]), res.x[:n]
+
+
+def _max_speed_active_set(J: np.ndarray, J_link: np.ndarray, b_ub: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                          d: np.ndarray, max_iterations: int = 60) -> tuple[float, np.ndarray] | None:
+    """:func:`max_ee_speed`'s LP in the joints' own coordinates: dq = s u + N z with J u = (d, 0) (least norm) and N
+    a basis of J's null space, so the equalities hold for every (s, z) and what is left is max s s.t. G (s, z) <= h:
+    the joint box and the link rows, h >= 0, so (s, z) = 0 is feasible. The primal active-set (simplex) method in
+    inequality form walks from there: it moves along the objective projected onto the active rows' null space up to
+    the first blocking row, and where the objective lies in the active rows' span it drops the lowest-indexed row
+    with a negative multiplier (Bland's rule: no cycling at the degenerate start), or stops there: the optimum.
+    (s, dq), or None where J loses rank or the walk does not finish."""
+    k = J.shape[1]
+    Q, R = np.linalg.qr(J.T, mode="complete")
+    if k <= 3 or np.abs(np.diag(R[:3])).min() < 1e-9:
+        return None
+    u = Q[:, :3] @ np.linalg.solve(R[:3].T, np.array([d[0], d[1], 0.0]))
+    N = Q[:, 3:]
+    basis = np.hstack([u[:, None], N])  # dq = basis @ (s, z)
+    link = -J_link @ basis
+    G = np.vstack([basis, -basis, link, -np.eye(1, basis.shape[1])])
+    h = np.concatenate([hi, -lo, b_ub, [0.0]])
+    norms = np.linalg.norm(G, axis=1)
+    keep = norms > 1e-12
+    if (h[~keep] < 0.0).any():
+        return None
+    G, h = G[keep] / norms[keep, None], h[keep] / norms[keep]
+    width = G.shape[1]
+    c = np.zeros(width)
+    c[0] = 1.0
+    x = np.zeros(width)
+    active: list[int] = []
+    inactive = np.ones(len(G), dtype=bool)
+    for _ in range(max_iterations):
+        if active:
+            A = G[active]
+            # the active rows stay independent (each one enters with a positive rate along a step that keeps the
+            # others), so their Gram matrix is regular
+            multipliers = np.linalg.solve(A @ A.T, A @ c)
+            step = c - A.T @ multipliers
+        else:
+            multipliers, step = np.zeros(0), c.copy()
+        if float(np.abs(step).max()) <= 1e-10:
+            negative = [row for row, m in zip(active, multipliers, strict=True) if m < -1e-10]
+            if not negative:
+                x = _to_vertex(G, h, x, active, inactive)
+                return float(x[0]), basis @ x
+            leaving = min(negative)
+            active.remove(leaving)
+            inactive[leaving] = True
+            continue
+        rate = G @ step
+        room = np.maximum(h - G @ x, 0.0)
+        blocking = np.flatnonzero((rate > 1e-12) & inactive)
+        if blocking.size == 0:
+            return None  # unbounded: the joint box bounds s, so only by round-off
+        ratios = room[blocking] / rate[blocking]
+        t = float(ratios.min())
+        entering = int(blocking[np.flatnonzero(ratios <= t + 1e-14)].min())  # Bland: the lowest index enters
+        x = x + t * step
+        active.append(entering)
+        inactive[entering] = False
+    return None
+
+
+def _to_vertex(G: np.ndarray, h: np.ndarray, x: np.ndarray, active: list[int], inactive: np.ndarray) -> np.ndarray:
+    """From an optimum on a face of G x <= h (the objective lies in the span of the ``active`` rows), a vertex of
+    that face: along the face's null space, whose steps keep the active rows and so the objective, up to the next
+    row, until the active rows fix x. A vertex, like the simplex's answer, is where the most joints are at a bound."""
+    width = G.shape[1]
+    while len(active) < width:
+        A = G[active]
+        null = np.linalg.svd(A, full_matrices=True)[2][len(active):] if active else np.eye(width)
+        step = null[0]
+        rate = G @ step
+        room = np.maximum(h - G @ x, 0.0)
+        if not ((rate > 1e-12) & inactive).any():
+            step, rate = -step, -rate
+        blocking = np.flatnonzero((rate > 1e-12) & inactive)
+        if blocking.size == 0:
+            break
+        ratios = room[blocking] / rate[blocking]
+        t = float(ratios.min())
+        entering = int(blocking[np.flatnonzero(ratios <= t + 1e-14)].min())
+        x = x + t * step
+        active.append(entering)
+        inactive[entering] = False
+    return x
 
 
 class StrikeTable:

@@ -11,6 +11,8 @@ params:
   atacom_config: {height_mode: equality, posture_scaling: true}
   skills:
     # the timing assumes the faster shot; aims nearer the centre; cancels all of the puck's motion across the shot;
-    # a shorter run-up at once where the full one is out of reach (a slow puck near our end waited 4 s: a fault)
-    hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.02, compensation_scale: 1.0, short_run_up: true}
+    # a shorter run-up at once where the full one is out of reach (a slow puck near our end waited 4 s: a fault);
+    # the timed shot chosen every other approach step (success 0.752 against 0.747 of 1,000 ideal episodes)
+    hit: {strike: planned, shot_speed: 2.6, aim_offset: 0.02, compensation_scale: 1.0, short_run_up: true,
+          timing_interval: 2}
 checkpoints: []

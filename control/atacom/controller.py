@@ -226,7 +226,7 @@ class AtacomController:
         self._slack_flat = np.ravel_multi_index(self._slack_diag, self._J_u.shape)
         # the structured solve (see _structured_solve): no equality rows, aligned basis
         self._structured = self.n_equality == 0 and self.cfg.basis_smoothing
-        self._fused_rows = self.n_equality == 0 and self.acceleration_level
+        self._fused_rows = self.acceleration_level
         self._M = np.zeros((width, self.n), order="F")
         self._M[: self.n] = np.eye(self.n)
         self._upper = np.triu(np.ones((self.n, self.n)))
@@ -583,11 +583,11 @@ class AtacomController:
         rows, width = J_u.shape
         # LAPACK directly: numpy's wrappers cost more than the factorisation at this size (29 x 22)
         factors, tau, _, _ = lapack.dgeqrf(J_u.T)
-        R = np.triu(factors[:rows])
+        R = factors[:rows]  # below its diagonal the Householder vectors, which dtrtrs (uplo 'U') never reads
         padded = np.zeros((width, width))
         padded[:, :rows] = factors
         Q = lapack.dorgqr(padded, tau)[0]
-        diag = np.abs(np.diag(R))
+        diag = np.abs(R.diagonal())
         rank = int(np.sum(diag > np.abs(J_u).max() * np.finfo(float).eps * max(J_u.shape)))
         if rank == rows:
             # J_u^T = Q1 R1  =>  w = Q1 R1^-T rhs is the least-norm solution

@@ -157,17 +157,19 @@ class ConstraintRows:
         return pos, jac, acc
 
     def stacked(self, q: np.ndarray, dq: np.ndarray, gain: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """c_tilde, psi and J_G of the acceleration-level rows without equality rows, in one pass.
+        """c_tilde, psi and J_G of the acceleration-level rows, in one pass.
 
         The same numbers as ``AtacomController._stack_rows(evaluate(q, dq), dq)`` (position rows as viability rows,
-        then the joint velocity rows), with fewer array operations: the per-step path of the controller.
+        then the joint velocity rows, then the equality row of the EE height if there is one), with fewer array
+        operations: the per-step path of the controller.
         """
         n = self.n
         ni = len(self.inequality_names)
+        ne = len(self.equality_names)
         pos, jac, acc = self.cartesian(q, dq)
-        c = np.empty(ni + n)
-        psi = np.empty(ni + n)
-        JG = np.zeros((ni + n, n))
+        c = np.empty(ni + n + ne)
+        psi = np.empty(ni + n + ne)
+        JG = np.zeros((ni + n + ne, n))
         # joint position rows ((q - c) / delta)^2 - 1: diagonal J
         x = (q - self.q_center) / self.q_half
         jd = 2.0 * x / self.q_half
@@ -186,9 +188,18 @@ class ConstraintRows:
         JG[n:ni] = J * gain
         # joint velocity rows (relative degree 1)
         vel = dq / self.v_bar
-        c[ni:] = vel * vel - 1.0
-        psi[ni:] = 0.0
-        JG[ni:].ravel()[self._diag] = 2.0 * vel / self.v_bar * gain
+        end = ni + n
+        c[ni:end] = vel * vel - 1.0
+        psi[ni:end] = 0.0
+        JG[ni:end].ravel()[self._diag] = 2.0 * vel / self.v_bar * gain
+        if ne:
+            # the EE height (z of the EE body): zeta (z - h) + Jz dq as a viability row
+            jz = jac[0, 2]
+            jz_dq = float(jz @ dq)
+            zeta = self.zeta_eq[0]
+            c[end] = zeta * (pos[0, 2] - self.height) + jz_dq
+            psi[end] = zeta * jz_dq + acc[0, 2]
+            JG[end] = jz * gain
         return c, psi, JG
 
     def evaluate(self, q: np.ndarray, dq: np.ndarray) -> RowSet:

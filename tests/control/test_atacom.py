@@ -116,6 +116,23 @@ def test_a_joint_past_its_limit_is_driven_back(joint: int) -> None:
     assert c.warnings["box_solve"] > 0
 
 
+@pytest.mark.parametrize("height_mode", ["band", "equality"])
+def test_the_fused_rows_are_the_stacked_rows(height_mode: str) -> None:
+    # the controller's one-pass rows (ConstraintRows.stacked) must equal its row-by-row stack of evaluate(), the
+    # equality row of the EE height included
+    c = AtacomController("iiwa14", load_atacom_config(height_mode=height_mode))
+    assert c.n_equality == (height_mode == "equality")
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        q = c.q_low + (c.q_high - c.q_low) * rng.uniform(0.05, 0.95, N)
+        dq = c.vel_bar * rng.uniform(-1.0, 1.0, N)
+        fused = c.rows.stacked(q, dq, c.gain)
+        c_tilde, psi, JG, n_ineq = c._stack_rows(c.rows.evaluate(q, dq), dq)
+        assert n_ineq == c.n_slack
+        for a, b in zip(fused, (c_tilde, psi, JG), strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_structured_solve_equals_the_general_path() -> None:
     # the structured solve (one thin QR of [I; C]) must give the least-norm command and the aligned tangent basis of
     # the general path's full QR of J_u^T, at states near the bounds too

@@ -383,3 +383,51 @@ def test_a_puck_near_our_end_is_struck_at_once_with_a_short_run_up(short_run_up:
         assert not skill.triggers
         assert abs(world.puck_state()[1][0]) < 0.05
 
+
+
+class _CountingHit(HitSkill):
+    """Counts the timed shot's evaluations."""
+
+    def __init__(self, params: HitParams | None = None) -> None:
+        super().__init__(params)
+        self.evaluations = 0
+
+    def _timed_shot(self, *args):  # noqa: ANN002, ANN202
+        self.evaluations += 1
+        return super()._timed_shot(*args)
+
+
+@pytest.mark.parametrize("interval", [1, 3])
+def test_the_timed_shot_is_chosen_every_timing_interval_approach_steps(ctrl, interval: int):
+    # an opponent sweeping in front of its goal: the approach waits for a clear shot, choosing the timed shot on
+    # every interval-th step and keeping it in between
+    tracker = OpponentTracker()
+    for i in range(50):
+        tracker.update(i * 0.02, np.array([2.37, 0.05 * np.cos(3.0 * i * 0.02)]))
+    assert tracker.reliable
+    world = AirHockeyWorld("iiwa14", 1, seed=0)
+    world.reset(puck_position=(-0.5, 0.0), puck_velocity=(0.0, 0.0, 0.0))
+    obs = world.observe(1)
+    ctrl.reset(obs[6:13], obs[13:20])
+    puck, kin = PuckFilter(), RobotModel("iiwa14", gravity=False)
+    skill = _CountingHit(HitParams(timing_interval=interval, strike="planned"))
+    ctx = skill_context(world, ctrl, puck, kin)
+    ctx.extra["opponent"] = tracker
+    skill.start(ctx)
+    approach_steps, shots = 0, []
+    for _ in range(40):
+        if skill.phase != "approach":
+            break
+        before = skill.evaluations
+        action = skill.act(ctx)
+        approach_steps += 1
+        shots.append((skill.evaluations > before, skill.shot))
+        world.step([ctrl.step(action, ctx.obs[6:13], ctx.obs[13:20])])
+        ctx = skill_context(world, ctrl, puck, kin)
+        ctx.extra["opponent"] = tracker
+    assert approach_steps >= 12
+    assert skill.evaluations == -(-approach_steps // interval)
+    assert [chosen for chosen, _ in shots] == [i % interval == 0 for i in range(approach_steps)]
+    # between two choices the shot is the one chosen last
+    for (chosen, shot), (_, previous) in zip(shots[1:], shots[:-1], strict=True):
+        assert chosen or shot is previous

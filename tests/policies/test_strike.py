@@ -127,3 +127,40 @@ def test_prioritised_acceleration_keeps_the_shot_line_where_a_joint_saturates() 
 
     # the other joints keep the EE on its line; the whole command scaled (what ATACOM's box does) turns it
     assert across_and_height_error(capped) < 0.01 * across_and_height_error(free * cap / free[k])
+
+
+def test_the_speed_limit_is_the_lp_optimum_highs_finds() -> None:
+    # max_ee_speed's own active-set solve against HiGHS (scipy's linprog) on the same LP, at the table's postures
+    # moved by up to a radian and in every direction: the same speed, and joint velocities that keep the box, the
+    # shot direction, the height and the link rows
+    from scipy.optimize import linprog
+
+    from policies.strike import velocity_box
+
+    bounds = reach_bounds(load_atacom_config(height_mode="equality"))
+    kin, table = ArmKinematics(), StrikeTable()
+    rng = np.random.default_rng(4)
+    compared = 0
+    for trial in range(150):
+        q = table.postures[rng.integers(len(table.postures))] + rng.normal(0.0, (0.05, 0.3, 1.0)[trial % 3], 7)
+        q = np.clip(q, bounds.q_low, bounds.q_high)
+        angle = rng.uniform(-np.pi, np.pi)
+        d = np.array([np.cos(angle), np.sin(angle)])
+        st = kin.at(q)
+        b_ub = bounds.zeta_link * (st.link_z - bounds.link_min)
+        lim = max_ee_speed(kin, bounds, q, d)
+        if (b_ub < 0.0).any():
+            assert lim.speed == 0.0
+            continue
+        lo, hi = velocity_box(bounds, q)
+        A_eq = np.hstack([st.J, np.r_[-d, 0.0][:, None]])
+        A_ub = np.hstack([-st.J_link, np.zeros((len(b_ub), 1))])
+        ref = linprog(np.r_[np.zeros(7), -1.0], A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=np.zeros(3),
+                      bounds=[*zip(lo, hi, strict=True), (0.0, None)], method="highs")
+        assert ref.status == 0
+        assert lim.speed == pytest.approx(ref.x[7], rel=1e-7, abs=1e-9)
+        assert (lim.dq >= lo - 1e-12).all() and (lim.dq <= hi + 1e-12).all()
+        np.testing.assert_allclose(st.J @ lim.dq, np.r_[lim.speed * d, 0.0], atol=1e-9)
+        assert (-st.J_link @ lim.dq <= b_ub + 1e-9).all()
+        compared += 1
+    assert compared > 100
