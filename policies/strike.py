@@ -140,8 +140,8 @@ def max_ee_speed(kin: ArmKinematics, b: ReachBounds, q: np.ndarray, d: np.ndarra
     """max s s.t. J_xy dq = s d, J_z dq = 0, dq in :func:`velocity_box` and the elbow/wrist rows' viability
     (-J_link_z dq <= zeta_link (z - link_min)); speed 0 where the posture breaks a link row.
 
-    Solved by :func:`_max_speed_active_set` (a tenth of HiGHS's time through ``scipy.optimize.linprog``, whose
-    2.4 ms made each stroke's plan the slowest step of a game), by HiGHS where that one does not finish."""
+    Solved by :func:`_max_speed_active_set` (0.4-0.5 ms against 1.4-2.4 ms for HiGHS through ``scipy.optimize.linprog``,
+    which made each stroke's plan the slowest step of a game), by HiGHS where that one does not finish."""
     st = kin.at(q)
     n = kin.n
     lo, hi = velocity_box(b, q)
