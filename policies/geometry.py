@@ -46,6 +46,12 @@ def in_reach(p: np.ndarray, tol: float = 1e-6, x_max: float = REACH[1]) -> bool:
     return bool(REACH[0] - tol <= p[0] <= x_max + tol and abs(p[1]) <= REACH[2] + tol)
 
 
+def points_in_reach(points: np.ndarray, tol: float = 1e-6, x_max: float = REACH[1]) -> np.ndarray:
+    """:func:`in_reach` of each row of ``points`` (N, 2), as a boolean array."""
+    x, y = points[:, 0], points[:, 1]
+    return (REACH[0] - tol <= x) & (x <= x_max + tol) & (np.abs(y) <= REACH[2] + tol)
+
+
 #: a way that passes the puck closer than this (centre to centre) goes around it (``detour``): contact distance
 #: plus room for the projection bending the EE's path
 DETOUR_MARGIN = R_CONTACT + 0.04

@@ -11,7 +11,7 @@ import numpy as np
 
 from arena.specs import CONTROL_DT
 from control.params import check_fields, choice, flag, integer, number, param
-from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_reach, move, norm, unit
+from policies.geometry import GOAL, NOMINAL_PUCK, R_CONTACT, REACH, detour, in_reach, move, norm, points_in_reach, unit
 from policies.opponent import OpponentTracker
 from policies.shots import Shot, bank_direction, direct_shot_clearances, plan_shot, shot_clearance
 from policies.skill import Skill, SkillContext
@@ -212,10 +212,7 @@ class HitSkill(Skill):
         # the goal-mouth edge leaves no room for aim errors: only when all else is blocked
         scores -= 0.04 * (np.abs(offsets) > self.p.aim_offset)
         scores -= 0.02 * (1.0 - dirs @ unit(p - ee))
-        tol = 0.02
-        reachable = ((REACH[0] - tol <= pres[:, 0]) & (pres[:, 0] <= REACH[1] + tol)
-                     & (np.abs(pres[:, 1]) <= REACH[2] + tol))
-        scores -= 1.0 * ~reachable
+        scores -= 1.0 * ~points_in_reach(pres, tol=0.02)
         best = int(np.argmax(scores))
         if self.shot is not None:
             for i, (kind, offset) in enumerate(zip(kinds, offsets, strict=True)):

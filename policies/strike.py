@@ -233,18 +233,27 @@ def _max_speed_active_set(J: np.ndarray, J_link: np.ndarray, b_ub: np.ndarray, l
             active.remove(leaving)
             inactive[leaving] = True
             continue
-        rate = G @ step
-        room = np.maximum(h - G @ x, 0.0)
-        blocking = np.flatnonzero((rate > 1e-12) & inactive)
-        if blocking.size == 0:
+        blocked = _first_blocking_row(G, h, x, step, inactive)
+        if blocked is None:
             return None  # unbounded: the joint box bounds s, so only by round-off
-        ratios = room[blocking] / rate[blocking]
-        t = float(ratios.min())
-        entering = int(blocking[np.flatnonzero(ratios <= t + 1e-14)].min())  # Bland: the lowest index enters
+        t, entering = blocked
         x = x + t * step
         active.append(entering)
         inactive[entering] = False
     return None
+
+
+def _first_blocking_row(G: np.ndarray, h: np.ndarray, x: np.ndarray, step: np.ndarray,
+                        inactive: np.ndarray) -> tuple[float, int] | None:
+    """The ratio test of a step from x along ``step``: (how far, which inactive row of G x <= h stops it first; of
+    rows that stop it at once the lowest-indexed, Bland's rule), or None where no row does."""
+    rate = G @ step
+    blocking = np.flatnonzero((rate > 1e-12) & inactive)
+    if blocking.size == 0:
+        return None
+    ratios = np.maximum(h[blocking] - G[blocking] @ x, 0.0) / rate[blocking]
+    t = float(ratios.min())
+    return t, int(blocking[np.flatnonzero(ratios <= t + 1e-14)].min())
 
 
 def _to_vertex(G: np.ndarray, h: np.ndarray, x: np.ndarray, active: list[int], inactive: np.ndarray) -> np.ndarray:
@@ -256,16 +265,13 @@ def _to_vertex(G: np.ndarray, h: np.ndarray, x: np.ndarray, active: list[int], i
         A = G[active]
         null = np.linalg.svd(A, full_matrices=True)[2][len(active):] if active else np.eye(width)
         step = null[0]
-        rate = G @ step
-        room = np.maximum(h - G @ x, 0.0)
-        if not ((rate > 1e-12) & inactive).any():
-            step, rate = -step, -rate
-        blocking = np.flatnonzero((rate > 1e-12) & inactive)
-        if blocking.size == 0:
+        blocked = _first_blocking_row(G, h, x, step, inactive)
+        if blocked is None:
+            step = -step
+            blocked = _first_blocking_row(G, h, x, step, inactive)
+        if blocked is None:
             break
-        ratios = room[blocking] / rate[blocking]
-        t = float(ratios.min())
-        entering = int(blocking[np.flatnonzero(ratios <= t + 1e-14)].min())
+        t, entering = blocked
         x = x + t * step
         active.append(entering)
         inactive[entering] = False
